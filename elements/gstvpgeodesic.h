@@ -1,0 +1,44 @@
+/* voicepuppet — vpgeodesic: facial states → smooth face trajectory. */
+#pragma once
+
+#include <gst/gst.h>
+
+#include "model/vp-synthesizer.h"
+#include "vp-caps.h"
+
+G_BEGIN_DECLS
+
+#define GST_TYPE_VP_GEODESIC (gst_vp_geodesic_get_type ())
+G_DECLARE_FINAL_TYPE (GstVpGeodesic, gst_vp_geodesic, GST, VP_GEODESIC, GstElement)
+
+struct _GstVpGeodesic {
+  GstElement parent;
+
+  GstPad *sinkpad, *srcpad;
+
+  /* properties, under the object lock */
+  gchar   *puppet_location;
+  gdouble  exaggeration;
+  guint    latency_ms;
+  gboolean weighted;
+
+  /* streaming state, under the stream lock */
+  VpPuppet      *puppet;
+  VpSynthesizer *synth;
+  VpStatesInfo   in_info;
+  VpFaceInfo     out_info;
+  gboolean       negotiated;
+  guint          lag;               /* output frames, or VP_DECODER_WHOLE */
+  GstSegment     segment;
+  gboolean       in_utterance;
+  GstClockTime   utt_pts;           /* PTS of the current utterance's first frame */
+  guint64        utt_index;         /* output index of the utterance's first frame */
+  GstClockTime   next_in_pts;       /* expected PTS of the next input frame */
+  guint64        n_out;             /* output frames produced since the last reset */
+  gboolean       discont;
+  gfloat        *points;
+};
+
+GST_ELEMENT_REGISTER_DECLARE (vpgeodesic);
+
+G_END_DECLS

@@ -1,0 +1,46 @@
+/* voicepuppet — vpviterbi: voice features → most likely facial states. */
+#pragma once
+
+#include <gst/gst.h>
+
+#include "model/vp-analyzer.h"
+#include "vp-caps.h"
+
+G_BEGIN_DECLS
+
+#define GST_TYPE_VP_VITERBI (gst_vp_viterbi_get_type ())
+G_DECLARE_FINAL_TYPE (GstVpViterbi, gst_vp_viterbi, GST, VP_VITERBI, GstElement)
+
+struct _GstVpViterbi {
+  GstElement parent;
+
+  GstPad *sinkpad, *srcpad;
+
+  /* properties, under the object lock */
+  gchar   *puppet_location;
+  guint    latency_ms;
+  gboolean posteriors;
+  guint    silence_ms;
+
+  /* streaming state, under the stream lock */
+  VpPuppet      *puppet;
+  VpAnalyzer    *analyzer;
+  VpFeaturesInfo in_info;
+  VpStatesInfo   out_info;
+  gboolean       negotiated;
+  guint          lag;            /* frames; VP_DECODER_WHOLE in segment mode */
+  GstSegment     segment;
+  gboolean       need_segment;
+  GArray        *pending_pts;    /* GstClockTime of frames pushed but not decided */
+  guint          pending_head;
+  GstClockTime   next_pts;       /* for input without timestamps */
+  guint64        out_offset;
+  gboolean       discont;
+  gboolean       warned_bad_input;
+  guint32       *state_buf;
+  gfloat        *post_buf;
+};
+
+GST_ELEMENT_REGISTER_DECLARE (vpviterbi);
+
+G_END_DECLS

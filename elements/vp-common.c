@@ -1,0 +1,53 @@
+/* voicepuppet — helpers shared by the elements. */
+#include "vp-common.h"
+
+#include <string.h>
+
+VpPuppet *
+vp_element_load_puppet (const gchar *location, GError **error)
+{
+  if (location == NULL || *location == '\0') {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_NOENT,
+        "no puppet set: set the 'puppet' property to a puppet file (or \"builtin\")");
+    return NULL;
+  }
+  if (strcmp (location, VP_PUPPET_BUILTIN) == 0 || strcmp (location, VP_PUPPET_BUILTIN_SPLIT) == 0) {
+    VpPuppet *p = vp_puppet_new_builtin (strcmp (location, VP_PUPPET_BUILTIN) == 0 ? 1 : 2);
+
+    if (!vp_puppet_validate (p, error)) {
+      vp_puppet_free (p);
+      return NULL;
+    }
+    return p;
+  }
+  return vp_puppet_load (location, error);
+}
+
+void
+vp_element_post_puppet_error (GstElement *element, const gchar *location, const GError *error)
+{
+  gboolean missing = error->domain == G_FILE_ERROR && error->code == G_FILE_ERROR_NOENT;
+
+  if (missing)
+    GST_ELEMENT_ERROR (element, RESOURCE, NOT_FOUND,
+        ("Could not find the puppet file \"%s\".", location ? location : ""),
+        ("%s", error->message));
+  else
+    GST_ELEMENT_ERROR (element, RESOURCE, OPEN_READ,
+        ("Could not load the puppet \"%s\": %s", location ? location : "", error->message),
+        ("%s", error->message));
+}
+
+GstEvent *
+vp_event_new_utterance_end (void)
+{
+  return gst_event_new_custom (GST_EVENT_CUSTOM_DOWNSTREAM,
+      gst_structure_new_empty (VP_EVENT_UTTERANCE_END));
+}
+
+gboolean
+vp_event_is_utterance_end (GstEvent *event)
+{
+  return GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM
+      && gst_event_has_name (event, VP_EVENT_UTTERANCE_END);
+}

@@ -1,0 +1,29 @@
+/* voicepuppet — helpers shared by the elements: puppet loading and the
+ * utterance-boundary event. */
+#pragma once
+
+#include <gst/gst.h>
+
+#include "model/vp-puppet.h"
+
+G_BEGIN_DECLS
+
+/* The `puppet` property value that selects the built-in demo puppet
+ * ("builtin" = whole face, "builtin-split" = upper/lower parts). */
+#define VP_PUPPET_BUILTIN       "builtin"
+#define VP_PUPPET_BUILTIN_SPLIT "builtin-split"
+
+/* Loads and validates a puppet from a file path or a built-in name. */
+VpPuppet *vp_element_load_puppet (const gchar *location, GError **error);
+
+/* Posts a RESOURCE error for a puppet that could not be loaded. */
+void vp_element_post_puppet_error (GstElement *element, const gchar *location,
+                                   const GError *error);
+
+/* Custom serialized downstream event: an utterance ended here (vpviterbi
+ * split at a long silence); vpgeodesic solves what it holds. */
+#define VP_EVENT_UTTERANCE_END "vp-utterance-end"
+GstEvent *vp_event_new_utterance_end (void);
+gboolean vp_event_is_utterance_end (GstEvent *event);
+
+G_END_DECLS
