@@ -15,6 +15,7 @@ vp_lib_sources = [
   'model/vp-builtin.c',
   'model/vp-analyzer.c',
   'model/vp-synthesizer.c',
+  'model/vp-sample.c',
   'face/vp-layout.c',
 ]
 

@@ -338,7 +338,7 @@ vp_hmm_stationary (const VpHmm *hmm, double *p)
    * estimate d·ρ/(1−ρ) of the remaining change is below 1e-15. For a
    * reducible A the result is the limit from the uniform start. */
   guint K;
-  double *q, d_prev = INFINITY;
+  double *q, d_prev = 0.0;
 
   g_return_if_fail (hmm != NULL && p != NULL);
   K = hmm->n_states;
@@ -364,7 +364,7 @@ vp_hmm_stationary (const VpHmm *hmm, double *p)
     }
     if (d == 0.0)
       break;
-    if (d < d_prev) {
+    if (iter > 0 && d < d_prev) {
       double rho = d / d_prev;
 
       if (d * rho / (1.0 - rho) < 1e-15)

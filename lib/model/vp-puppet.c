@@ -172,7 +172,7 @@ validate_gaussian (VpGaussian *g, guint expected_dim, const char *part, guint st
 }
 
 static gboolean
-validate_part (VpPuppet *puppet, guint p, guint8 *owner, GError **error)
+validate_part (VpPuppet *puppet, guint p, guint *owner, GError **error)
 {
   VpPuppetPart *part = &puppet->parts[p];
   const char *name = part->name;
@@ -201,7 +201,7 @@ validate_part (VpPuppet *puppet, guint p, guint8 *owner, GError **error)
     if (owner[pt] != 0)
       return invalid (error, "parts '%s' and '%s' overlap: both move layout point %u",
           puppet->parts[owner[pt] - 1].name, name, pt);
-    owner[pt] = (guint8) MIN (p + 1, 255);
+    owner[pt] = p + 1;
   }
 
   /* basis */
@@ -257,7 +257,7 @@ validate_part (VpPuppet *puppet, guint p, guint8 *owner, GError **error)
 gboolean
 vp_puppet_validate (VpPuppet *puppet, GError **error)
 {
-  g_autofree guint8 *owner = NULL;
+  g_autofree guint *owner = NULL;
   gssize bad;
 
   g_return_val_if_fail (puppet != NULL, FALSE);
@@ -301,7 +301,7 @@ vp_puppet_validate (VpPuppet *puppet, GError **error)
   /* parts */
   if (puppet->n_parts == 0 || puppet->parts == NULL)
     return invalid (error, "the puppet has no parts");
-  owner = g_new0 (guint8, puppet->n_points);
+  owner = g_new0 (guint, puppet->n_points);
   for (guint p = 0; p < puppet->n_parts; p++)
     if (!validate_part (puppet, p, owner, error))
       return FALSE;

@@ -1,0 +1,434 @@
+/* voicepuppet — windows, sample queue, sample-rate conversion. */
+#include "vp-frame.h"
+
+#include <math.h>
+#include <string.h>
+#include <fftw3.h>
+
+void
+vp_window_fill (VpWindowType type, double *w, guint n)
+{
+  for (guint i = 0; i < n; i++) {
+    switch (type) {
+      case VP_WINDOW_HAMMING:
+        w[i] = n > 1 ? 0.54 - 0.46 * cos (2.0 * G_PI * i / (n - 1)) : 1.0;
+        break;
+      case VP_WINDOW_HANN_MATLAB:
+        w[i] = 0.5 * (1.0 - cos (2.0 * G_PI * (i + 1) / (n + 1)));
+        break;
+    }
+  }
+}
+
+/* ---- real FFT ------------------------------------------------------------ */
+
+struct VpRealFft {
+  guint         n;
+  double       *data;
+  fftw_complex *spec;
+  fftw_plan     fwd, inv;
+};
+
+/* FFTW keeps planner state globally; this lock is the library's only
+ * shared state and guards nothing but FFTW planner calls. */
+G_LOCK_DEFINE_STATIC (vp_fftw_planner);
+
+VpRealFft *
+vp_real_fft_new (guint n)
+{
+  VpRealFft *f;
+
+  g_return_val_if_fail (n >= 2, NULL);
+  f = g_new0 (VpRealFft, 1);
+  f->n = n;
+  f->data = fftw_alloc_real (n);
+  f->spec = fftw_alloc_complex (n / 2 + 1);
+  memset (f->data, 0, n * sizeof (double));
+  memset (f->spec, 0, (n / 2 + 1) * sizeof (fftw_complex));
+  G_LOCK (vp_fftw_planner);
+  f->fwd = fftw_plan_dft_r2c_1d ((int) n, f->data, f->spec, FFTW_ESTIMATE);
+  f->inv = fftw_plan_dft_c2r_1d ((int) n, f->spec, f->data, FFTW_ESTIMATE);
+  G_UNLOCK (vp_fftw_planner);
+  return f;
+}
+
+void
+vp_real_fft_free (VpRealFft *f)
+{
+  if (!f)
+    return;
+  G_LOCK (vp_fftw_planner);
+  fftw_destroy_plan (f->fwd);
+  fftw_destroy_plan (f->inv);
+  G_UNLOCK (vp_fftw_planner);
+  fftw_free (f->data);
+  fftw_free (f->spec);
+  g_free (f);
+}
+
+guint
+vp_real_fft_size (const VpRealFft *f)
+{
+  return f->n;
+}
+
+double *
+vp_real_fft_data (VpRealFft *f)
+{
+  return f->data;
+}
+
+double *
+vp_real_fft_spectrum (VpRealFft *f)
+{
+  return (double *) f->spec;
+}
+
+void
+vp_real_fft_forward (VpRealFft *f)
+{
+  fftw_execute (f->fwd);
+}
+
+void
+vp_real_fft_inverse (VpRealFft *f)
+{
+  fftw_execute (f->inv);
+}
+
+/* ---- sample queue ------------------------------------------------------ */
+
+void
+vp_sample_queue_init (VpSampleQueue *q)
+{
+  memset (q, 0, sizeof *q);
+}
+
+void
+vp_sample_queue_clear (VpSampleQueue *q)
+{
+  g_free (q->data);
+  memset (q, 0, sizeof *q);
+}
+
+void
+vp_sample_queue_reset (VpSampleQueue *q)
+{
+  q->len = 0;
+  q->offset = 0;
+  q->first = 0;
+}
+
+float *
+vp_sample_queue_append_space (VpSampleQueue *q, gsize n)
+{
+  float *p;
+
+  if (q->offset + q->len + n > q->alloc) {
+    /* compact first; grow only if still short */
+    if (q->offset > 0) {
+      memmove (q->data, q->data + q->offset, q->len * sizeof (float));
+      q->offset = 0;
+    }
+    if (q->len + n > q->alloc) {
+      q->alloc = MAX (q->len + n, MAX (2 * q->alloc, 4096));
+      q->data = g_renew (float, q->data, q->alloc);
+    }
+  }
+  p = q->data + q->offset + q->len;
+  q->len += n;
+  return p;
+}
+
+void
+vp_sample_queue_append (VpSampleQueue *q, const float *x, gsize n)
+{
+  if (n > 0)
+    memcpy (vp_sample_queue_append_space (q, n), x, n * sizeof (float));
+}
+
+void
+vp_sample_queue_discard_before (VpSampleQueue *q, guint64 index)
+{
+  gsize drop;
+
+  if (index <= q->first)
+    return;
+  drop = (gsize) MIN (index - q->first, (guint64) q->len);
+  q->offset += drop;
+  q->len -= drop;
+  q->first += drop;
+  if (q->len == 0)
+    q->offset = 0;
+}
+
+void
+vp_sample_queue_copy (const VpSampleQueue *q, gint64 start, gsize n, double *out)
+{
+  gint64 end = (gint64) vp_sample_queue_end (q);
+  const float *d = q->data + q->offset;
+
+  for (gsize i = 0; i < n; i++) {
+    gint64 s = start + (gint64) i;
+
+    if (s < 0 || s >= end) {
+      out[i] = 0.0;
+    } else {
+      g_assert (s >= (gint64) q->first);
+      out[i] = d[s - (gint64) q->first];
+    }
+  }
+}
+
+/* ---- sample-rate conversion --------------------------------------------- */
+
+#define RS_ATTEN_DB    70.0   /* stop-band attenuation */
+#define RS_CUTOFF      0.925  /* −6 dB point, fraction of the lower Nyquist */
+#define RS_TRANSITION  0.15   /* transition width, fraction of the lower Nyquist */
+#define RS_MAX_PHASES  1024   /* beyond this, interpolate a dense kernel table */
+#define RS_DENSE_OVERSAMPLE 1024
+
+struct VpResampler {
+  guint   in_rate, out_rate;
+  guint64 up, down;       /* out/in = up/down, reduced */
+  guint   hw;             /* half width in input samples; taps j = −hw+1 .. hw */
+  guint   ntaps;          /* 2·hw rounded up to a multiple of 8 (zero padded) */
+  float  *table;          /* up × ntaps polyphase coefficients, or NULL */
+  double *dense;          /* kernel at u = i/Q − hw, i = 0..2·hw·Q, when table == NULL */
+  float  *coef;           /* ntaps scratch for the dense path */
+  float  *edge;           /* ntaps scratch: input run with zero padding */
+  VpSampleQueue in;
+  guint64 m_next;         /* next output index */
+  guint64 n_in;           /* input samples received */
+};
+
+static guint64
+gcd64 (guint64 a, guint64 b)
+{
+  while (b) {
+    guint64 t = a % b;
+    a = b;
+    b = t;
+  }
+  return a;
+}
+
+/* Modified Bessel function I0 (power series; converges fast for x < 20). */
+static double
+bessel_i0 (double x)
+{
+  double sum = 1.0, term = 1.0, q = x * x / 4.0;
+
+  for (int k = 1; k < 200; k++) {
+    term *= q / ((double) k * k);
+    sum += term;
+    if (term < sum * 1e-17)
+      break;
+  }
+  return sum;
+}
+
+/* The continuous kernel at u input samples from the output time. */
+static double
+rs_kernel (double u, double fc, double hw, double beta)
+{
+  double x, s, r;
+
+  if (fabs (u) >= hw)
+    return 0.0;
+  x = 2.0 * fc * u;
+  s = fabs (x) < 1e-12 ? 1.0 : sin (G_PI * x) / (G_PI * x);
+  r = u / hw;
+  return 2.0 * fc * s * bessel_i0 (beta * sqrt (1.0 - r * r)) / bessel_i0 (beta);
+}
+
+/* Coefficients for taps j = −hw+1..hw at fractional position frac, unit sum. */
+static void
+rs_fill_exact (const VpResampler *r, double frac, double fc, double beta, float *c)
+{
+  double sum = 0.0;
+
+  for (guint t = 0; t < 2 * r->hw; t++)
+    sum += rs_kernel ((gint) t - (gint) r->hw + 1 - frac, fc, r->hw, beta);
+  for (guint t = 0; t < r->ntaps; t++) {
+    gint j = (gint) t - (gint) r->hw + 1;
+    c[t] = t < 2 * r->hw ? (float) (rs_kernel (j - frac, fc, r->hw, beta) / sum) : 0.0f;
+  }
+}
+
+static void
+rs_fill_dense (const VpResampler *r, double frac, float *c)
+{
+  double sum = 0.0;
+  const guint last = 2 * r->hw * RS_DENSE_OVERSAMPLE;
+
+  for (guint t = 0; t < r->ntaps; t++) {
+    gint j = (gint) t - (gint) r->hw + 1;
+    double pos = (j - frac + r->hw) * RS_DENSE_OVERSAMPLE;
+    guint i = (guint) pos;
+    double f = pos - i, v = 0.0;
+
+    if (t < 2 * r->hw && i < last)
+      v = (1.0 - f) * r->dense[i] + f * r->dense[i + 1];
+    c[t] = (float) v;
+    sum += v;
+  }
+  for (guint t = 0; t < r->ntaps; t++)
+    c[t] = (float) (c[t] / sum);
+}
+
+VpResampler *
+vp_resampler_new (guint in_rate, guint out_rate)
+{
+  VpResampler *r;
+  double nyq_low, fc, beta, len_s;
+  guint64 g;
+
+  g_return_val_if_fail (in_rate > 0 && out_rate > 0, NULL);
+  r = g_new0 (VpResampler, 1);
+  r->in_rate = in_rate;
+  r->out_rate = out_rate;
+  g = gcd64 (in_rate, out_rate);
+  r->up = out_rate / g;
+  r->down = in_rate / g;
+  vp_sample_queue_init (&r->in);
+  if (in_rate == out_rate)
+    return r;
+
+  /* Kaiser design: length (A − 7.95) / (2.285 · 2π · Δf) seconds. */
+  nyq_low = 0.5 * MIN (in_rate, out_rate);
+  fc = RS_CUTOFF * nyq_low / in_rate;           /* cycles per input sample */
+  beta = 0.1102 * (RS_ATTEN_DB - 8.7);
+  len_s = (RS_ATTEN_DB - 7.95) / (2.285 * 2.0 * G_PI * RS_TRANSITION * nyq_low);
+  r->hw = MAX (2u, (guint) ceil (0.5 * len_s * in_rate));
+  r->ntaps = (2 * r->hw + 7) & ~7u;
+  r->edge = g_new0 (float, r->ntaps);
+  if (r->up <= RS_MAX_PHASES) {
+    r->table = g_new (float, r->up * r->ntaps);
+    for (guint64 p = 0; p < r->up; p++)
+      rs_fill_exact (r, (double) p / r->up, fc, beta, r->table + p * r->ntaps);
+  } else {
+    guint n = 2 * r->hw * RS_DENSE_OVERSAMPLE + 1;
+
+    r->dense = g_new (double, n);
+    for (guint i = 0; i < n; i++)
+      r->dense[i] = rs_kernel ((double) i / RS_DENSE_OVERSAMPLE - r->hw, fc, r->hw, beta);
+    r->coef = g_new0 (float, r->ntaps);
+  }
+  return r;
+}
+
+void
+vp_resampler_free (VpResampler *r)
+{
+  if (!r)
+    return;
+  vp_sample_queue_clear (&r->in);
+  g_free (r->table);
+  g_free (r->dense);
+  g_free (r->coef);
+  g_free (r->edge);
+  g_free (r);
+}
+
+void
+vp_resampler_reset (VpResampler *r)
+{
+  vp_sample_queue_reset (&r->in);
+  r->m_next = 0;
+  r->n_in = 0;
+}
+
+guint
+vp_resampler_lookahead (const VpResampler *r)
+{
+  return r->ntaps > r->hw ? r->ntaps - r->hw : 0;
+}
+
+static inline float
+rs_dot (const float *x, const float *c, guint n)
+{
+  float acc[8] = { 0 };
+
+  for (guint i = 0; i < n; i += 8)
+    for (guint l = 0; l < 8; l++)
+      acc[l] += x[i + l] * c[i + l];
+  return ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
+}
+
+/* Produce outputs m_next .. while their support is inside [0, avail_end),
+ * or up to m_end when flushing (zeros past the input end). */
+static void
+rs_produce (VpResampler *r, VpSampleQueue *out, gboolean flushing)
+{
+  guint64 m_end = (r->n_in * r->up + r->down - 1) / r->down;   /* ceil */
+  guint64 in_end = vp_sample_queue_end (&r->in);
+
+  while (r->m_next < m_end) {
+    guint64 pos = r->m_next * r->down;
+    guint64 n0 = pos / r->up, phase = pos % r->up;
+    gint64 lo = (gint64) n0 - (gint64) r->hw + 1;
+    const float *x, *c;
+
+    if (!flushing && lo + (gint64) r->ntaps > (gint64) in_end)
+      break;
+    if (lo >= (gint64) r->in.first && (guint64) lo + r->ntaps <= in_end) {
+      x = vp_sample_queue_peek (&r->in, (guint64) lo);
+    } else {
+      for (guint t = 0; t < r->ntaps; t++) {
+        gint64 s = lo + t;
+        r->edge[t] = (s >= 0 && (guint64) s < in_end) ? *vp_sample_queue_peek (&r->in, (guint64) s) : 0.0f;
+      }
+      x = r->edge;
+    }
+    if (r->table) {
+      c = r->table + phase * r->ntaps;
+    } else {
+      rs_fill_dense (r, (double) phase / r->up, r->coef);
+      c = r->coef;
+    }
+    *vp_sample_queue_append_space (out, 1) = rs_dot (x, c, r->ntaps);
+    r->m_next++;
+  }
+  /* keep from the first input sample the next output needs */
+  if (r->m_next * r->down / r->up + 1 > r->hw)
+    vp_sample_queue_discard_before (&r->in, r->m_next * r->down / r->up + 1 - r->hw);
+}
+
+void
+vp_resampler_push (VpResampler *r, const float *x, gsize n, VpSampleQueue *out)
+{
+  if (r->in_rate == r->out_rate) {
+    vp_sample_queue_append (out, x, n);
+    r->n_in += n;
+    return;
+  }
+  vp_sample_queue_append (&r->in, x, n);
+  r->n_in += n;
+  rs_produce (r, out, FALSE);
+}
+
+void
+vp_resampler_flush (VpResampler *r, VpSampleQueue *out)
+{
+  if (r->in_rate != r->out_rate)
+    rs_produce (r, out, TRUE);
+}
+
+float *
+vp_resample (const float *x, gsize n, guint in_rate, guint out_rate, gsize *n_out)
+{
+  VpResampler *r = vp_resampler_new (in_rate, out_rate);
+  VpSampleQueue q;
+  float *res;
+
+  vp_sample_queue_init (&q);
+  vp_resampler_push (r, x, n, &q);
+  vp_resampler_flush (r, &q);
+  *n_out = q.len;
+  res = g_new (float, MAX (q.len, 1));
+  memcpy (res, q.data + q.offset, q.len * sizeof (float));
+  vp_sample_queue_clear (&q);
+  vp_resampler_free (r);
+  return res;
+}

@@ -1,0 +1,167 @@
+/* voicepuppet — autocorrelation LPC and polynomial roots. */
+#include "vp-lpc.h"
+
+#include <complex.h>
+#include <math.h>
+#include <string.h>
+#include <cblas.h>
+#include <lapacke.h>
+
+void
+vp_autocorr (const double *x, guint n, guint p, double *r)
+{
+  for (guint k = 0; k <= p; k++)
+    r[k] = k < n ? cblas_ddot ((int) (n - k), x, 1, x + k, 1) : 0.0;
+}
+
+double
+vp_levinson (const double *r, guint p, double *a, double *k)
+{
+  double tmp[VP_LPC_MAX_ORDER + 1];
+  double e = r[0];
+
+  g_return_val_if_fail (p <= VP_LPC_MAX_ORDER, 0.0);
+  memset (a, 0, (p + 1) * sizeof (double));
+  a[0] = 1.0;
+  if (k)
+    memset (k, 0, p * sizeof (double));
+  if (!(e > 0.0) || !isfinite (e))
+    return 0.0;
+
+  for (guint i = 1; i <= p; i++) {
+    double acc = r[i], ki, e_new;
+
+    for (guint j = 1; j < i; j++)
+      acc += a[j] * r[i - j];
+    ki = -acc / e;
+    e_new = (1.0 - ki * ki) * e;
+    if (!(fabs (ki) < 1.0) || !(e_new > 0.0))
+      break;                      /* singular from here on: keep order i − 1 */
+    for (guint j = 1; j < i; j++)
+      tmp[j] = a[j] + ki * a[i - j];
+    memcpy (a + 1, tmp + 1, (i - 1) * sizeof (double));
+    a[i] = ki;
+    if (k)
+      k[i - 1] = ki;
+    e = e_new;
+  }
+  return e;
+}
+
+void
+vp_lpc_to_cepstrum (const double *a, guint p, double ln_gain, double *c, guint n_c)
+{
+  if (n_c == 0)
+    return;
+  c[0] = ln_gain;
+  for (guint n = 1; n < n_c; n++) {
+    double s = n <= p ? -a[n] : 0.0;
+    guint k0 = n > p ? n - p : 1;
+
+    for (guint k = k0; k < n; k++)
+      s -= (double) k / n * c[k] * a[n - k];
+    c[n] = s;
+  }
+}
+
+/* p(z) and p'(z) of the monic polynomial z^m + q_1 z^{m−1} + … + q_m. */
+static inline void
+horner (const double *q, guint m, double complex z, double complex *pz, double complex *dz)
+{
+  double complex v = 1.0, d = 0.0;
+
+  for (guint i = 1; i <= m; i++) {
+    d = d * z + v;
+    v = v * z + q[i];
+  }
+  *pz = v;
+  *dz = d;
+}
+
+static gboolean
+roots_aberth (const double *q, guint m, double complex *z)
+{
+  gboolean done[VP_LPC_MAX_ORDER] = { FALSE };
+  double radius = pow (fabs (q[m]), 1.0 / m);
+  guint n_done = 0;
+
+  if (!(radius > 0.0) || !isfinite (radius))
+    radius = 1.0;
+  for (guint k = 0; k < m; k++)
+    z[k] = radius * cexp (I * (2.0 * G_PI * k / m + 0.5 * G_PI / m));
+
+  for (guint it = 0; it < 500 && n_done < m; it++) {
+    for (guint k = 0; k < m; k++) {
+      double complex pz, dz, ratio, s = 0.0, w;
+
+      if (done[k])
+        continue;
+      horner (q, m, z[k], &pz, &dz);
+      if (pz == 0.0) {
+        done[k] = TRUE;
+        n_done++;
+        continue;
+      }
+      for (guint j = 0; j < m; j++)
+        if (j != k)
+          s += 1.0 / (z[k] - z[j]);
+      ratio = pz / dz;
+      w = ratio / (1.0 - ratio * s);
+      if (!isfinite (creal (w)) || !isfinite (cimag (w)))
+        return FALSE;
+      z[k] -= w;
+      if (cabs (w) <= 1e-14 * MAX (cabs (z[k]), 1e-3)) {
+        done[k] = TRUE;
+        n_done++;
+      }
+    }
+  }
+  return n_done == m;
+}
+
+static gboolean
+roots_companion (const double *q, guint m, double *re, double *im)
+{
+  double h[VP_LPC_MAX_ORDER * VP_LPC_MAX_ORDER] = { 0 };
+  lapack_int info;
+
+  for (guint j = 0; j < m; j++)
+    h[j] = -q[j + 1];
+  for (guint i = 1; i < m; i++)
+    h[i * m + i - 1] = 1.0;
+  info = LAPACKE_dhseqr (LAPACK_ROW_MAJOR, 'E', 'N', (lapack_int) m, 1, (lapack_int) m,
+                         h, (lapack_int) m, re, im, NULL, (lapack_int) m);
+  return info == 0;
+}
+
+gboolean
+vp_poly_roots (const double *a, guint p, double *re, double *im)
+{
+  double q[VP_LPC_MAX_ORDER + 1];
+  double complex z[VP_LPC_MAX_ORDER];
+  guint m = p;
+
+  g_return_val_if_fail (p <= VP_LPC_MAX_ORDER, FALSE);
+  if (!(a[0] != 0.0) || !isfinite (a[0]))
+    return FALSE;
+  for (guint i = 0; i <= p; i++) {
+    q[i] = a[i] / a[0];
+    if (!isfinite (q[i]))
+      return FALSE;
+  }
+  /* exact zero roots from trailing zero coefficients */
+  while (m > 0 && q[m] == 0.0) {
+    re[m - 1] = im[m - 1] = 0.0;
+    m--;
+  }
+  if (m == 0)
+    return TRUE;
+  if (roots_aberth (q, m, z)) {
+    for (guint k = 0; k < m; k++) {
+      re[k] = creal (z[k]);
+      im[k] = cimag (z[k]);
+    }
+    return TRUE;
+  }
+  return roots_companion (q, m, re, im);
+}

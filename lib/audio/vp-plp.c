@@ -1,0 +1,274 @@
+/* voicepuppet — rastamat-compatible PLP / RASTA-PLP. */
+#include "vp-plp.h"
+#include "vp-frame.h"
+#include "vp-lpc.h"
+
+#include <math.h>
+#include <string.h>
+#include <cblas.h>
+
+double
+vp_hz_to_bark (double hz)
+{
+  return 6.0 * asinh (hz / 600.0);
+}
+
+double
+vp_bark_to_hz (double bark)
+{
+  return 600.0 * sinh (bark / 6.0);
+}
+
+double
+vp_plp_equal_loudness (double hz)
+{
+  double f2 = hz * hz, r = f2 / (f2 + 1.6e5);
+
+  return r * r * (f2 + 1.44e6) / (f2 + 9.61e6);
+}
+
+guint
+vp_plp_n_bands (double sample_rate)
+{
+  return (guint) ceil (vp_hz_to_bark (sample_rate / 2.0)) + 1;
+}
+
+void
+vp_plp_bark_weights (guint nfft, double sample_rate, guint n_bands, double *wts)
+{
+  guint nbins = nfft / 2 + 1;
+  double nyq_bark = vp_hz_to_bark (sample_rate / 2.0);
+  double step = nyq_bark / (n_bands - 1);
+
+  for (guint i = 0; i < n_bands; i++) {
+    double mid = i * step;
+
+    for (guint b = 0; b < nbins; b++) {
+      double z = vp_hz_to_bark (b * sample_rate / nfft);
+      double lof = z - mid - 0.5, hif = z - mid + 0.5;
+
+      wts[i * nbins + b] = pow (10.0, MIN (0.0, MIN (hif, -2.5 * lof)));
+    }
+  }
+}
+
+/* ---- RASTA ---------------------------------------------------------------- */
+
+struct VpRasta {
+  guint   n_bands;
+  guint64 t;          /* frames seen */
+  double *hist;       /* 4 × n_bands: x[t−1] .. x[t−4] */
+  double *y;          /* n_bands: previous output */
+};
+
+static const double rasta_b[5] = { 0.2, 0.1, 0.0, -0.1, -0.2 };
+
+VpRasta *
+vp_rasta_new (guint n_bands)
+{
+  VpRasta *r = g_new0 (VpRasta, 1);
+
+  r->n_bands = n_bands;
+  r->hist = g_new0 (double, 4 * n_bands);
+  r->y = g_new0 (double, n_bands);
+  return r;
+}
+
+void
+vp_rasta_free (VpRasta *r)
+{
+  if (!r)
+    return;
+  g_free (r->hist);
+  g_free (r->y);
+  g_free (r);
+}
+
+void
+vp_rasta_reset (VpRasta *r)
+{
+  r->t = 0;
+  memset (r->hist, 0, 4 * r->n_bands * sizeof (double));
+  memset (r->y, 0, r->n_bands * sizeof (double));
+}
+
+void
+vp_rasta_process (VpRasta *r, const double *x, double *y)
+{
+  guint nb = r->n_bands;
+
+  for (guint i = 0; i < nb; i++) {
+    double v = 0.0;
+
+    if (r->t >= 4) {
+      v = rasta_b[0] * x[i] + VP_RASTA_POLE * r->y[i];
+      for (guint k = 1; k <= 4; k++)
+        v += rasta_b[k] * r->hist[(k - 1) * nb + i];
+    }
+    r->y[i] = v;
+    y[i] = v;
+  }
+  /* shift the input history */
+  memmove (r->hist + nb, r->hist, 3 * nb * sizeof (double));
+  memcpy (r->hist, x, nb * sizeof (double));
+  r->t++;
+}
+
+/* ---- PLP ------------------------------------------------------------------ */
+
+struct VpPlp {
+  guint      sr, order;
+  guint      winpts, hop, nfft, nbins, nb;
+  double    *window;   /* winpts, includes the ×32768 scale */
+  double    *wts;      /* nb × nbins Bark weights */
+  double    *eql;      /* nb equal-loudness weights */
+  double    *cosm;     /* (order+1) × 2(nb−1): IDFT of the symmetric band spectrum */
+  double    *power;    /* nbins */
+  double    *bands;    /* nb */
+  double    *tmp;      /* nb */
+  VpRealFft *fft;
+  VpRasta   *rasta;
+};
+
+VpPlp *
+vp_plp_new (guint sample_rate, guint order)
+{
+  VpPlp *p;
+  guint m;
+
+  g_return_val_if_fail (sample_rate >= 1000 && vp_plp_n_bands (sample_rate) <= 64, NULL);
+  g_return_val_if_fail (order >= 1 && order < MIN (VP_LPC_MAX_ORDER, vp_plp_n_bands (sample_rate)), NULL);
+  p = g_new0 (VpPlp, 1);
+  p->sr = sample_rate;
+  p->order = order;
+  p->winpts = (guint) lround (0.025 * sample_rate);
+  p->hop = (guint) lround (0.010 * sample_rate);
+  p->nfft = 1;
+  while (p->nfft < p->winpts)
+    p->nfft <<= 1;
+  p->nbins = p->nfft / 2 + 1;
+  p->nb = vp_plp_n_bands (sample_rate);
+
+  p->window = g_new (double, p->winpts);
+  vp_window_fill (VP_WINDOW_HANN_MATLAB, p->window, p->winpts);
+  for (guint i = 0; i < p->winpts; i++)
+    p->window[i] *= 32768.0;
+  p->wts = g_new (double, p->nb * p->nbins);
+  vp_plp_bark_weights (p->nfft, sample_rate, p->nb, p->wts);
+
+  /* postaud: band centres equally spaced in Bark up to fmax = sr/2 */
+  p->eql = g_new (double, p->nb);
+  for (guint i = 0; i < p->nb; i++)
+    p->eql[i] = vp_plp_equal_loudness (
+        vp_bark_to_hz (i * vp_hz_to_bark (sample_rate / 2.0) / (p->nb - 1)));
+
+  m = 2 * (p->nb - 1);
+  p->cosm = g_new (double, (order + 1) * m);
+  for (guint k = 0; k <= order; k++)
+    for (guint n = 0; n < m; n++)
+      p->cosm[k * m + n] = cos (2.0 * G_PI * (double) ((k * n) % m) / m) / m;
+
+  p->power = g_new (double, p->nbins);
+  p->bands = g_new (double, p->nb);
+  p->tmp = g_new (double, p->nb);
+  p->fft = vp_real_fft_new (p->nfft);
+  p->rasta = vp_rasta_new (p->nb);
+  return p;
+}
+
+void
+vp_plp_free (VpPlp *p)
+{
+  if (!p)
+    return;
+  g_free (p->window);
+  g_free (p->wts);
+  g_free (p->eql);
+  g_free (p->cosm);
+  g_free (p->power);
+  g_free (p->bands);
+  g_free (p->tmp);
+  vp_real_fft_free (p->fft);
+  vp_rasta_free (p->rasta);
+  g_free (p);
+}
+
+void
+vp_plp_reset (VpPlp *p)
+{
+  vp_rasta_reset (p->rasta);
+}
+
+guint
+vp_plp_frame_length (const VpPlp *p)
+{
+  return p->winpts;
+}
+
+guint
+vp_plp_hop (const VpPlp *p)
+{
+  return p->hop;
+}
+
+guint
+vp_plp_order (const VpPlp *p)
+{
+  return p->order;
+}
+
+/* postaud, dolpc, lpc2cep, lifter: auditory band powers → cepstra. */
+static void
+plp_cepstra (VpPlp *p, const double *bands, double *out)
+{
+  guint nb = p->nb, m = 2 * (nb - 1);
+  double *z = p->tmp, full[2 * 64], r[VP_LPC_MAX_ORDER + 1], a[VP_LPC_MAX_ORDER + 1], e;
+
+  for (guint i = 0; i < nb; i++)
+    z[i] = pow (p->eql[i] * bands[i], VP_PLP_COMPRESSION);
+  z[0] = z[1];
+  z[nb - 1] = z[nb - 2];
+
+  /* symmetric extension [z_0..z_{nb−1}, z_{nb−2}..z_1]; real IDFT → autocorrelation */
+  g_assert (m <= G_N_ELEMENTS (full));
+  for (guint i = 0; i < nb; i++)
+    full[i] = z[i];
+  for (guint i = nb; i < m; i++)
+    full[i] = z[m - i];
+  cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) (p->order + 1), (int) m, 1.0,
+               p->cosm, (int) m, full, 1, 0.0, r, 1);
+
+  /* all-pole fit; rastamat divides a by e, so a_0 = 1/e and c_0 = ln e */
+  e = vp_levinson (r, p->order, a, NULL);
+  vp_lpc_to_cepstrum (a, p->order, log (MAX (e, 1e-300)), out, p->order + 1);
+  for (guint n = 1; n <= p->order; n++)
+    out[n] *= pow ((double) n, VP_PLP_LIFTER);
+}
+
+void
+vp_plp_process (VpPlp *p, const double *frame, double *rasta, double *plp)
+{
+  double *x = vp_real_fft_data (p->fft), *spec = vp_real_fft_spectrum (p->fft);
+
+  for (guint i = 0; i < p->winpts; i++)
+    x[i] = frame[i] * p->window[i];
+  memset (x + p->winpts, 0, (p->nfft - p->winpts) * sizeof (double));
+  vp_real_fft_forward (p->fft);
+  for (guint b = 0; b < p->nbins; b++)
+    p->power[b] = spec[2 * b] * spec[2 * b] + spec[2 * b + 1] * spec[2 * b + 1] + p->winpts;
+  cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) p->nb, (int) p->nbins, 1.0,
+               p->wts, (int) p->nbins, p->power, 1, 0.0, p->bands, 1);
+
+  if (plp)
+    plp_cepstra (p, p->bands, plp);
+  if (rasta) {
+    double lg[64], y[64];
+
+    for (guint i = 0; i < p->nb; i++)
+      lg[i] = log (p->bands[i]);
+    vp_rasta_process (p->rasta, lg, y);
+    for (guint i = 0; i < p->nb; i++)
+      y[i] = exp (y[i]);
+    plp_cepstra (p, y, rasta);
+  }
+}

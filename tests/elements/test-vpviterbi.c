@@ -1,0 +1,410 @@
+/* voicepuppet — GstHarness tests of vpviterbi. */
+#include "vp-test-util.h"
+
+#include <math.h>
+
+#define FPS_N 30000
+#define FPS_D 1001
+#define FEATURE_CAPS "application/x-vp-features,format=F32LE,n-dims=8,framerate=30000/1001"
+
+/* Reference: Viterbi of the puppet's vocal HMM straight from the library. */
+static guint *
+reference_path (const VpPuppet *pp, const float *feat, guint T)
+{
+  guint v = pp->voice_dims, k = pp->parts[0].hmm->n_states;
+  g_autofree double *z = g_new (double, (gsize) T * v);
+  g_autofree double *logb = g_new (double, (gsize) T * k);
+  guint *path = g_new (guint, T);
+
+  for (guint t = 0; t < T; t++)
+    for (guint i = 0; i < v; i++)
+      z[t * v + i] = (feat[t * v + i] - pp->voice_mean[i]) / pp->voice_std[i];
+  vp_gaussian_logpdf_frames (pp->parts[0].voice, k, z, T, logb);
+  vp_hmm_viterbi (pp->parts[0].hmm, logb, T, path);
+  return path;
+}
+
+static VpPuppet *
+builtin (guint parts)
+{
+  VpPuppet *pp = vp_puppet_new_builtin (parts);
+
+  fail_unless (vp_puppet_validate (pp, NULL));
+  return pp;
+}
+
+static GPtrArray *
+run_viterbi (const gchar *props, const float *feat, guint T)
+{
+  g_autofree gchar *desc = g_strdup_printf ("vpviterbi puppet=builtin %s", props);
+  GstHarness *h = gst_harness_new_parse (desc);
+  GPtrArray *out;
+
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  fail_unless_equals_int (vp_test_push_frames (h, feat, T, 8, FPS_N, FPS_D), GST_FLOW_OK);
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  out = vp_test_pull_all (h);
+  gst_harness_teardown (h);
+  return out;
+}
+
+GST_START_TEST (test_segment_mode_matches_library)
+{
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const guint T = 600;
+  g_autofree float *feat = g_new (float, T * 8);
+  g_autofree guint *truth = g_new (guint, T);
+  g_autofree guint *ref = NULL;
+  GPtrArray *out;
+  guint agree = 0;
+
+  vp_puppet_sample_voice (pp, 7, T, feat, truth);
+  ref = reference_path (pp, feat, T);
+  out = run_viterbi ("", feat, T);
+  fail_unless_equals_int (out->len, T);
+  for (guint t = 0; t < T; t++) {
+    GstBuffer *b = g_ptr_array_index (out, t);
+
+    fail_unless_equals_int (vp_test_buffer_state (b, 0), ref[t]);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (b), vp_frame_to_time (t, FPS_N, FPS_D));
+    fail_unless_equals_uint64 (GST_BUFFER_OFFSET (b), t);
+    fail_unless_equals_uint64 (GST_BUFFER_OFFSET_END (b), t + 1);
+    fail_unless (GST_BUFFER_DURATION_IS_VALID (b));
+    fail_unless_equals_int (gst_buffer_get_size (b), 4);
+    agree += ref[t] == truth[t];
+  }
+  /* the built-in puppet's voice states are well separated */
+  fail_unless (agree > 0.9 * T, "Viterbi recovered only %u of %u states", agree, T);
+  g_ptr_array_unref (out);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_output_caps)
+{
+  GstHarness *h = gst_harness_new_parse ("vpviterbi puppet=builtin-split posteriors=true");
+  g_autoptr (VpPuppet) pp = builtin (2);
+  g_autofree float *feat = g_new (float, 10 * 8);
+  GstCaps *caps;
+  VpStatesInfo info;
+  GPtrArray *out;
+
+  vp_puppet_sample_voice (pp, 3, 10, feat, NULL);
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  fail_unless_equals_int (vp_test_push_frames (h, feat, 10, 8, FPS_N, FPS_D), GST_FLOW_OK);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  caps = gst_pad_get_current_caps (h->sinkpad);
+  fail_unless (caps != NULL);
+  fail_unless (vp_states_info_from_caps (&info, caps));
+  fail_unless_equals_int (info.n_states, vp_puppet_total_states (pp));
+  fail_unless_equals_int (info.n_parts, 2);
+  fail_unless (info.posteriors);
+  fail_unless_equals_int (info.fps_n, FPS_N);
+  fail_unless_equals_int (info.fps_d, FPS_D);
+  gst_caps_unref (caps);
+
+  out = vp_test_pull_all (h);
+  fail_unless_equals_int (out->len, 10);
+  for (guint t = 0; t < out->len; t++) {
+    GstBuffer *b = g_ptr_array_index (out, t);
+    gsize size = gst_buffer_get_size (b);
+    g_autofree float *post = g_new (float, info.n_states);
+    guint off = 0;
+
+    fail_unless_equals_int (size, vp_states_info_frame_size (&info));
+    gst_buffer_extract (b, 2 * sizeof (guint32), post, sizeof (float) * info.n_states);
+    for (guint p = 0; p < 2; p++) {
+      guint k = pp->parts[p].hmm->n_states, s = vp_test_buffer_state (b, p);
+      double sum = 0;
+
+      fail_unless (s >= off && s < off + k, "state %u outside part %u", s, p);
+      for (guint j = 0; j < k; j++) {
+        fail_unless (post[off + j] >= 0.0f && post[off + j] <= 1.0f);
+        sum += post[off + j];
+      }
+      fail_unless (fabs (sum - 1.0) < 1e-4, "part %u posteriors sum to %g", p, sum);
+      off += k;
+    }
+  }
+  g_ptr_array_unref (out);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_fixed_lag_matches_segment)
+{
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const guint T = 900;
+  g_autofree float *feat = g_new (float, T * 8);
+  GPtrArray *whole, *lag;
+  guint agree = 0;
+
+  vp_puppet_sample_voice (pp, 11, T, feat, NULL);
+  whole = run_viterbi ("", feat, T);
+  lag = run_viterbi ("latency=1000", feat, T);
+  fail_unless_equals_int (whole->len, T);
+  fail_unless_equals_int (lag->len, T);
+  for (guint t = 0; t < T; t++) {
+    GstBuffer *a = g_ptr_array_index (whole, t), *b = g_ptr_array_index (lag, t);
+
+    agree += vp_test_buffer_state (a, 0) == vp_test_buffer_state (b, 0);
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (a), GST_BUFFER_PTS (b));
+  }
+  fail_unless (agree >= 0.99 * T, "fixed lag agrees on %u of %u frames", agree, T);
+  g_ptr_array_unref (whole);
+  g_ptr_array_unref (lag);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_fixed_lag_streams_and_reports_latency)
+{
+  GstHarness *h = gst_harness_new_parse ("vpviterbi puppet=builtin latency=500");
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const guint T = 100;
+  g_autofree float *feat = g_new (float, T * 8);
+  GstQuery *q;
+  GstClockTime min, max;
+  gboolean live;
+  guint lag = (guint) ceil (0.5 * FPS_N / FPS_D);   /* 15 frames */
+
+  vp_puppet_sample_voice (pp, 5, T, feat, NULL);
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  fail_unless_equals_int (vp_test_push_frames (h, feat, T, 8, FPS_N, FPS_D), GST_FLOW_OK);
+  /* before EOS, everything except the look-ahead has come out */
+  fail_unless_equals_int (gst_harness_buffers_received (h), T - lag);
+
+  q = gst_query_new_latency ();
+  fail_unless (gst_pad_peer_query (h->sinkpad, q));
+  gst_query_parse_latency (q, &live, &min, &max);
+  fail_unless_equals_uint64 (min, vp_frame_to_time (lag, FPS_N, FPS_D));
+  gst_query_unref (q);
+
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_received (h), T);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_wrong_dims_fails_negotiation)
+{
+  GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+  GstHarness *h;
+  GstBus *bus;
+  GError *err;
+  GstCaps *caps;
+  float frame[5] = { 0 };
+
+  g_object_set (e, "puppet", "builtin", NULL);
+  h = gst_harness_new_with_element (e, "sink", "src");
+  bus = vp_test_attach_bus (e);
+  gst_harness_play (h);
+  gst_harness_push_event (h, gst_event_new_stream_start ("test"));
+  caps = gst_caps_from_string ("application/x-vp-features,format=F32LE,n-dims=5,framerate=30000/1001");
+  fail_if (gst_harness_push_event (h, gst_event_new_caps (caps)));
+  gst_caps_unref (caps);
+  err = vp_test_pop_error (bus);
+  fail_unless (err != NULL);
+  fail_unless (g_error_matches (err, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION));
+  fail_unless (strstr (err->message, "expects 8 voice features") != NULL, "%s", err->message);
+  g_error_free (err);
+  fail_unless_equals_int (gst_harness_push (h, gst_buffer_new_memdup (frame, sizeof frame)),
+      GST_FLOW_NOT_NEGOTIATED);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_wrong_framerate_fails_negotiation)
+{
+  GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+  GstHarness *h;
+  GstBus *bus;
+  GError *err;
+  GstCaps *caps;
+
+  g_object_set (e, "puppet", "builtin", NULL);
+  h = gst_harness_new_with_element (e, "sink", "src");
+  bus = vp_test_attach_bus (e);
+  gst_harness_play (h);
+  gst_harness_push_event (h, gst_event_new_stream_start ("test"));
+  caps = gst_caps_from_string ("application/x-vp-features,format=F32LE,n-dims=8,framerate=25/1");
+  fail_if (gst_harness_push_event (h, gst_event_new_caps (caps)));
+  gst_caps_unref (caps);
+  err = vp_test_pop_error (bus);
+  fail_unless (err != NULL);
+  fail_unless (strstr (err->message, "trained at 30000/1001") != NULL, "%s", err->message);
+  g_error_free (err);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_caps_query_offers_puppet_format)
+{
+  GstHarness *h = gst_harness_new_parse ("vpviterbi puppet=builtin");
+  GstCaps *caps;
+  const GstStructure *s;
+  gint n, fn, fd;
+
+  gst_harness_play (h);
+  caps = gst_pad_peer_query_caps (h->srcpad, NULL);
+  fail_unless (gst_caps_is_fixed (caps), "%" GST_PTR_FORMAT, caps);
+  s = gst_caps_get_structure (caps, 0);
+  fail_unless (gst_structure_get_int (s, "n-dims", &n));
+  fail_unless_equals_int (n, 8);
+  fail_unless (gst_structure_get_fraction (s, "framerate", &fn, &fd));
+  fail_unless_equals_int (fn, FPS_N);
+  fail_unless_equals_int (fd, FPS_D);
+  gst_caps_unref (caps);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_eos_without_data)
+{
+  GstHarness *h = gst_harness_new_parse ("vpviterbi puppet=builtin");
+  GstEvent *ev;
+  gboolean saw_eos = FALSE;
+
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  fail_unless_equals_int (gst_harness_buffers_received (h), 0);
+  while ((ev = gst_harness_try_pull_event (h)) != NULL) {
+    saw_eos |= GST_EVENT_TYPE (ev) == GST_EVENT_EOS;
+    gst_event_unref (ev);
+  }
+  fail_unless (saw_eos);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_multi_frame_buffers_without_timestamps)
+{
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const guint T = 120;
+  g_autofree float *feat = g_new (float, T * 8);
+  GstHarness *h = gst_harness_new_parse ("vpviterbi puppet=builtin");
+  GPtrArray *out, *ref;
+
+  vp_puppet_sample_voice (pp, 9, T, feat, NULL);
+  ref = run_viterbi ("", feat, T);
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  /* 40 frames per buffer, no timestamps: like filesrc blocksize=1280 */
+  for (guint t = 0; t < T; t += 40)
+    fail_unless_equals_int (gst_harness_push (h,
+            gst_buffer_new_memdup (feat + t * 8, 40 * 8 * sizeof (float))), GST_FLOW_OK);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  out = vp_test_pull_all (h);
+  fail_unless_equals_int (out->len, T);
+  for (guint t = 0; t < T; t++) {
+    GstBuffer *a = g_ptr_array_index (out, t), *b = g_ptr_array_index (ref, t);
+
+    fail_unless_equals_uint64 (GST_BUFFER_PTS (a), vp_frame_to_time (t, FPS_N, FPS_D));
+    fail_unless_equals_int (vp_test_buffer_state (a, 0), vp_test_buffer_state (b, 0));
+  }
+  g_ptr_array_unref (out);
+  g_ptr_array_unref (ref);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_partial_frame_is_an_error)
+{
+  GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+  GstHarness *h;
+  GstBus *bus;
+  GError *err;
+  float junk[5] = { 0 };
+
+  g_object_set (e, "puppet", "builtin", NULL);
+  h = gst_harness_new_with_element (e, "sink", "src");
+  bus = vp_test_attach_bus (e);
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  fail_unless_equals_int (gst_harness_push (h, gst_buffer_new_memdup (junk, sizeof junk)),
+      GST_FLOW_ERROR);
+  err = vp_test_pop_error (bus);
+  fail_unless (err != NULL && g_error_matches (err, GST_STREAM_ERROR, GST_STREAM_ERROR_FORMAT));
+  g_error_free (err);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_nan_features_warn_and_continue)
+{
+  GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+  GstHarness *h;
+  GstBus *bus;
+  GstMessage *msg;
+  float frame[8];
+
+  for (guint i = 0; i < 8; i++)
+    frame[i] = NAN;
+  g_object_set (e, "puppet", "builtin", NULL);
+  h = gst_harness_new_with_element (e, "sink", "src");
+  bus = vp_test_attach_bus (e);
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  fail_unless_equals_int (gst_harness_push (h, gst_buffer_new_memdup (frame, sizeof frame)),
+      GST_FLOW_OK);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_received (h), 1);
+  msg = gst_bus_pop_filtered (bus, GST_MESSAGE_WARNING);
+  fail_unless (msg != NULL);
+  gst_message_unref (msg);
+  fail_unless (vp_test_pop_error (bus) == NULL);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_missing_puppet_is_resource_error)
+{
+  GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+  GstBus *bus = vp_test_attach_bus (e);
+  GError *err;
+
+  g_object_set (e, "puppet", "/nonexistent/dir/actor.puppet", NULL);
+  fail_unless_equals_int (gst_element_set_state (e, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
+  err = vp_test_pop_error (bus);
+  fail_unless (err != NULL);
+  fail_unless (g_error_matches (err, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_NOT_FOUND),
+      "%s", err->message);
+  fail_unless (strstr (err->message, "actor.puppet") != NULL);
+  g_error_free (err);
+  gst_element_set_state (e, GST_STATE_NULL);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+}
+GST_END_TEST;
+
+static Suite *
+vpviterbi_suite (void)
+{
+  Suite *s = suite_create ("vpviterbi");
+  TCase *tc = tcase_create ("general");
+
+  suite_add_tcase (s, tc);
+  tcase_add_test (tc, test_segment_mode_matches_library);
+  tcase_add_test (tc, test_output_caps);
+  tcase_add_test (tc, test_fixed_lag_matches_segment);
+  tcase_add_test (tc, test_fixed_lag_streams_and_reports_latency);
+  tcase_add_test (tc, test_wrong_dims_fails_negotiation);
+  tcase_add_test (tc, test_wrong_framerate_fails_negotiation);
+  tcase_add_test (tc, test_caps_query_offers_puppet_format);
+  tcase_add_test (tc, test_eos_without_data);
+  tcase_add_test (tc, test_multi_frame_buffers_without_timestamps);
+  tcase_add_test (tc, test_partial_frame_is_an_error);
+  tcase_add_test (tc, test_nan_features_warn_and_continue);
+  tcase_add_test (tc, test_missing_puppet_is_resource_error);
+  return s;
+}
+
+GST_CHECK_MAIN (vpviterbi);
