@@ -47,3 +47,15 @@ subdir('pipelines')
 if get_option('tests').allowed()
   subdir('tests')
 endif
+
+valgrind = find_program('valgrind', required : false)
+if valgrind.found()
+  add_test_setup('valgrind',
+    exe_wrapper : [valgrind, '--leak-check=full', '--error-exitcode=1',
+                   '--errors-for-leak-kinds=definite,indirect',
+                   '--suppressions=/usr/share/glib-2.0/valgrind/glib.supp',
+                   '--suppressions=' + meson.project_source_root() / 'tests' / 'valgrind.supp',
+                   '--num-callers=30'],
+    env : ['CK_FORK=no', 'G_SLICE=always-malloc', 'G_DEBUG=gc-friendly'],
+    timeout_multiplier : 10)
+endif

@@ -119,6 +119,9 @@ gst_vp_geodesic_init (GstVpGeodesic *self)
   gst_pad_set_chain_function (self->sinkpad, GST_DEBUG_FUNCPTR (gst_vp_geodesic_chain));
   gst_pad_set_event_function (self->sinkpad, GST_DEBUG_FUNCPTR (gst_vp_geodesic_sink_event));
   gst_pad_set_query_function (self->sinkpad, GST_DEBUG_FUNCPTR (gst_vp_geodesic_sink_query));
+  /* Accept anything of the right media type, so a mismatch with the
+   * puppet reaches set_caps and gets a clear error message. */
+  GST_PAD_SET_ACCEPT_TEMPLATE (self->sinkpad);
   gst_element_add_pad (GST_ELEMENT (self), self->sinkpad);
 
   self->srcpad = gst_pad_new_from_static_template (&src_template, "src");
@@ -514,7 +517,7 @@ gst_vp_geodesic_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     memcpy (st, frame, state_bytes);
     if (!self->in_utterance) {
       self->in_utterance = TRUE;
-      self->utt_pts = pts + i * frame_dur;
+      self->utt_pts = pts + vp_frame_to_time (i, self->in_info.fps_n, self->in_info.fps_d);
       self->utt_index = self->n_out;
     }
     if (!vp_synthesizer_push (self->synth, st, post, &error)) {
@@ -527,7 +530,7 @@ gst_vp_geodesic_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     if (st != states)
       g_free (st);
   }
-  self->next_in_pts = pts + n_frames * frame_dur;
+  self->next_in_pts = pts + vp_frame_to_time (n_frames, self->in_info.fps_n, self->in_info.fps_d);
   gst_buffer_unmap (buf, &map);
   gst_buffer_unref (buf);
   return ret;
@@ -604,15 +607,6 @@ gst_vp_geodesic_sink_query (GstPad *pad, GstObject *parent, GstQuery *query)
       }
       gst_query_set_caps_result (query, result);
       gst_caps_unref (result);
-      return TRUE;
-    }
-    case GST_QUERY_ACCEPT_CAPS:{
-      GstCaps *caps, *ours;
-
-      gst_query_parse_accept_caps (query, &caps);
-      ours = gst_vp_geodesic_puppet_sink_caps (self);
-      gst_query_set_accept_caps_result (query, gst_caps_can_intersect (caps, ours));
-      gst_caps_unref (ours);
       return TRUE;
     }
     default:

@@ -117,6 +117,9 @@ gst_vp_viterbi_init (GstVpViterbi *self)
   gst_pad_set_chain_function (self->sinkpad, GST_DEBUG_FUNCPTR (gst_vp_viterbi_chain));
   gst_pad_set_event_function (self->sinkpad, GST_DEBUG_FUNCPTR (gst_vp_viterbi_sink_event));
   gst_pad_set_query_function (self->sinkpad, GST_DEBUG_FUNCPTR (gst_vp_viterbi_sink_query));
+  /* Accept anything of the right media type, so a mismatch with the
+   * puppet reaches set_caps and gets a clear error message. */
+  GST_PAD_SET_ACCEPT_TEMPLATE (self->sinkpad);
   gst_element_add_pad (GST_ELEMENT (self), self->sinkpad);
 
   self->srcpad = gst_pad_new_from_static_template (&src_template, "src");
@@ -225,7 +228,7 @@ gst_vp_viterbi_reset_stream (GstVpViterbi *self)
     vp_analyzer_reset (self->analyzer);
   g_array_set_size (self->pending_pts, 0);
   self->pending_head = 0;
-  self->next_pts = GST_CLOCK_TIME_NONE;
+  self->base_pts = GST_CLOCK_TIME_NONE;
   self->discont = TRUE;
 }
 
@@ -406,8 +409,8 @@ gst_vp_viterbi_drain (GstVpViterbi *self)
       gst_buffer_fill (out, state_bytes, self->post_buf,
           (gsize) self->out_info.n_states * sizeof (gfloat));
     GST_BUFFER_PTS (out) = pts;
-    GST_BUFFER_DURATION (out) = gst_util_uint64_scale (GST_SECOND, self->out_info.fps_d,
-        self->out_info.fps_n);
+    GST_BUFFER_DURATION (out) = vp_frame_duration (self->out_offset, self->out_info.fps_n,
+        self->out_info.fps_d);
     GST_BUFFER_OFFSET (out) = self->out_offset;
     GST_BUFFER_OFFSET_END (out) = ++self->out_offset;
     if (self->discont) {
@@ -450,7 +453,6 @@ gst_vp_viterbi_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
   GstFlowReturn ret = GST_FLOW_OK;
   GstMapInfo map;
   gsize frame_size, n_frames;
-  GstClockTime frame_dur;
 
   if (!self->negotiated || self->analyzer == NULL) {
     GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
@@ -477,18 +479,25 @@ gst_vp_viterbi_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     return GST_FLOW_ERROR;
   }
   n_frames = map.size / frame_size;
-  frame_dur = gst_util_uint64_scale (GST_SECOND, self->in_info.fps_d, self->in_info.fps_n);
-  if (GST_BUFFER_PTS_IS_VALID (buf))
-    self->next_pts = GST_BUFFER_PTS (buf);
-  else if (!GST_CLOCK_TIME_IS_VALID (self->next_pts))
-    self->next_pts = self->segment.start;
+  /* Frame i of the buffer is at base + i frames; without timestamps the
+   * base continues from the previous buffer (counted, not summed, so no
+   * rounding drift). */
+  if (GST_BUFFER_PTS_IS_VALID (buf)) {
+    self->base_pts = GST_BUFFER_PTS (buf);
+    self->base_frames = 0;
+  } else if (!GST_CLOCK_TIME_IS_VALID (self->base_pts)) {
+    self->base_pts = self->segment.start;
+    self->base_frames = 0;
+  }
 
   for (gsize i = 0; i < n_frames && ret == GST_FLOW_OK; i++) {
     const gfloat *feat = (const gfloat *) (map.data + i * frame_size);
     guint flags;
 
-    g_array_append_val (self->pending_pts, self->next_pts);
-    self->next_pts += frame_dur;
+    GstClockTime pts = self->base_pts
+        + vp_frame_to_time (self->base_frames++, self->in_info.fps_n, self->in_info.fps_d);
+
+    g_array_append_val (self->pending_pts, pts);
     flags = vp_analyzer_push (self->analyzer, feat);
     if ((flags & VP_ANALYZER_BAD_INPUT) && !self->warned_bad_input) {
       GST_ELEMENT_WARNING (self, STREAM, DECODE,
@@ -536,7 +545,7 @@ gst_vp_viterbi_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
         gst_event_unref (event);
         event = gst_event_new_segment (&self->segment);
       }
-      self->next_pts = GST_CLOCK_TIME_NONE;
+      self->base_pts = GST_CLOCK_TIME_NONE;
       return gst_pad_push_event (self->srcpad, event);
     }
     case GST_EVENT_EOS:
@@ -578,15 +587,6 @@ gst_vp_viterbi_sink_query (GstPad *pad, GstObject *parent, GstQuery *query)
       }
       gst_query_set_caps_result (query, result);
       gst_caps_unref (result);
-      return TRUE;
-    }
-    case GST_QUERY_ACCEPT_CAPS:{
-      GstCaps *caps, *ours;
-
-      gst_query_parse_accept_caps (query, &caps);
-      ours = gst_vp_viterbi_puppet_sink_caps (self);
-      gst_query_set_accept_caps_result (query, gst_caps_is_subset (caps, ours));
-      gst_caps_unref (ours);
       return TRUE;
     }
     default:

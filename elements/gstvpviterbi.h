@@ -33,7 +33,8 @@ struct _GstVpViterbi {
   gboolean       need_segment;
   GArray        *pending_pts;    /* GstClockTime of frames pushed but not decided */
   guint          pending_head;
-  GstClockTime   next_pts;       /* for input without timestamps */
+  GstClockTime   base_pts;       /* PTS of the last timestamped input frame */
+  guint64        base_frames;    /* frames since base_pts */
   guint64        out_offset;
   gboolean       discont;
   gboolean       warned_bad_input;

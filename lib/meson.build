@@ -35,6 +35,7 @@ foreach f : vp_audio_sources
 endforeach
 
 vp_lib_deps = [glib_dep, m_dep, openblas_dep, lapacke_dep]
+vp_lib_deps += dependency('fftw3')
 
 libvoicepuppet = static_library('voicepuppet', vp_lib_sources,
   dependencies : vp_lib_deps,

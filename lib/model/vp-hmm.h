@@ -52,13 +52,16 @@ typedef struct {
   double marginal_entropy;   /* −(1/T) Σ_t Σ_j γ ln γ, nats per frame */
 } VpFbStats;
 
-/* Scaled forward–backward (ALGORITHMS §2.2). gamma (T × K, may be NULL)
- * receives the posteriors. Returns FALSE with VP_ERROR_NUMERIC if the
- * observations are impossible under the model. */
+/* Scaled forward–backward (ALGORITHMS §2.2), O(T·nnz), with the exact path
+ * entropy from ξ (§2.6). gamma (T × K, may be NULL) receives the
+ * posteriors. Returns FALSE with VP_ERROR_NUMERIC if the observations are
+ * impossible under the model (gamma then undefined, stats->loglik = −∞,
+ * entropies 0). T = 0 gives TRUE and all-zero stats. */
 gboolean vp_hmm_forward_backward (const VpHmm *hmm, const double *logb, guint T,
                                   double *gamma, VpFbStats *stats, GError **error);
 
-/* Joint log-probability ln P(X, path) of a given path. */
+/* Joint log-probability ln P(X, path) of a given path (−∞ if it uses an
+ * absent transition, a zero of π, or a state ≥ K; 0 for T = 0). */
 double vp_hmm_path_logprob (const VpHmm *hmm, const double *logb, guint T, const guint *path);
 
 typedef struct {
@@ -68,11 +71,14 @@ typedef struct {
 } VpPerplexity;
 
 /* Perplexity with p the stationary distribution of A (weights == NULL) or
- * the given occupancy weights (K, normalised internally). */
+ * the given occupancy weights (K, e.g. Σ_t γ_t; normalised internally,
+ * negative/NaN entries count as 0, a zero total is a programming error). */
 void vp_hmm_perplexity (const VpHmm *hmm, const double *weights, VpPerplexity *out);
 
 /* Stationary distribution (left eigenvector for eigenvalue 1) by power
- * iteration; p: K. */
+ * iteration on the lazy chain ½(I + A), from the uniform distribution (so it
+ * converges on periodic chains; for a reducible A it is the limit from that
+ * start); p: K. */
 void vp_hmm_stationary (const VpHmm *hmm, double *p);
 
 /* Samples a state path of length T with the given GRand (deterministic for a seeded GRand). */

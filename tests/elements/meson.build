@@ -15,4 +15,8 @@ endforeach
 # README command (1): the demo writes a trajectory with the built-in puppet.
 test('demo', find_program('test-demo.sh'),
   args : [voicepuppet_cli.full_path()],
-  env : vp_test_env, suite : 'elements', timeout : 120, depends : [gstvoicepuppet, voicepuppet_cli])
+  env : vp_test_env, suite : 'cli', timeout : 120, depends : [gstvoicepuppet, voicepuppet_cli])
+
+test('element-docs', find_program('test-element-docs.sh'),
+  args : [meson.project_source_root(), meson.project_build_root()],
+  suite : 'cli', timeout : 60, depends : [gstvoicepuppet])

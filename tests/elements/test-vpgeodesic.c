@@ -249,7 +249,8 @@ GST_START_TEST (test_weighted_needs_posteriors)
   gst_harness_play (h);
   gst_harness_push_event (h, gst_event_new_stream_start ("test"));
   caps = gst_caps_from_string (STATE_CAPS);
-  fail_if (gst_harness_push_event (h, gst_event_new_caps (caps)));
+  /* a sticky event is stored even when refused, so check the error instead */
+  gst_harness_push_event (h, gst_event_new_caps (caps));
   gst_caps_unref (caps);
   err = vp_test_pop_error (bus);
   fail_unless (err != NULL && strstr (err->message, "posteriors=true") != NULL);
@@ -275,7 +276,8 @@ GST_START_TEST (test_wrong_state_count_fails)
   gst_harness_play (h);
   gst_harness_push_event (h, gst_event_new_stream_start ("test"));
   caps = gst_caps_from_string ("application/x-vp-states,n-states=5,framerate=30000/1001");
-  fail_if (gst_harness_push_event (h, gst_event_new_caps (caps)));
+  /* a sticky event is stored even when refused, so check the error instead */
+  gst_harness_push_event (h, gst_event_new_caps (caps));
   gst_caps_unref (caps);
   err = vp_test_pop_error (bus);
   fail_unless (err != NULL && g_error_matches (err, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION));

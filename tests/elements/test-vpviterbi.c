@@ -199,13 +199,20 @@ GST_START_TEST (test_wrong_dims_fails_negotiation)
   gst_harness_play (h);
   gst_harness_push_event (h, gst_event_new_stream_start ("test"));
   caps = gst_caps_from_string ("application/x-vp-features,format=F32LE,n-dims=5,framerate=30000/1001");
-  fail_if (gst_harness_push_event (h, gst_event_new_caps (caps)));
+  /* a sticky event is stored even when refused, so check the error instead */
+  gst_harness_push_event (h, gst_event_new_caps (caps));
   gst_caps_unref (caps);
   err = vp_test_pop_error (bus);
   fail_unless (err != NULL);
   fail_unless (g_error_matches (err, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION));
   fail_unless (strstr (err->message, "expects 8 voice features") != NULL, "%s", err->message);
   g_error_free (err);
+  {
+    GstSegment seg;
+
+    gst_segment_init (&seg, GST_FORMAT_TIME);
+    gst_harness_push_event (h, gst_event_new_segment (&seg));
+  }
   fail_unless_equals_int (gst_harness_push (h, gst_buffer_new_memdup (frame, sizeof frame)),
       GST_FLOW_NOT_NEGOTIATED);
   gst_element_set_bus (e, NULL);
@@ -229,7 +236,8 @@ GST_START_TEST (test_wrong_framerate_fails_negotiation)
   gst_harness_play (h);
   gst_harness_push_event (h, gst_event_new_stream_start ("test"));
   caps = gst_caps_from_string ("application/x-vp-features,format=F32LE,n-dims=8,framerate=25/1");
-  fail_if (gst_harness_push_event (h, gst_event_new_caps (caps)));
+  /* a sticky event is stored even when refused, so check the error instead */
+  gst_harness_push_event (h, gst_event_new_caps (caps));
   gst_caps_unref (caps);
   err = vp_test_pop_error (bus);
   fail_unless (err != NULL);
