@@ -165,19 +165,19 @@ vp_sample_queue_discard_before (VpSampleQueue *q, guint64 index)
 void
 vp_sample_queue_copy (const VpSampleQueue *q, gint64 start, gsize n, double *out)
 {
-  gint64 end = (gint64) vp_sample_queue_end (q);
+  gint64 end = (gint64) vp_sample_queue_end (q), lo, hi;
   const float *d = q->data + q->offset;
 
-  for (gsize i = 0; i < n; i++) {
-    gint64 s = start + (gint64) i;
-
-    if (s < 0 || s >= end) {
-      out[i] = 0.0;
-    } else {
-      g_assert (s >= (gint64) q->first);
-      out[i] = d[s - (gint64) q->first];
-    }
-  }
+  /* zeros before 0 and from the end on, stored samples in between */
+  lo = MIN (MAX (0, start), start + (gint64) n);
+  hi = MAX (MIN (end, start + (gint64) n), lo);
+  for (gint64 s = start; s < lo; s++)
+    out[s - start] = 0.0;
+  g_assert (lo >= hi || lo >= (gint64) q->first);
+  for (gint64 s = lo; s < hi; s++)
+    out[s - start] = d[s - (gint64) q->first];
+  for (gint64 s = hi; s < start + (gint64) n; s++)
+    out[s - start] = 0.0;
 }
 
 /* ---- sample-rate conversion --------------------------------------------- */
@@ -345,14 +345,15 @@ vp_resampler_lookahead (const VpResampler *r)
   return r->ntaps > r->hw ? r->ntaps - r->hw : 0;
 }
 
+/* n a multiple of 8; eight independent sums so the compiler can use SIMD. */
 static inline float
-rs_dot (const float *x, const float *c, guint n)
+rs_dot (const float *restrict x, const float *restrict c, gsize n)
 {
   float acc[8] = { 0 };
 
-  for (guint i = 0; i < n; i += 8)
-    for (guint l = 0; l < 8; l++)
-      acc[l] += x[i + l] * c[i + l];
+  for (gsize i = 0; i < n; i += 8, x += 8, c += 8)
+    for (gsize l = 0; l < 8; l++)
+      acc[l] += x[l] * c[l];
   return ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
 }
 

@@ -1,7 +1,6 @@
 /* voicepuppet — autocorrelation LPC and polynomial roots. */
 #include "vp-lpc.h"
 
-#include <complex.h>
 #include <math.h>
 #include <string.h>
 #include <cblas.h>
@@ -64,22 +63,11 @@ vp_lpc_to_cepstrum (const double *a, guint p, double ln_gain, double *c, guint n
   }
 }
 
-/* p(z) and p'(z) of the monic polynomial z^m + q_1 z^{m−1} + … + q_m. */
-static inline void
-horner (const double *q, guint m, double complex z, double complex *pz, double complex *dz)
-{
-  double complex v = 1.0, d = 0.0;
-
-  for (guint i = 1; i <= m; i++) {
-    d = d * z + v;
-    v = v * z + q[i];
-  }
-  *pz = v;
-  *dz = d;
-}
-
+/* Aberth–Ehrlich simultaneous iteration on the monic z^m + q_1 z^{m−1} + … + q_m.
+ * Plain real arithmetic (no libgcc complex division: this is the hot loop
+ * of the formant tracker). Returns FALSE if it does not converge. */
 static gboolean
-roots_aberth (const double *q, guint m, double complex *z)
+roots_aberth (const double *q, guint m, double *zr, double *zi)
 {
   gboolean done[VP_LPC_MAX_ORDER] = { FALSE };
   double radius = pow (fabs (q[m]), 1.0 / m);
@@ -87,30 +75,61 @@ roots_aberth (const double *q, guint m, double complex *z)
 
   if (!(radius > 0.0) || !isfinite (radius))
     radius = 1.0;
-  for (guint k = 0; k < m; k++)
-    z[k] = radius * cexp (I * (2.0 * G_PI * k / m + 0.5 * G_PI / m));
+  for (guint k = 0; k < m; k++) {
+    double ph = 2.0 * G_PI * k / m + 0.5 * G_PI / m;
+    zr[k] = radius * cos (ph);
+    zi[k] = radius * sin (ph);
+  }
 
   for (guint it = 0; it < 500 && n_done < m; it++) {
     for (guint k = 0; k < m; k++) {
-      double complex pz, dz, ratio, s = 0.0, w;
+      double xr = zr[k], xi = zi[k];
+      double vr = 1.0, vi = 0.0, dr = 0.0, di = 0.0, sr = 0.0, si = 0.0;
+      double rr, ri, den, wr, wi, tr, ti;
 
       if (done[k])
         continue;
-      horner (q, m, z[k], &pz, &dz);
-      if (pz == 0.0) {
+      /* Horner: v = p(z), d = p'(z) */
+      for (guint i = 1; i <= m; i++) {
+        double t = dr * xr - di * xi + vr;
+        di = dr * xi + di * xr + vi;
+        dr = t;
+        t = vr * xr - vi * xi + q[i];
+        vi = vr * xi + vi * xr;
+        vr = t;
+      }
+      if (vr == 0.0 && vi == 0.0) {
         done[k] = TRUE;
         n_done++;
         continue;
       }
-      for (guint j = 0; j < m; j++)
-        if (j != k)
-          s += 1.0 / (z[k] - z[j]);
-      ratio = pz / dz;
-      w = ratio / (1.0 - ratio * s);
-      if (!isfinite (creal (w)) || !isfinite (cimag (w)))
+      /* s = Σ_{j≠k} 1/(z_k − z_j) */
+      for (guint j = 0; j < m; j++) {
+        double ar, ai, d2;
+
+        if (j == k)
+          continue;
+        ar = xr - zr[j];
+        ai = xi - zi[j];
+        d2 = 1.0 / (ar * ar + ai * ai);
+        sr += ar * d2;
+        si -= ai * d2;
+      }
+      /* ratio = v / d */
+      den = dr * dr + di * di;
+      rr = (vr * dr + vi * di) / den;
+      ri = (vi * dr - vr * di) / den;
+      /* w = ratio / (1 − ratio·s) */
+      tr = 1.0 - (rr * sr - ri * si);
+      ti = -(rr * si + ri * sr);
+      den = tr * tr + ti * ti;
+      wr = (rr * tr + ri * ti) / den;
+      wi = (ri * tr - rr * ti) / den;
+      if (!isfinite (wr) || !isfinite (wi))
         return FALSE;
-      z[k] -= w;
-      if (cabs (w) <= 1e-14 * MAX (cabs (z[k]), 1e-3)) {
+      zr[k] = xr - wr;
+      zi[k] = xi - wi;
+      if (wr * wr + wi * wi <= 1e-28 * MAX (zr[k] * zr[k] + zi[k] * zi[k], 1e-6)) {
         done[k] = TRUE;
         n_done++;
       }
@@ -138,7 +157,6 @@ gboolean
 vp_poly_roots (const double *a, guint p, double *re, double *im)
 {
   double q[VP_LPC_MAX_ORDER + 1];
-  double complex z[VP_LPC_MAX_ORDER];
   guint m = p;
 
   g_return_val_if_fail (p <= VP_LPC_MAX_ORDER, FALSE);
@@ -156,12 +174,7 @@ vp_poly_roots (const double *a, guint p, double *re, double *im)
   }
   if (m == 0)
     return TRUE;
-  if (roots_aberth (q, m, z)) {
-    for (guint k = 0; k < m; k++) {
-      re[k] = creal (z[k]);
-      im[k] = cimag (z[k]);
-    }
+  if (roots_aberth (q, m, re, im))
     return TRUE;
-  }
   return roots_companion (q, m, re, im);
 }

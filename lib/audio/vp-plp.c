@@ -121,7 +121,8 @@ struct VpPlp {
   guint      winpts, hop, nfft, nbins, nb;
   double    *window;   /* winpts, includes the ×32768 scale */
   double    *wts;      /* nb × nbins Bark weights */
-  double    *eql;      /* nb equal-loudness weights */
+  double    *log_eql;  /* nb: ln of the equal-loudness weights */
+  double    *lifter;   /* order + 1: n^0.6 */
   double    *cosm;     /* (order+1) × 2(nb−1): IDFT of the symmetric band spectrum */
   double    *power;    /* nbins */
   double    *bands;    /* nb */
@@ -157,10 +158,14 @@ vp_plp_new (guint sample_rate, guint order)
   vp_plp_bark_weights (p->nfft, sample_rate, p->nb, p->wts);
 
   /* postaud: band centres equally spaced in Bark up to fmax = sr/2 */
-  p->eql = g_new (double, p->nb);
+  p->log_eql = g_new (double, p->nb);
   for (guint i = 0; i < p->nb; i++)
-    p->eql[i] = vp_plp_equal_loudness (
-        vp_bark_to_hz (i * vp_hz_to_bark (sample_rate / 2.0) / (p->nb - 1)));
+    p->log_eql[i] = log (vp_plp_equal_loudness (
+        vp_bark_to_hz (i * vp_hz_to_bark (sample_rate / 2.0) / (p->nb - 1))));
+  p->lifter = g_new (double, order + 1);
+  p->lifter[0] = 1.0;
+  for (guint n = 1; n <= order; n++)
+    p->lifter[n] = pow ((double) n, VP_PLP_LIFTER);
 
   m = 2 * (p->nb - 1);
   p->cosm = g_new (double, (order + 1) * m);
@@ -183,7 +188,8 @@ vp_plp_free (VpPlp *p)
     return;
   g_free (p->window);
   g_free (p->wts);
-  g_free (p->eql);
+  g_free (p->log_eql);
+  g_free (p->lifter);
   g_free (p->cosm);
   g_free (p->power);
   g_free (p->bands);
@@ -217,15 +223,17 @@ vp_plp_order (const VpPlp *p)
   return p->order;
 }
 
-/* postaud, dolpc, lpc2cep, lifter: auditory band powers → cepstra. */
+/* postaud, dolpc, lpc2cep, lifter: ln auditory band powers → cepstra.
+ * (E·x)^0.33 is computed as exp(0.33 (ln E + ln x)). */
 static void
-plp_cepstra (VpPlp *p, const double *bands, double *out)
+plp_cepstra (VpPlp *p, const double *log_bands, double *out)
 {
   guint nb = p->nb, m = 2 * (nb - 1);
   double *z = p->tmp, full[2 * 64], r[VP_LPC_MAX_ORDER + 1], a[VP_LPC_MAX_ORDER + 1], e;
 
-  for (guint i = 0; i < nb; i++)
-    z[i] = pow (p->eql[i] * bands[i], VP_PLP_COMPRESSION);
+  /* the edge bands are replaced by their neighbours (E(0) = 0 anyway) */
+  for (guint i = 1; i + 1 < nb; i++)
+    z[i] = exp (VP_PLP_COMPRESSION * (p->log_eql[i] + log_bands[i]));
   z[0] = z[1];
   z[nb - 1] = z[nb - 2];
 
@@ -242,7 +250,7 @@ plp_cepstra (VpPlp *p, const double *bands, double *out)
   e = vp_levinson (r, p->order, a, NULL);
   vp_lpc_to_cepstrum (a, p->order, log (MAX (e, 1e-300)), out, p->order + 1);
   for (guint n = 1; n <= p->order; n++)
-    out[n] *= pow ((double) n, VP_PLP_LIFTER);
+    out[n] *= p->lifter[n];
 }
 
 void
@@ -259,16 +267,15 @@ vp_plp_process (VpPlp *p, const double *frame, double *rasta, double *plp)
   cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) p->nb, (int) p->nbins, 1.0,
                p->wts, (int) p->nbins, p->power, 1, 0.0, p->bands, 1);
 
+  for (guint i = 0; i < p->nb; i++)
+    p->bands[i] = log (p->bands[i]);
   if (plp)
     plp_cepstra (p, p->bands, plp);
   if (rasta) {
-    double lg[64], y[64];
+    double y[64];
 
-    for (guint i = 0; i < p->nb; i++)
-      lg[i] = log (p->bands[i]);
-    vp_rasta_process (p->rasta, lg, y);
-    for (guint i = 0; i < p->nb; i++)
-      y[i] = exp (y[i]);
+    /* RASTA filters ln band power; rastamat's exp() back is folded into plp_cepstra */
+    vp_rasta_process (p->rasta, p->bands, y);
     plp_cepstra (p, y, rasta);
   }
 }

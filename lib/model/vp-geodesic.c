@@ -19,19 +19,24 @@
  *   G_{t−1} = L⁻ᵀ W = S_{t−1}⁻¹ H_{t−1,t},  u_{t−1} = L⁻ᵀ v = S_{t−1}⁻¹ r_{t−1}
  *   back pass: y_{T−1} = S_{T−1}⁻¹ r_{T−1},  y_t = u_t − G_t y_{t+1}.
  * Step t needs only frame t: it first adds frame t's contribution to block
- * t−1 (which completes S_{t−1}, r_{t−1}), then eliminates. Only G_t is kept
- * per frame (D² doubles; u_t is stored in y itself), so memory is T·D², half
- * of keeping both L_t and W_t, for one extra triangular solve per frame.
+ * t−1 (which completes S_{t−1}, r_{t−1}), then eliminates. Only [G_t | u_t]
+ * is kept per frame (D(D+1) doubles), so memory is about T·D², half of
+ * keeping both L_t and W_t, for one extra triangular solve per frame (which
+ * also makes the back pass a single matrix–vector product per frame).
  *
  * Internal D×D blocks are column-major. P_t is symmetric, so its row-major
  * storage is also its column-major storage and BLAS can read its blocks in
  * place with leading dimension 2D. */
+#define _DEFAULT_SOURCE 1  /* madvise, MAP_ANONYMOUS */
 #include "vp-geodesic.h"
 
 #include <math.h>
 #include <string.h>
 #include <cblas.h>
 #include <lapacke.h>
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
 
 #include "core/vp-error.h"
 #include "core/vp-linalg.h"
@@ -52,6 +57,26 @@ vp_geodesic_check_params (const VpGeodesicParams *params, GError **error)
   return TRUE;
 }
 
+/* TRUE if every x[i] is finite: x·0 is 0 for finite x and NaN otherwise.
+ * Branch-free with four accumulators, several times faster than isfinite()
+ * per element on the 4D² entries checked per frame. */
+static gboolean
+vp_geodesic_all_finite (const double *x, gsize n)
+{
+  double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+  gsize i = 0;
+
+  for (; i + 4 <= n; i += 4) {
+    a0 += x[i] * 0.0;
+    a1 += x[i + 1] * 0.0;
+    a2 += x[i + 2] * 0.0;
+    a3 += x[i + 3] * 0.0;
+  }
+  for (; i < n; i++)
+    a0 += x[i] * 0.0;
+  return (a0 + a1) + (a2 + a3) == 0.0;
+}
+
 /* Validates what the solver reads of frame t: finite values and a
  * non-negative diagonal (a necessary condition for a valid precision). */
 static gboolean
@@ -66,12 +91,12 @@ vp_geodesic_check_frame (guint t, guint dim, gboolean diagonal, const double *pr
                  "geodesic: frame callback returned no data for frame %u", t);
     return FALSE;
   }
-  finite = vp_all_finite (info, n);
+  finite = vp_geodesic_all_finite (info, n);
   if (diagonal) {
     for (guint i = 0; i < n && finite; i++)
       finite = isfinite (prec[(gsize) i * n + i]);
   } else {
-    finite = finite && vp_all_finite (prec, (gsize) n * n);
+    finite = finite && vp_geodesic_all_finite (prec, (gsize) n * n);
   }
   if (!finite) {
     g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC,
@@ -97,21 +122,62 @@ vp_geodesic_set_not_pd (GError **error, guint t)
                t, t, t + 1);
 }
 
-/* One block of doubles for the whole call; never per frame. */
-static double *
-vp_geodesic_alloc (guint T, gsize per_frame, gsize fixed, GError **error)
-{
-  double *mem;
+/* Workspace, allocated once per call (never per frame). The per-frame store
+ * (T·D(D+1) doubles: 235 MB for an hour at D = 16) is written once in the
+ * forward pass and read once in the back pass, so first-touch page faults
+ * are a visible share of the run time; on Linux large stores ask for
+ * transparent huge pages (512× fewer faults, no other effect). */
+typedef struct {
+  double  *big;        /* per-frame store */
+  gsize    big_bytes;
+  gboolean big_mapped;
+  double  *small;      /* fixed-size scratch, zeroed */
+} VpGeodesicWork;
 
-  if (per_frame > 0 && (gsize) T > (G_MAXSIZE / sizeof (double) - fixed) / per_frame)
-    mem = NULL;
-  else
-    mem = g_try_malloc0 (sizeof (double) * ((gsize) T * per_frame + fixed));
-  if (mem == NULL)
+static gboolean
+vp_geodesic_work_alloc (VpGeodesicWork *w, guint n_frames, gsize per_frame, gsize fixed,
+                        GError **error)
+{
+  memset (w, 0, sizeof *w);
+  if (per_frame > 0 && (gsize) n_frames > G_MAXSIZE / sizeof (double) / per_frame) {
     g_set_error (error, VP_ERROR, VP_ERROR_FAILED,
-                 "geodesic: cannot allocate the workspace for %u frames (%.0f MB)", T,
-                 (double) T * per_frame * sizeof (double) / 1e6);
-  return mem;
+                 "geodesic: %u frames need more memory than can be addressed", n_frames);
+    return FALSE;
+  }
+  w->big_bytes = sizeof (double) * (gsize) n_frames * per_frame;
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (w->big_bytes >= ((gsize) 8 << 20)) {
+    void *m = mmap (NULL, w->big_bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (m != MAP_FAILED) {
+      (void) madvise (m, w->big_bytes, MADV_HUGEPAGE);
+      w->big = m;
+      w->big_mapped = TRUE;
+    }
+  }
+#endif
+  if (w->big == NULL && w->big_bytes > 0)
+    w->big = g_try_malloc (w->big_bytes);
+  w->small = g_try_malloc0 (sizeof (double) * fixed);
+  if ((w->big == NULL && w->big_bytes > 0) || w->small == NULL) {
+    g_set_error (error, VP_ERROR, VP_ERROR_FAILED,
+                 "geodesic: cannot allocate the workspace for %u frames (%.0f MB)", n_frames,
+                 w->big_bytes / 1e6);
+    return FALSE;
+  }
+  return TRUE;
+}
+
+static void
+vp_geodesic_work_free (VpGeodesicWork *w)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  if (w->big_mapped) {
+    munmap (w->big, w->big_bytes);
+    w->big = NULL;
+  }
+#endif
+  g_free (w->big);
+  g_free (w->small);
 }
 
 /* Diagonal P_t: D independent scalar tridiagonal systems, solved together so
@@ -123,18 +189,18 @@ vp_geodesic_solve_diagonal (const VpGeodesicParams *params, guint T,
 {
   const guint D = params->dim, n = 2 * D;
   const double al = params->alpha, al2 = al * al;
-  double *mem, *g, *s, *r, *sp, *si;
+  VpGeodesicWork w;
+  double *g, *s, *r, *sp, *si;
   const double *P, *eta;
   gboolean ok = FALSE;
 
-  mem = vp_geodesic_alloc (T - 1, D, 2 * D + (gsize) n * n + n, error);
-  if (mem == NULL)
-    return FALSE;
-  s = mem;              /* S_{t−1} per dimension (pending, then complete) */
+  if (!vp_geodesic_work_alloc (&w, T - 1, D, 2 * D + (gsize) n * n + n, error))
+    goto out;
+  s = w.small;          /* S_{t−1} per dimension (pending, then complete) */
   r = s + D;            /* r_{t−1} */
   sp = r + D;           /* callback scratch: precision, information */
   si = sp + (gsize) n * n;
-  g = si + n;           /* G_t, (T−1) × D */
+  g = w.big;            /* G_t, (T−1) × D */
 
   P = sp; eta = si;
   frame_func (0, user_data, &P, &eta, sp, si);
@@ -191,35 +257,41 @@ vp_geodesic_solve_diagonal (const VpGeodesicParams *params, guint T,
   }
   ok = TRUE;
 out:
-  g_free (mem);
+  vp_geodesic_work_free (&w);
   return ok;
 }
 
-/* Full 2D×2D precisions: block Thomas with Cholesky, O(T·D³). */
+/* Full 2D×2D precisions: block Thomas with Cholesky, O(T·D³).
+ *
+ * Each D×(D+1) column-major "augmented" block carries a matrix and its
+ * right-hand side in the last column, so one BLAS call treats both:
+ *   SA = [S_{t−1} | r_{t−1}]                 (only the lower triangle of S used)
+ *   C_{t−1} = L⁻¹ [H_{t−1,t} | r_{t−1}] = [W | v]          (dtrsm)
+ *   [S_t | r_t] = [H_tt | g_t] − Wᵀ [W | v]                (dgemm)
+ *   C_{t−1} := L⁻ᵀ C_{t−1} = [G_{t−1} | u_{t−1}]          (dtrsm), kept.
+ * Four BLAS/LAPACK calls per frame (dpotrf, dtrsm, dgemm, dtrsm). */
 static gboolean
 vp_geodesic_solve_full (const VpGeodesicParams *params, guint T,
                         VpGeodesicInfoFunc frame_func, gpointer user_data,
                         const double *y_prev, double *y, GError **error)
 {
-  const guint D = params->dim, n = 2 * D;
-  const gsize DD = (gsize) D * D;
+  const guint D = params->dim, n = 2 * D, m = D + 1;
+  const gsize DD = (gsize) D * D, Dm = (gsize) D * m;
   const double al = params->alpha, al2 = al * al;
-  double *mem, *G, *S, *Sn, *X, *r, *rn, *v, *sp, *si;
+  VpGeodesicWork w;
+  double *C, *SA, *SN, *X, *v, *sp, *si;
   const double *P, *eta;
   gboolean ok = FALSE;
 
-  mem = vp_geodesic_alloc (T - 1, DD, 3 * DD + 3 * (gsize) D + (gsize) n * n + n, error);
-  if (mem == NULL)
-    return FALSE;
-  S = mem;              /* S_{t−1}, then its Cholesky factor L */
-  Sn = S + DD;          /* S_t being built */
-  X = Sn + DD;          /* frame 0 Schur complement scratch */
-  r = X + DD;
-  rn = r + D;
-  v = rn + D;
-  sp = v + D;
+  if (!vp_geodesic_work_alloc (&w, T - 1, Dm, 2 * Dm + DD + D + (gsize) n * n + n, error))
+    goto out;
+  SA = w.small;         /* [S_{t−1} | r_{t−1}], then L in its lower triangle */
+  SN = SA + Dm;         /* [S_t | r_t] being built */
+  X = SN + Dm;          /* frame 0 Schur complement scratch */
+  v = X + DD;
+  sp = v + D;           /* callback scratch */
   si = sp + (gsize) n * n;
-  G = si + n;           /* G_t, (T−1) × D×D column-major */
+  C = w.big;            /* [G_t | u_t], (T−1) × D×(D+1) */
 
   /* Frame 0. */
   P = sp; eta = si;
@@ -228,11 +300,12 @@ vp_geodesic_solve_full (const VpGeodesicParams *params, guint T,
     goto out;
   if (y_prev != NULL) {
     /* S_0 = A + α(B + Bᵀ) + α²D;  r_0 = η_x + α η_v + α B y_prev + α² D y_prev */
+    double *r = SA + DD;
     for (guint j = 0; j < D; j++)
       for (guint i = 0; i < D; i++)
-        S[j * D + i] = P[(gsize) j * n + i]
-                       + al * (P[(gsize) (D + j) * n + i] + P[(gsize) j * n + D + i])
-                       + al2 * P[(gsize) (D + j) * n + D + i];
+        SA[j * D + i] = P[(gsize) j * n + i]
+                        + al * (P[(gsize) (D + j) * n + i] + P[(gsize) j * n + D + i])
+                        + al2 * P[(gsize) (D + j) * n + D + i];
     for (guint i = 0; i < D; i++)
       r[i] = eta[i] + al * eta[D + i];
     cblas_dgemv (CblasColMajor, CblasNoTrans, (int) D, (int) D, al, P + (gsize) D * n, (int) n,
@@ -241,31 +314,32 @@ vp_geodesic_solve_full (const VpGeodesicParams *params, guint T,
                  (int) n, y_prev, 1, 1.0, r, 1);
   } else {
     /* Marginal: D_0 = L_D L_Dᵀ, X = L_D⁻¹ Bᵀ, Ã = A − XᵀX, r_0 = η_x − Xᵀ L_D⁻¹ η_v. */
+    double *LD = SN, *r = SA + DD;
     for (guint j = 0; j < D; j++)
       for (guint i = 0; i < D; i++) {
-        Sn[j * D + i] = P[(gsize) (D + j) * n + D + i];
+        LD[j * D + i] = P[(gsize) (D + j) * n + D + i];
         X[j * D + i] = P[(gsize) j * n + D + i];
-        S[j * D + i] = P[(gsize) j * n + i];
+        SA[j * D + i] = P[(gsize) j * n + i];
       }
-    if (LAPACKE_dpotrf_work (LAPACK_COL_MAJOR, 'L', (lapack_int) D, Sn, (lapack_int) D) != 0) {
+    if (LAPACKE_dpotrf_work (LAPACK_COL_MAJOR, 'L', (lapack_int) D, LD, (lapack_int) D) != 0) {
       g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC,
                    "geodesic: the velocity block of frame 0's precision is not positive "
                    "definite, so its marginal position precision is undefined");
       goto out;
     }
     cblas_dtrsm (CblasColMajor, CblasLeft, CblasLower, CblasNoTrans, CblasNonUnit, (int) D,
-                 (int) D, 1.0, Sn, (int) D, X, (int) D);
+                 (int) D, 1.0, LD, (int) D, X, (int) D);
     cblas_dsyrk (CblasColMajor, CblasLower, CblasTrans, (int) D, (int) D, -1.0, X, (int) D,
-                 1.0, S, (int) D);
+                 1.0, SA, (int) D);
     memcpy (v, eta + D, sizeof (double) * D);
-    cblas_dtrsv (CblasColMajor, CblasLower, CblasNoTrans, CblasNonUnit, (int) D, Sn, (int) D,
+    cblas_dtrsv (CblasColMajor, CblasLower, CblasNoTrans, CblasNonUnit, (int) D, LD, (int) D,
                  v, 1);
     memcpy (r, eta, sizeof (double) * D);
     cblas_dgemv (CblasColMajor, CblasTrans, (int) D, (int) D, -1.0, X, (int) D, v, 1, 1.0, r, 1);
   }
 
   for (guint t = 1; t < T; t++) {
-    double *Gt = G + (gsize) (t - 1) * DD, *u = y + (gsize) (t - 1) * D, *tmp;
+    double *Ct = C + (gsize) (t - 1) * Dm, *tmp;
     const double *Pb, *Pbt, *Pd;
 
     P = sp; eta = si;
@@ -279,61 +353,59 @@ vp_geodesic_solve_full (const VpGeodesicParams *params, guint T,
     /* Complete block t−1: S_{t−1} += D'_t (lower triangle), r_{t−1} −= α η_v. */
     for (guint j = 0; j < D; j++)
       for (guint i = j; i < D; i++)
-        S[j * D + i] += al2 * Pd[(gsize) j * n + i];
+        SA[j * D + i] += al2 * Pd[(gsize) j * n + i];
     for (guint i = 0; i < D; i++)
-      r[i] -= al * eta[D + i];
-    if (LAPACKE_dpotrf_work (LAPACK_COL_MAJOR, 'L', (lapack_int) D, S, (lapack_int) D) != 0) {
+      SA[DD + i] -= al * eta[D + i];
+    if (LAPACKE_dpotrf_work (LAPACK_COL_MAJOR, 'L', (lapack_int) D, SA, (lapack_int) D) != 0) {
       vp_geodesic_set_not_pd (error, t - 1);
       goto out;
     }
 
-    /* W = L⁻¹ H_{t−1,t}, H_{t−1,t} = −α(Bᵀ + αD); built in G's slot. */
+    /* [W | v] = L⁻¹ [H_{t−1,t} | r_{t−1}],  H_{t−1,t} = −α(Bᵀ + αD). */
     for (guint j = 0; j < D; j++)
       for (guint i = 0; i < D; i++)
-        Gt[j * D + i] = -al * (Pbt[(gsize) j * n + i] + al * Pd[(gsize) j * n + i]);
+        Ct[j * D + i] = -al * (Pbt[(gsize) j * n + i] + al * Pd[(gsize) j * n + i]);
+    memcpy (Ct + DD, SA + DD, sizeof (double) * D);
     cblas_dtrsm (CblasColMajor, CblasLeft, CblasLower, CblasNoTrans, CblasNonUnit, (int) D,
-                 (int) D, 1.0, S, (int) D, Gt, (int) D);
-    memcpy (v, r, sizeof (double) * D);
-    cblas_dtrsv (CblasColMajor, CblasLower, CblasNoTrans, CblasNonUnit, (int) D, S, (int) D,
-                 v, 1);
+                 (int) m, 1.0, SA, (int) D, Ct, (int) D);
 
-    /* S_t = A + α(B + Bᵀ) + α²D − WᵀW (lower), r_t = η_x + α η_v − Wᵀ v. */
+    /* [S_t | r_t] = [A + α(B + Bᵀ) + α²D | η_x + α η_v] − Wᵀ [W | v]. */
     for (guint j = 0; j < D; j++)
-      for (guint i = j; i < D; i++)
-        Sn[j * D + i] = P[(gsize) j * n + i] + al * (Pb[(gsize) j * n + i] + Pbt[(gsize) j * n + i])
+      for (guint i = 0; i < D; i++)
+        SN[j * D + i] = P[(gsize) j * n + i] + al * (Pb[(gsize) j * n + i] + Pbt[(gsize) j * n + i])
                         + al2 * Pd[(gsize) j * n + i];
-    cblas_dsyrk (CblasColMajor, CblasLower, CblasTrans, (int) D, (int) D, -1.0, Gt, (int) D,
-                 1.0, Sn, (int) D);
     for (guint i = 0; i < D; i++)
-      rn[i] = eta[i] + al * eta[D + i];
-    cblas_dgemv (CblasColMajor, CblasTrans, (int) D, (int) D, -1.0, Gt, (int) D, v, 1, 1.0, rn, 1);
+      SN[DD + i] = eta[i] + al * eta[D + i];
+    cblas_dgemm (CblasColMajor, CblasTrans, CblasNoTrans, (int) D, (int) m, (int) D, -1.0, Ct,
+                 (int) D, Ct, (int) D, 1.0, SN, (int) D);
 
-    /* Keep G_{t−1} = L⁻ᵀ W and u_{t−1} = L⁻ᵀ v (in y). */
+    /* Keep [G_{t−1} | u_{t−1}] = L⁻ᵀ [W | v]. */
     cblas_dtrsm (CblasColMajor, CblasLeft, CblasLower, CblasTrans, CblasNonUnit, (int) D,
-                 (int) D, 1.0, S, (int) D, Gt, (int) D);
-    memcpy (u, v, sizeof (double) * D);
-    cblas_dtrsv (CblasColMajor, CblasLower, CblasTrans, CblasNonUnit, (int) D, S, (int) D, u, 1);
+                 (int) m, 1.0, SA, (int) D, Ct, (int) D);
 
-    tmp = S; S = Sn; Sn = tmp;
-    tmp = r; r = rn; rn = tmp;
+    tmp = SA; SA = SN; SN = tmp;
   }
 
-  if (LAPACKE_dpotrf_work (LAPACK_COL_MAJOR, 'L', (lapack_int) D, S, (lapack_int) D) != 0) {
+  if (LAPACKE_dpotrf_work (LAPACK_COL_MAJOR, 'L', (lapack_int) D, SA, (lapack_int) D) != 0) {
     vp_geodesic_set_not_pd (error, T - 1);
     goto out;
   }
   {
     double *yl = y + (gsize) (T - 1) * D;
-    memcpy (yl, r, sizeof (double) * D);
-    cblas_dtrsv (CblasColMajor, CblasLower, CblasNoTrans, CblasNonUnit, (int) D, S, (int) D, yl, 1);
-    cblas_dtrsv (CblasColMajor, CblasLower, CblasTrans, CblasNonUnit, (int) D, S, (int) D, yl, 1);
+    memcpy (yl, SA + DD, sizeof (double) * D);
+    cblas_dtrsv (CblasColMajor, CblasLower, CblasNoTrans, CblasNonUnit, (int) D, SA, (int) D, yl, 1);
+    cblas_dtrsv (CblasColMajor, CblasLower, CblasTrans, CblasNonUnit, (int) D, SA, (int) D, yl, 1);
   }
-  for (guint t = T - 1; t-- > 0;)
-    cblas_dgemv (CblasColMajor, CblasNoTrans, (int) D, (int) D, -1.0, G + (gsize) t * DD,
-                 (int) D, y + (gsize) (t + 1) * D, 1, 1.0, y + (gsize) t * D, 1);
+  /* y_t = u_t − G_t y_{t+1} */
+  for (guint t = T - 1; t-- > 0;) {
+    const double *Ct = C + (gsize) t * Dm;
+    memcpy (y + (gsize) t * D, Ct + DD, sizeof (double) * D);
+    cblas_dgemv (CblasColMajor, CblasNoTrans, (int) D, (int) D, -1.0, Ct, (int) D,
+                 y + (gsize) (t + 1) * D, 1, 1.0, y + (gsize) t * D, 1);
+  }
   ok = TRUE;
 out:
-  g_free (mem);
+  vp_geodesic_work_free (&w);
   return ok;
 }
 

@@ -58,11 +58,13 @@ new_string (const char *s)
   return g_variant_new_string (s);
 }
 
+/* Returned for a container constructor, which sinks a floating value and
+ * adds a reference to a non-floating one. */
 static GVariant *
 new_vardict (GVariant *v)
 {
   if (v != NULL && g_variant_is_of_type (v, G_VARIANT_TYPE_VARDICT))
-    return g_variant_ref (v);
+    return v;
   return g_variant_new_array (G_VARIANT_TYPE ("{sv}"), NULL, 0);
 }
 
@@ -303,7 +305,7 @@ parse_part (GVariant *pv, guint index, VpPuppetPart *part, GError **error)
   expected = (guint64) part->n_pc * 2 * n_points;
   if (n_basis != expected)
     return invalid (error, "part '%s': basis has %" G_GSIZE_FORMAT " values, expected "
-        "n_pc × 2·n_points = %u × %" G_GSIZE_FORMAT " = %" G_GUINT64_FORMAT,
+        "n_pc x 2*n_points = %u x %" G_GSIZE_FORMAT " = %" G_GUINT64_FORMAT,
         name, n_basis, part->n_pc, 2 * n_points, expected);
   part->basis = dup_array (basis, n_basis, sizeof (double));
   sd = child_ad (pv, PART_BASIS_SD, &n_sd);
@@ -316,7 +318,7 @@ parse_part (GVariant *pv, guint index, VpPuppetPart *part, GError **error)
   pi = child_ad (pv, PART_PI, &k);
   if (k == 0)
     return invalid (error, "part '%s': the HMM has no states", name);
-  if (!fits (k, "π", error))
+  if (!fits (k, "pi", error))
     return FALSE;
   row_ptr = child_au (pv, PART_ROW_PTR, &n_row_ptr);
   col = child_au (pv, PART_COL, &n_col);
@@ -358,7 +360,7 @@ puppet_from_variant (GVariant *v, GError **error)
   if (!fits (n, "the layout", error))
     return NULL;
   if (n_mean != 2 * n) {
-    invalid (error, "layout: mean face has %" G_GSIZE_FORMAT " values, expected 2 × %"
+    invalid (error, "layout: mean face has %" G_GSIZE_FORMAT " values, expected 2 x %"
         G_GSIZE_FORMAT " points", n_mean, n);
     return NULL;
   }

@@ -209,7 +209,7 @@ validate_part (VpPuppet *puppet, guint p, guint *owner, GError **error)
   if (part->n_pc == 0)
     return invalid (error, "part '%s': n_pc is 0 (no face components)", name);
   if (part->n_pc > two_p)
-    return invalid (error, "part '%s': n_pc %u exceeds 2·n_points = %u", name, part->n_pc, two_p);
+    return invalid (error, "part '%s': n_pc %u exceeds 2*n_points = %u", name, part->n_pc, two_p);
   if (part->n_pose != 0 && part->n_pose != 4)
     return invalid (error, "part '%s': n_pose must be 0 or 4, not %u", name, part->n_pose);
   if (part->basis == NULL || part->basis_sd == NULL)
@@ -224,7 +224,7 @@ validate_part (VpPuppet *puppet, guint p, guint *owner, GError **error)
       for (guint i = 0; i < two_p; i++)
         dot += ra[i] * rb[i];
       if (fabs (dot - (a == b ? 1.0 : 0.0)) > ORTHO_TOL)
-        return invalid (error, "part '%s': basis rows are not orthonormal (row %u · row %u = %.9g)",
+        return invalid (error, "part '%s': basis rows are not orthonormal (row %u . row %u = %.9g)",
             name, a, b, dot);
     }
   for (guint k = 0; k < part->n_pc; k++)

@@ -8,7 +8,8 @@
  *    time and frames/s of the O(T·D³) block solver.
  *
  * Usage: bench-geodesic [--frames N] [--dims D] [--runs R] [--sptk-runs R]
- *                       [--sptk-range S] [--full-frames N]
+ *                       [--sptk-range S] [--full-frames N] [--states K]
+ *                       [--only diagonal|full16|full32]
  * SPTK is looked up in $VP_SPTK_DIR, else /usr/libexec/sptk/bin. */
 #include <math.h>
 #include <stdio.h>
@@ -23,6 +24,8 @@
 
 static gint opt_frames = 108000, opt_dims = 16, opt_runs = 7, opt_sptk_runs = 3;
 static gint opt_range = 60, opt_full_frames = 108000, opt_states = 40;
+static gint opt_check_range = 240;
+static gchar *opt_only = NULL;
 
 static GOptionEntry entries[] = {
   { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the diagonal problem", "N" },
@@ -32,6 +35,9 @@ static GOptionEntry entries[] = {
   { "sptk-range", 0, 0, G_OPTION_ARG_INT, &opt_range, "SPTK mlpg -s", "S" },
   { "full-frames", 0, 0, G_OPTION_ARG_INT, &opt_full_frames, "frames of the full problems", "N" },
   { "states", 0, 0, G_OPTION_ARG_INT, &opt_states, "HMM states", "K" },
+  { "check-range", 0, 0, G_OPTION_ARG_INT, &opt_check_range,
+    "also run SPTK once with this -s, to see its truncation error (0: off)", "S" },
+  { "only", 0, 0, G_OPTION_ARG_STRING, &opt_only, "run one part: diagonal, full16, full32", "PART" },
   G_OPTION_ENTRY_NULL
 };
 
@@ -190,6 +196,20 @@ bench_diagonal (GRand *rng, const char *mlpg, const char *x2x)
     dmax_full = MAX (dmax_full, fabs (y[k] - yf[k]));
     ymax = MAX (ymax, fabs (y[k]));
   }
+  if (opt_check_range > 0) {
+    /* SPTK's -s is a truncated recursion: a longer range shows how much of
+     * the difference is SPTK's truncation and how much float32 output. */
+    g_autofree char *cmd2 = g_strdup_printf ("exec '%s' -l %u -d -1 1 -i 0 -s %d '%s' > '%s'",
+                                             mlpg, D, opt_check_range, in_path, out_path);
+    g_autofree char *data2 = NULL;
+    double t2 = time_command (cmd2), d2 = 0.0;
+    if (t2 >= 0 && g_file_get_contents (out_path, &data2, &len, NULL) && len == sizeof (float) * T * D) {
+      for (gsize k = 0; k < (gsize) T * D; k++)
+        d2 = MAX (d2, fabs (y[k] - ((const float *) data2)[k]));
+      printf ("check: SPTK mlpg -s %d (one run): %.3f s, max |ours - SPTK| = %.3g\n",
+              opt_check_range, t2, d2);
+    }
+  }
   printf ("SPTK mlpg -s %d (median of %d, incl. process start and float32 file I/O): %.3f s\n",
           opt_range, opt_sptk_runs, t_sptk);
   printf ("  reading the same input with SPTK x2x +ff alone: %.3f s -> mlpg excluding input "
@@ -281,8 +301,12 @@ main (int argc, char **argv)
     return 1;
   }
   printf ("OPENBLAS_NUM_THREADS=%s\n", g_getenv ("OPENBLAS_NUM_THREADS") ? g_getenv ("OPENBLAS_NUM_THREADS") : "(unset)");
-  bench_diagonal (rng, mlpg, x2x);
-  bench_full (rng, 16);
-  bench_full (rng, 32);
+  if (opt_only == NULL || g_str_equal (opt_only, "diagonal"))
+    bench_diagonal (rng, mlpg, x2x);
+  if (opt_only == NULL || g_str_equal (opt_only, "full16"))
+    bench_full (rng, 16);
+  if (opt_only == NULL || g_str_equal (opt_only, "full32"))
+    bench_full (rng, 32);
+  g_free (opt_only);
   return 0;
 }
