@@ -1,7 +1,7 @@
 # GStreamer glue: one gst<element>.{c,h} per element plus the shared caps helpers.
 fs = import('fs')
 
-vp_element_sources = ['vp-caps.c', 'vp-common.c']
+vp_element_sources = ['vp-caps.c', 'vp-common.c', 'vp-face-meta.c']
 vp_element_names = []
 # Elements land with their issues; each is registered only once its file exists.
 foreach e : ['vpviterbi', 'vpgeodesic', 'vpfeatures', 'vptrain', 'facetrack', 'facewarp']

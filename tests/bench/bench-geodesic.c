@@ -24,7 +24,7 @@
 
 static gint opt_frames = 108000, opt_dims = 16, opt_runs = 7, opt_sptk_runs = 3;
 static gint opt_range = 60, opt_full_frames = 108000, opt_states = 40;
-static gint opt_check_range = 240;
+static gint opt_check_range = 120;
 static gchar *opt_only = NULL;
 
 static GOptionEntry entries[] = {
@@ -196,6 +196,18 @@ bench_diagonal (GRand *rng, const char *mlpg, const char *x2x)
     dmax_full = MAX (dmax_full, fabs (y[k] - yf[k]));
     ymax = MAX (ymax, fabs (y[k]));
   }
+  printf ("SPTK mlpg -s %d (median of %d, incl. process start and float32 file I/O): %.3f s\n",
+          opt_range, opt_sptk_runs, t_sptk);
+  printf ("  reading the same input with SPTK x2x +ff alone: %.3f s -> mlpg excluding input "
+          "~%.3f s\n", t_io, t_sptk - t_io);
+  printf ("ours, vp_synth_path diagonal O(T*D) (median of %d): %.4f s  (%.0f frames/s)\n",
+          opt_runs, t_ours, T / t_ours);
+  printf ("ours, full block solver forced on the same data (median of %d): %.4f s  (%.0f frames/s)\n",
+          opt_runs, t_full, T / t_full);
+  printf ("speed-up vs SPTK: diagonal path %.0fx (%.0fx excluding SPTK's input), full solver %.1fx\n",
+          t_sptk / t_ours, (t_sptk - t_io) / t_ours, t_sptk / t_full);
+  printf ("accuracy: max |ours - SPTK| = %.3g (max |y| = %.3g, float32 rel. eps 6e-8); "
+          "max |diagonal - full| = %.3g\n", dmax, ymax, dmax_full);
   if (opt_check_range > 0) {
     /* SPTK's -s is a truncated recursion: a longer range shows how much of
      * the difference is SPTK's truncation and how much float32 output. */
@@ -210,18 +222,6 @@ bench_diagonal (GRand *rng, const char *mlpg, const char *x2x)
               opt_check_range, t2, d2);
     }
   }
-  printf ("SPTK mlpg -s %d (median of %d, incl. process start and float32 file I/O): %.3f s\n",
-          opt_range, opt_sptk_runs, t_sptk);
-  printf ("  reading the same input with SPTK x2x +ff alone: %.3f s -> mlpg excluding input "
-          "~%.3f s\n", t_io, t_sptk - t_io);
-  printf ("ours, vp_synth_path diagonal O(T*D) (median of %d): %.4f s  (%.0f frames/s)\n",
-          opt_runs, t_ours, T / t_ours);
-  printf ("ours, full block solver forced on the same data (median of %d): %.4f s  (%.0f frames/s)\n",
-          opt_runs, t_full, T / t_full);
-  printf ("speed-up vs SPTK: diagonal path %.0fx (%.0fx excluding SPTK's input), full solver %.1fx\n",
-          t_sptk / t_ours, (t_sptk - t_io) / t_ours, t_sptk / t_full);
-  printf ("accuracy: max |ours - SPTK| = %.3g (max |y| = %.3g, float32 rel. eps 6e-8); "
-          "max |diagonal - full| = %.3g\n", dmax, ymax, dmax_full);
 out:
   g_unlink (in_path);
   g_unlink (out_path);
