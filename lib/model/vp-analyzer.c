@@ -16,6 +16,7 @@ struct _VpAnalyzer {
   gint energy_index;        /* −1: no silence splitting */
   double silence_threshold; /* in z units */
   guint silence_frames, silent_run;
+  gboolean split_done;      /* this pause has already ended an utterance */
   gboolean in_utterance;
 };
 
@@ -115,12 +116,16 @@ vp_analyzer_push (VpAnalyzer *an, const float *features)
   an->in_utterance = TRUE;
 
   if (an->silence_frames > 0) {
-    if (an->z[an->energy_index] < an->silence_threshold)
+    if (an->z[an->energy_index] < an->silence_threshold) {
       an->silent_run++;
-    else
+    } else {
       an->silent_run = 0;
-    if (an->silent_run >= an->silence_frames) {
+      an->split_done = FALSE;
+    }
+    /* one cut per pause: the rest of the pause opens the next utterance */
+    if (an->silent_run >= an->silence_frames && !an->split_done) {
       vp_analyzer_finish (an);
+      an->split_done = TRUE;
       flags |= VP_ANALYZER_UTTERANCE_END;
     }
   }
@@ -157,7 +162,6 @@ vp_analyzer_finish (VpAnalyzer *an)
   for (guint p = 0; p < an->n_parts; p++)
     vp_decoder_finish (an->dec[p]);
   an->in_utterance = FALSE;
-  an->silent_run = 0;
 }
 
 void
@@ -167,6 +171,7 @@ vp_analyzer_reset (VpAnalyzer *an)
     vp_decoder_reset (an->dec[p]);
   an->in_utterance = FALSE;
   an->silent_run = 0;
+  an->split_done = FALSE;
 }
 
 guint

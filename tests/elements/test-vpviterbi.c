@@ -2,6 +2,9 @@
 #include "vp-test-util.h"
 
 #include <math.h>
+#include <glib/gstdio.h>
+
+#include "vp-common.h"
 
 #define FPS_N 30000
 #define FPS_D 1001
@@ -393,6 +396,92 @@ GST_START_TEST (test_missing_puppet_is_resource_error)
 }
 GST_END_TEST;
 
+GST_START_TEST (test_segment_stats_message)
+{
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const guint T = 200;
+  g_autofree float *feat = g_new (float, T * 8);
+  GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+  GstHarness *h;
+  GstBus *bus;
+  GstMessage *msg;
+  const GstStructure *s;
+  guint frames = 0;
+  gdouble rate = -1, loglik = 0;
+
+  vp_puppet_sample_voice (pp, 21, T, feat, NULL);
+  g_object_set (e, "puppet", "builtin", NULL);
+  h = gst_harness_new_with_element (e, "sink", "src");
+  bus = vp_test_attach_bus (e);
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  vp_test_push_frames (h, feat, T, 8, FPS_N, FPS_D);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  msg = gst_bus_pop_filtered (bus, GST_MESSAGE_ELEMENT);
+  fail_unless (msg != NULL);
+  s = gst_message_get_structure (msg);
+  fail_unless (gst_structure_has_name (s, "vpviterbi"));
+  fail_unless (gst_structure_get_uint (s, "frames", &frames));
+  fail_unless (gst_structure_get_double (s, "entropy-rate", &rate));
+  fail_unless (gst_structure_get_double (s, "log-likelihood", &loglik));
+  fail_unless_equals_int (frames, T);
+  /* well separated states: the path is nearly certain, but not exactly */
+  fail_unless (rate >= 0.0 && rate < 0.2, "entropy rate %g", rate);
+  fail_unless (isfinite (loglik) && loglik < 0);
+  gst_message_unref (msg);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+/* A puppet whose voice config names an energy feature is cut into
+ * utterances at long silences, each decoded as soon as it ends. */
+GST_START_TEST (test_silence_splits_utterances)
+{
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const guint T = 300, cut_start = 100, cut_len = 60;
+  g_autofree float *feat = g_new (float, T * 8);
+  g_autofree gchar *dir = g_dir_make_tmp ("vp-silence-XXXXXX", NULL);
+  g_autofree gchar *path = g_build_filename (dir, "p.puppet", NULL);
+  g_autofree gchar *desc = NULL;
+  GVariantDict dict;
+  GstHarness *h;
+  GstEvent *ev;
+  guint before_eos, ends = 0;
+
+  g_variant_dict_init (&dict, pp->voice_config);
+  g_variant_dict_insert (&dict, "energy-index", "i", 0);
+  g_variant_dict_insert (&dict, "silence-threshold", "d", -1.5);
+  g_clear_pointer (&pp->voice_config, g_variant_unref);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&dict));
+  fail_unless (vp_puppet_validate (pp, NULL));
+  fail_unless (vp_puppet_save (pp, path, NULL));
+
+  vp_puppet_sample_voice (pp, 2, T, feat, NULL);
+  for (guint t = 0; t < T; t++)   /* loud speech everywhere but the pause */
+    feat[t * 8] = (t >= cut_start && t < cut_start + cut_len) ? -3.0f : 3.0f;
+
+  desc = g_strdup_printf ("vpviterbi puppet=%s silence=1000", path);
+  h = gst_harness_new_parse (desc);
+  gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+  fail_unless_equals_int (vp_test_push_frames (h, feat, T, 8, FPS_N, FPS_D), GST_FLOW_OK);
+  /* 1000 ms = 30 frames of silence end the first utterance */
+  before_eos = gst_harness_buffers_received (h);
+  fail_unless_equals_int (before_eos, cut_start + 30);
+  while ((ev = gst_harness_try_pull_event (h)) != NULL) {
+    ends += vp_event_is_utterance_end (ev);
+    gst_event_unref (ev);
+  }
+  fail_unless_equals_int (ends, 1);
+  gst_harness_push_event (h, gst_event_new_eos ());
+  fail_unless_equals_int (gst_harness_buffers_received (h), T);
+  gst_harness_teardown (h);
+  g_unlink (path);
+  g_rmdir (dir);
+}
+GST_END_TEST;
+
 static Suite *
 vpviterbi_suite (void)
 {
@@ -412,6 +501,8 @@ vpviterbi_suite (void)
   tcase_add_test (tc, test_partial_frame_is_an_error);
   tcase_add_test (tc, test_nan_features_warn_and_continue);
   tcase_add_test (tc, test_missing_puppet_is_resource_error);
+  tcase_add_test (tc, test_segment_stats_message);
+  tcase_add_test (tc, test_silence_splits_utterances);
   return s;
 }
 
