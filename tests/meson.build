@@ -29,6 +29,10 @@ endforeach
 
 subdir('elements')
 
+if get_option('fuzzing')
+  subdir('fuzz')
+endif
+
 if get_option('benchmarks')
   subdir('bench')
 endif
