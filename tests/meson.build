@@ -18,6 +18,7 @@ vp_test_env.set('VP_SOURCE_ROOT', meson.project_source_root())
 vp_lib_tests = [
   'linalg', 'hmm', 'decoder', 'geodesic', 'puppet', 'layout',
   'audio-lpc', 'audio-plp', 'audio-formants', 'audio-bands', 'audio-features',
+  'face-warp', 'face-retarget',
 ]
 foreach t : vp_lib_tests
   src = 'lib' / 'test-' + t + '.c'
@@ -27,6 +28,7 @@ foreach t : vp_lib_tests
   endif
 endforeach
 
+subdir('corpus')
 subdir('elements')
 
 if get_option('fuzzing')
