@@ -17,6 +17,9 @@ foreach e : vp_element_names
 endforeach
 
 vp_gst_deps = [gst_dep, gstbase_dep, gstaudio_dep, gstvideo_dep]
+# facetrack's draw overlay; tests load PNG portraits with it
+cairo_dep = dependency('cairo')
+vp_gst_deps += cairo_dep
 
 libvpelements = static_library('vpelements', vp_element_sources,
   dependencies : vp_gst_deps + [vp_lib_dep],

@@ -19,11 +19,12 @@ vp_lib_tests = [
   'linalg', 'hmm', 'decoder', 'geodesic', 'puppet', 'layout',
   'audio-lpc', 'audio-plp', 'audio-formants', 'audio-bands', 'audio-features',
   'face-warp', 'face-retarget',
+  'face-shape', 'face-tracker',
 ]
 foreach t : vp_lib_tests
   src = 'lib' / 'test-' + t + '.c'
   if fs.exists(src)
-    exe = executable('test-' + t, src, dependencies : [vp_lib_dep])
+    exe = executable('test-' + t, src, dependencies : [vp_lib_dep, cairo_dep])
     test(t, exe, env : vp_test_env, suite : 'lib', timeout : 300)
   endif
 endforeach

@@ -18,7 +18,7 @@ static const double formant_default_b[N_FORMANTS] = { 100.0, 100.0, 100.0 };
 /* Frame power (per sample, after pre-emphasis and window) below which the
  * formants are flagged invalid: about −100 dB re full scale. */
 #define FORMANT_MIN_POWER 1e-10
-/* Added to r_0 so that a digital-zero frame has G = 1e−10. */
+/* Added to r_0 in any case, so that Levinson never sees r_0 = 0. */
 #define LPC_R0_FLOOR 1e-20
 
 static const gchar *kind_names[VP_FEATURE_N_KINDS] = {
@@ -34,19 +34,24 @@ struct VpFeatures {
   gchar  **names;              /* n_dims + 1, NULL-terminated */
   gint64   off_samples;        /* av_offset at the analysis rate */
 
-  VpResampler  *rs;
+  VpResampler  *rs;           /* NULL when analysing at the input rate as it is */
   VpSampleQueue sig;           /* analysis-rate signal */
   guint64  n_in;               /* input samples */
   gboolean flushed;
   guint64  n_sig_total;        /* analysis samples in the stream, once flushed */
   guint64  n_frames_total;     /* output frames in the stream, once flushed */
-  guint64  k_next;             /* next output frame to compute */
+  guint64  k_next;             /* next output frame to compute (counted from the restart) */
+  guint64  first_index;        /* frame number of k = 0 */
+  double   lead;               /* seconds from the first sample to frame k = 0 */
 
   /* LPC / formants */
   guint    lpc_len;
   double  *lpc_win;
+  double   lpc_r0_add;         /* LPC_R0_FLOOR + σ² Σ w² */
   double  *lpc_buf;            /* lpc_len + 1 */
   double   last_f[N_FORMANTS], last_b[N_FORMANTS];
+  double   roots_re[VP_LPC_MAX_ORDER], roots_im[VP_LPC_MAX_ORDER];
+  gboolean have_roots;         /* previous frame's roots seed the next search */
 
   /* bands */
   VpBands *bands;
@@ -79,6 +84,8 @@ vp_features_config_init (VpFeaturesConfig *cfg)
   cfg->plp_order = VP_PLP_DEFAULT_ORDER;
   cfg->av_offset = 0.0;
   cfg->preemphasis = VP_FEATURES_DEFAULT_PREEMPHASIS;
+  cfg->lpc_noise_floor = VP_FEATURES_DEFAULT_LPC_NOISE_FLOOR;
+  cfg->lpc_noise_level = VP_FEATURES_DEFAULT_LPC_NOISE_LEVEL;
 }
 
 const gchar *
@@ -196,6 +203,14 @@ config_resolve (const VpFeaturesConfig *in, VpFeaturesConfig *out, GError **erro
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "Pre-emphasis must be in [0, 1)");
     return FALSE;
   }
+  if (!isfinite (out->lpc_noise_floor) || out->lpc_noise_floor < 0.0 || out->lpc_noise_floor > 1.0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "LPC noise floor must be in [0, 1]");
+    return FALSE;
+  }
+  if (!isfinite (out->lpc_noise_level) || out->lpc_noise_level < 0.0 || out->lpc_noise_level > 1.0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "LPC noise level must be in [0, 1]");
+    return FALSE;
+  }
   return TRUE;
 }
 
@@ -293,12 +308,18 @@ vp_features_new (const VpFeaturesConfig *cfg, GError **error)
   make_names (f);
   f->off_samples = (gint64) llround (c.av_offset * f->ra);
 
-  f->rs = vp_resampler_new (c.sample_rate, f->ra);
+  /* a fixed analysis rate band-limits every input the same way, even one
+   * already at that rate; analysis_rate = 0 takes the input as it is */
+  if (cfg->analysis_rate != 0)
+    f->rs = vp_resampler_new (c.sample_rate, f->ra);
   vp_sample_queue_init (&f->sig);
 
   f->lpc_len = (guint) lround (VP_FEATURES_LPC_WINDOW_S * f->ra);
   f->lpc_win = g_new (double, f->lpc_len);
   vp_window_fill (VP_WINDOW_HAMMING, f->lpc_win, f->lpc_len);
+  f->lpc_r0_add = LPC_R0_FLOOR;
+  for (guint i = 0; i < f->lpc_len; i++)
+    f->lpc_r0_add += c.lpc_noise_level * c.lpc_noise_level * f->lpc_win[i] * f->lpc_win[i];
   f->lpc_buf = g_new (double, f->lpc_len + 1);
 
   f->bands = vp_bands_new (f->ra);
@@ -342,7 +363,17 @@ vp_features_free (VpFeatures *f)
 void
 vp_features_reset (VpFeatures *f)
 {
-  vp_resampler_reset (f->rs);
+  vp_features_restart (f, 0, 0.0);
+}
+
+void
+vp_features_restart (VpFeatures *f, guint64 first_index, double lead)
+{
+  g_return_if_fail (isfinite (lead) && lead >= 0.0);
+  f->first_index = first_index;
+  f->lead = lead;
+  if (f->rs)
+    vp_resampler_reset (f->rs);
   vp_sample_queue_reset (&f->sig);
   f->n_in = 0;
   f->flushed = FALSE;
@@ -351,6 +382,7 @@ vp_features_reset (VpFeatures *f)
   f->k_next = 0;
   memcpy (f->last_f, formant_default_f, sizeof f->last_f);
   memcpy (f->last_b, formant_default_b, sizeof f->last_b);
+  f->have_roots = FALSE;
   if (f->plp) {
     vp_plp_reset (f->plp);
     g_array_set_size (f->plp_frames, 0);
@@ -405,18 +437,28 @@ vp_features_latency (const VpFeatures *f)
   if (f->plp)
     la = MAX (la, f->plp_hop + (f->plp_len + 1) / 2 + 1);
   la = MAX (0.0, la + f->off_samples) / f->ra;
-  return la + (double) vp_resampler_lookahead (f->rs) / f->cfg.sample_rate;
+  return la + (f->rs ? (double) vp_resampler_lookahead (f->rs) / f->cfg.sample_rate : 0.0);
 }
 
 /* ---- analysis ------------------------------------------------------------ */
 
-/* Analysis sample index of frame k's centre. */
+/* Analysis sample index of frame k's centre: round((lead + k·fps_d/fps_n)·ra)
+ * + offset. k·fps_d·ra is an exact integer in a double up to ~10⁸ frames. */
 static gint64
 frame_centre (const VpFeatures *f, guint64 k)
 {
-  guint64 num = k * (guint64) f->cfg.fps_d * f->ra;
+  double t = (double) (k * (guint64) f->cfg.fps_d * f->ra) / f->cfg.fps_n + f->lead * f->ra;
 
-  return (gint64) ((2 * num + (guint64) f->cfg.fps_n) / (2 * (guint64) f->cfg.fps_n)) + f->off_samples;
+  return (gint64) floor (t + 0.5) + f->off_samples;
+}
+
+/* Is frame k's nominal time inside a stream of n input samples? */
+static gboolean
+frame_inside (const VpFeatures *f, guint64 k, guint64 n)
+{
+  guint sr = f->cfg.sample_rate;
+
+  return (double) (k * (guint64) f->cfg.fps_d * sr) / f->cfg.fps_n + f->lead * sr < (double) n;
 }
 
 /* Samples [start, start+n) of the analysis signal, zero outside the stream. */
@@ -512,7 +554,7 @@ compute_lpc (VpFeatures *f, gint64 c, float *v)
     x[i] = inside ? (x[i] - alpha * x[i - 1]) * f->lpc_win[i - 1] : 0.0;
   }
   vp_autocorr (x + 1, f->lpc_len, p, r);
-  r[0] += LPC_R0_FLOOR;
+  r[0] += f->lpc_r0_add + f->cfg.lpc_noise_floor * r[0];
   e = vp_levinson (r, p, a, NULL);
   ln_g = 0.5 * log (MAX (e, LPC_R0_FLOOR));
 
@@ -530,9 +572,13 @@ compute_lpc (VpFeatures *f, gint64 c, float *v)
   }
   if ((off = f->group_off[4]) >= 0) {
     double fr[N_FORMANTS], bw[N_FORMANTS];
-    gboolean valid = r[0] / f->lpc_len > FORMANT_MIN_POWER &&
-        vp_formants_from_lpc (a, p, f->ra, fr, bw, N_FORMANTS) == N_FORMANTS;
+    gboolean valid = FALSE;
 
+    f->have_roots = f->have_roots ? vp_poly_roots_warm (a, p, f->roots_re, f->roots_im)
+                                  : vp_poly_roots (a, p, f->roots_re, f->roots_im);
+    if (f->have_roots && r[0] / f->lpc_len > FORMANT_MIN_POWER)
+      valid = vp_formants_from_roots (f->roots_re, f->roots_im, p, f->ra, fr, bw,
+                                      N_FORMANTS) == N_FORMANTS;
     if (valid) {
       memcpy (f->last_f, fr, sizeof fr);
       memcpy (f->last_b, bw, sizeof bw);
@@ -567,7 +613,7 @@ frames_advance (VpFeatures *f)
     if (f->flushed) {
       if (k >= f->n_frames_total)
         break;
-    } else if (k * (guint64) f->cfg.fps_d * f->cfg.sample_rate >= f->n_in * (guint64) f->cfg.fps_n) {
+    } else if (!frame_inside (f, k, f->n_in)) {
       break;
     }
     if (need_lpc && !samples_ready (f, c - f->lpc_len / 2 + f->lpc_len))
@@ -579,7 +625,10 @@ frames_advance (VpFeatures *f)
 
     g_array_set_size (f->out, f->out->len + f->n_dims);
     v = &g_array_index (f->out, float, f->out->len - f->n_dims);
-    g_array_append_val (f->out_index, k);
+    {
+      guint64 index = f->first_index + k;
+      g_array_append_val (f->out_index, index);
+    }
 
     if (need_lpc)
       compute_lpc (f, c, v);
@@ -643,25 +692,37 @@ vp_features_push (VpFeatures *f, const float *x, gsize n)
       }
       tmp[i] = s;
     }
-    vp_resampler_push (f->rs, tmp, m, &f->sig);
+    if (f->rs)
+      vp_resampler_push (f->rs, tmp, m, &f->sig);
+    else
+      vp_sample_queue_append (&f->sig, tmp, m);
     f->n_in += m;
     done += m;
+    frames_advance (f);         /* per block, so memory stays bounded */
   }
-  frames_advance (f);
   return bad;
 }
 
 void
 vp_features_flush (VpFeatures *f)
 {
-  guint64 den = (guint64) f->cfg.sample_rate * f->cfg.fps_d;
+  double est;
+  guint64 k;
 
   if (f->flushed)
     return;
-  vp_resampler_flush (f->rs, &f->sig);
+  if (f->rs)
+    vp_resampler_flush (f->rs, &f->sig);
   f->flushed = TRUE;
   f->n_sig_total = vp_sample_queue_end (&f->sig);
-  f->n_frames_total = (f->n_in * (guint64) f->cfg.fps_n + den - 1) / den;
+  /* frames whose nominal time is inside the stream (first estimate, then exact) */
+  est = ((double) f->n_in / f->cfg.sample_rate - f->lead) * f->cfg.fps_n / f->cfg.fps_d;
+  k = est > 1.0 ? (guint64) est - 1 : 0;
+  while (frame_inside (f, k, f->n_in))
+    k++;
+  while (k > 0 && !frame_inside (f, k - 1, f->n_in))
+    k--;
+  f->n_frames_total = k;
   frames_advance (f);
 }
 

@@ -3,15 +3,19 @@
  * (video) frame.
  *
  * Output frame k describes the audio centred at t_k = k·fps_d/fps_n +
- * av_offset seconds, t = 0 being the first pushed sample. The input is
- * converted to a fixed analysis rate (16 kHz by default) first, so the same
- * speech at 16 and 48 kHz gives the same features and the same dimensions.
+ * av_offset seconds, t = 0 being the first pushed sample (see also
+ * vp_features_restart()). The input is
+ * converted to a fixed analysis rate (16 kHz by default) through one
+ * low-pass filter (−6 dB at 7.4 kHz, flat to 6.8 kHz, ≥ 70 dB from 8 kHz),
+ * applied also to input already at that rate, so the same speech at 16 and
+ * 48 kHz gives the same features and the same dimensions.
  * A stream of N input samples gives ⌈N·fps_n / (rate·fps_d)⌉ frames (every
  * frame whose time lies inside the stream); windows reaching past either
  * end of the stream see zeros.
  *
  * Feature groups, in this order in the vector (docs/features.md):
- *   lpc          ln G, a_1..a_p              (SPTK `lpc` with ln of the gain)
+ *   lpc          ln G, a_1..a_p              (SPTK `lpc` with ln of the gain, when
+ *                                            lpc_noise_floor = lpc_noise_level = 0)
  *   lpc-cepstra  c_1..c_p                    (SPTK `lpc2c`; c_0 = ln G)
  *   rasta-plp    c_0..c_q, liftered          (rastamat rastaplp, q = 12)
  *   plp          c_0..c_q, liftered          (the same without RASTA)
@@ -41,19 +45,28 @@ typedef enum {
 
 #define VP_FEATURES_DEFAULT_ANALYSIS_RATE 16000
 #define VP_FEATURES_DEFAULT_PREEMPHASIS   0.97
+/* White-noise correction before Levinson, r_0 ← r_0 (1 + λ) + σ² Σ w²:
+ * λ = 1e−4 puts a floor 40 dB under the frame's own spectrum (as ITU-T
+ * G.729 does), so that spectral holes (above a resampler's pass band) do not
+ * make the coefficients depend on −70 dB leakage; σ = 2^−15 (one 16-bit
+ * LSB, −90 dBFS) does the same for frames that are almost silent. Both 0
+ * reproduce SPTK `lpc` exactly. */
+#define VP_FEATURES_DEFAULT_LPC_NOISE_FLOOR 1e-4
+#define VP_FEATURES_DEFAULT_LPC_NOISE_LEVEL (1.0 / 32768.0)
 #define VP_FEATURES_LPC_WINDOW_S          0.025
-/* ln G of a digital-zero frame (G = 1e−10). */
-#define VP_FEATURES_LN_GAIN_FLOOR         (-23.025850929940457)
 
 typedef struct {
   guint  sample_rate;    /* input rate, Hz (≥ 1000) */
-  guint  analysis_rate;  /* rate the features are computed at; 0 = the input rate */
+  guint  analysis_rate;  /* rate the features are computed at; 0 = the input
+                          * as it is, unfiltered (for oracle comparisons) */
   gint   fps_n, fps_d;   /* output frame rate */
   guint  kinds;          /* VpFeatureKind bits, at least one */
   guint  lpc_order;      /* 0 = 2 + analysis_rate / 1000 */
   guint  plp_order;      /* all-pole order of (RASTA-)PLP, default 12 */
   double av_offset;      /* seconds added to every frame's analysis time */
   double preemphasis;    /* x[n] − α x[n−1] before LPC and formants (0 = none) */
+  double lpc_noise_floor; /* relative white-noise correction λ (0 = none) */
+  double lpc_noise_level; /* absolute noise floor σ, rms re full scale (0 = none) */
 } VpFeaturesConfig;
 
 /* Defaults: 16 kHz input and analysis, 30000/1001 fps, VP_FEATURE_DEFAULT. */
@@ -90,6 +103,12 @@ gsize vp_features_push (VpFeatures *f, const float *x, gsize n);
 void vp_features_flush (VpFeatures *f);
 /* Back to the state after vp_features_new(): frame 0 is at the next sample. */
 void vp_features_reset (VpFeatures *f);
+/* Reset so that frames are numbered from first_index, frame first_index + j
+ * being at lead + j·fps_d/fps_n seconds (+ av_offset) after the next pushed
+ * sample (lead ≥ 0). A stream that starts between two frames of a global
+ * frame grid (e.g. after a seek) keeps its frames on that grid this way.
+ * vp_features_reset() is vp_features_restart (f, 0, 0). */
+void vp_features_restart (VpFeatures *f, guint64 first_index, double lead);
 /* Frames ready to pull. */
 guint vp_features_n_ready (const VpFeatures *f);
 /* Copy the next completed vector (n_dims floats) to out; index receives its

@@ -9,11 +9,20 @@ vp_formants_from_lpc (const double *a, guint p, double sr,
                       double *freq, double *bw, guint max_formants)
 {
   double re[VP_LPC_MAX_ORDER], im[VP_LPC_MAX_ORDER];
+
+  if (p == 0 || p > VP_LPC_MAX_ORDER || !vp_poly_roots (a, p, re, im))
+    return 0;
+  return vp_formants_from_roots (re, im, p, sr, freq, bw, max_formants);
+}
+
+guint
+vp_formants_from_roots (const double *re, const double *im, guint p, double sr,
+                        double *freq, double *bw, guint max_formants)
+{
   double f[VP_LPC_MAX_ORDER], b[VP_LPC_MAX_ORDER];
   guint n = 0;
 
-  if (p == 0 || !vp_poly_roots (a, p, re, im))
-    return 0;
+  g_return_val_if_fail (p <= VP_LPC_MAX_ORDER, 0);
   for (guint i = 0; i < p; i++) {
     double mag, fi, bi;
 

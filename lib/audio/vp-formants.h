@@ -16,5 +16,8 @@ G_BEGIN_DECLS
  * roots cannot be computed). */
 guint vp_formants_from_lpc (const double *a, guint p, double sr,
                             double *freq, double *bw, guint max_formants);
+/* The same from the p roots of A(z) (re, im). */
+guint vp_formants_from_roots (const double *re, const double *im, guint p, double sr,
+                              double *freq, double *bw, guint max_formants);
 
 G_END_DECLS

@@ -292,8 +292,6 @@ vp_resampler_new (guint in_rate, guint out_rate)
   r->up = out_rate / g;
   r->down = in_rate / g;
   vp_sample_queue_init (&r->in);
-  if (in_rate == out_rate)
-    return r;
 
   /* Kaiser design: length (A − 7.95) / (2.285 · 2π · Δf) seconds. */
   nyq_low = 0.5 * MIN (in_rate, out_rate);
@@ -399,11 +397,6 @@ rs_produce (VpResampler *r, VpSampleQueue *out, gboolean flushing)
 void
 vp_resampler_push (VpResampler *r, const float *x, gsize n, VpSampleQueue *out)
 {
-  if (r->in_rate == r->out_rate) {
-    vp_sample_queue_append (out, x, n);
-    r->n_in += n;
-    return;
-  }
   vp_sample_queue_append (&r->in, x, n);
   r->n_in += n;
   rs_produce (r, out, FALSE);
@@ -412,8 +405,7 @@ vp_resampler_push (VpResampler *r, const float *x, gsize n, VpSampleQueue *out)
 void
 vp_resampler_flush (VpResampler *r, VpSampleQueue *out)
 {
-  if (r->in_rate != r->out_rate)
-    rs_produce (r, out, TRUE);
+  rs_produce (r, out, TRUE);
 }
 
 float *

@@ -81,8 +81,10 @@ vp_sample_queue_peek (const VpSampleQueue *q, guint64 index)
 /* Output sample m is the band-limited input evaluated at time m / out_rate,
  * input sample n being at n / in_rate, with samples before the start and
  * after the end taken as zero: a linear-phase (non-causal) conversion, so
- * no delay has to be compensated. Cut-off 0.94 × the lower Nyquist,
- * stop band (≥ 70 dB) from the lower Nyquist up. in == out copies. */
+ * no delay has to be compensated. Cut-off (−6 dB) 0.925 × the lower Nyquist,
+ * pass band to 0.85, stop band (≥ 70 dB) from the lower Nyquist up.
+ * in == out applies the same low-pass filter at one rate, so that every
+ * input rate ends up with the same band limit. */
 typedef struct VpResampler VpResampler;
 
 VpResampler *vp_resampler_new (guint in_rate, guint out_rate);

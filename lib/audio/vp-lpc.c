@@ -67,18 +67,22 @@ vp_lpc_to_cepstrum (const double *a, guint p, double ln_gain, double *c, guint n
  * Plain real arithmetic (no libgcc complex division: this is the hot loop
  * of the formant tracker). Returns FALSE if it does not converge. */
 static gboolean
-roots_aberth (const double *q, guint m, double *zr, double *zi)
+roots_aberth (const double *q, guint m, double *zr, double *zi, gboolean warm)
 {
   gboolean done[VP_LPC_MAX_ORDER] = { FALSE };
-  double radius = pow (fabs (q[m]), 1.0 / m);
   guint n_done = 0;
 
-  if (!(radius > 0.0) || !isfinite (radius))
-    radius = 1.0;
-  for (guint k = 0; k < m; k++) {
-    double ph = 2.0 * G_PI * k / m + 0.5 * G_PI / m;
-    zr[k] = radius * cos (ph);
-    zi[k] = radius * sin (ph);
+  if (!warm) {
+    /* on a circle of the roots' geometric mean radius, off the real axis */
+    double radius = pow (fabs (q[m]), 1.0 / m);
+
+    if (!(radius > 0.0) || !isfinite (radius))
+      radius = 1.0;
+    for (guint k = 0; k < m; k++) {
+      double ph = 2.0 * G_PI * k / m + 0.5 * G_PI / m;
+      zr[k] = radius * cos (ph);
+      zi[k] = radius * sin (ph);
+    }
   }
 
   for (guint it = 0; it < 500 && n_done < m; it++) {
@@ -153,8 +157,8 @@ roots_companion (const double *q, guint m, double *re, double *im)
   return info == 0;
 }
 
-gboolean
-vp_poly_roots (const double *a, guint p, double *re, double *im)
+static gboolean
+poly_roots (const double *a, guint p, double *re, double *im, gboolean warm)
 {
   double q[VP_LPC_MAX_ORDER + 1];
   guint m = p;
@@ -168,13 +172,29 @@ vp_poly_roots (const double *a, guint p, double *re, double *im)
       return FALSE;
   }
   /* exact zero roots from trailing zero coefficients */
-  while (m > 0 && q[m] == 0.0) {
-    re[m - 1] = im[m - 1] = 0.0;
+  while (m > 0 && q[m] == 0.0)
     m--;
-  }
+  if (m < p)
+    warm = FALSE;
+  for (guint k = m; k < p; k++)
+    re[k] = im[k] = 0.0;
   if (m == 0)
     return TRUE;
-  if (roots_aberth (q, m, re, im))
+  if (warm && roots_aberth (q, m, re, im, TRUE))
+    return TRUE;
+  if (roots_aberth (q, m, re, im, FALSE))
     return TRUE;
   return roots_companion (q, m, re, im);
+}
+
+gboolean
+vp_poly_roots (const double *a, guint p, double *re, double *im)
+{
+  return poly_roots (a, p, re, im, FALSE);
+}
+
+gboolean
+vp_poly_roots_warm (const double *a, guint p, double *re, double *im)
+{
+  return poly_roots (a, p, re, im, TRUE);
 }

@@ -57,7 +57,8 @@ vp_geodesic_check_params (const VpGeodesicParams *params, GError **error)
   return TRUE;
 }
 
-/* TRUE if every x[i] is finite: x·0 is 0 for finite x and NaN otherwise.
+/* TRUE if every x[i] is finite: x·0 is 0 for finite x and NaN otherwise
+ * (relies on IEEE semantics: never build lib/ with -ffast-math).
  * Branch-free with four accumulators, several times faster than isfinite()
  * per element on the 4D² entries checked per frame. */
 static gboolean
@@ -118,15 +119,16 @@ vp_geodesic_set_not_pd (GError **error, guint t)
 {
   g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC,
                "geodesic: the system is not positive definite at frame %u "
-               "(the precision of frame %u or %u is not a valid precision matrix)",
-               t, t, t + 1);
+               "(the precisions of the frames up to %u are not valid precision matrices)",
+               t, t + 1);
 }
 
 /* Workspace, allocated once per call (never per frame). The per-frame store
  * (T·D(D+1) doubles: 235 MB for an hour at D = 16) is written once in the
  * forward pass and read once in the back pass, so first-touch page faults
- * are a visible share of the run time; on Linux large stores ask for
- * transparent huge pages (512× fewer faults, no other effect). */
+ * were a visible share of the run time (~50 % at D = 16 on the benchmark
+ * VM); on Linux large stores ask for transparent huge pages (512× fewer
+ * faults, no other effect). */
 typedef struct {
   double  *big;        /* per-frame store */
   gsize    big_bytes;
@@ -146,7 +148,9 @@ vp_geodesic_work_alloc (VpGeodesicWork *w, guint n_frames, gsize per_frame, gsiz
   }
   w->big_bytes = sizeof (double) * (gsize) n_frames * per_frame;
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
-  if (w->big_bytes >= ((gsize) 8 << 20)) {
+  /* Above glibc's largest mmap threshold (32 MiB) malloc maps fresh pages
+   * anyway; below it, leave reuse of freed memory to malloc. */
+  if (w->big_bytes > ((gsize) 32 << 20)) {
     void *m = mmap (NULL, w->big_bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     if (m != MAP_FAILED) {
       (void) madvise (m, w->big_bytes, MADV_HUGEPAGE);

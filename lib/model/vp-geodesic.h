@@ -9,8 +9,9 @@
  * fixed frame before t = 0) is given, in which case frame 0 keeps its full
  * velocity term against y_prev. The system is block tridiagonal SPD and
  * solved by block Cholesky in O(T·D³), or per dimension in O(T·D) when every
- * P_t is diagonal. Memory: T·D² doubles (T·D for the diagonal path),
- * allocated once per call; nothing is kept between calls. */
+ * P_t is diagonal. Memory: T·D(D+1) doubles (T·D for the diagonal path),
+ * allocated once per call; nothing is kept between calls, so concurrent
+ * calls from several threads are safe. */
 #pragma once
 
 #include <glib.h>
@@ -18,9 +19,10 @@
 G_BEGIN_DECLS
 
 /* Supplies frame t's parameters, called exactly once per frame, in order
- * t = 0..T−1. Either point *prec / *mean at storage that stays valid until
- * the next call, or fill scratch_prec (2D×2D) / scratch_mean (2D) and point at
- * them (*prec and *mean already point at the scratch buffers on entry).
+ * t = 0..T−1 (no further calls once an error is found). Either point
+ * *prec / *mean at storage that stays valid until the next call, or fill
+ * scratch_prec (2D×2D) / scratch_mean (2D) and point at them (*prec and
+ * *mean already point at the scratch buffers on entry).
  * P_t must be exactly symmetric. With params->diagonal only the diagonal
  * entries prec[i·2D + i] are read (off-diagonals are taken as 0), so a
  * callback may fill just those. */
@@ -67,8 +69,9 @@ typedef struct _VpSynth VpSynth;
 /* means: K × 2D, covs: K × (2D × 2D) row-major. Copies what it needs.
  * Precomputes per state P_j = K_j⁻¹ (symmetrised), η_j = P_j [μ_j; μ̇_j],
  * the marginal position precision Ã_j = (K_j,xx)⁻¹ and Ã_j μ_j, and whether
- * every covariance is diagonal (then the O(T·D) path is used). FALSE with
- * VP_ERROR_NUMERIC for NaN/Inf or a covariance that is not SPD. */
+ * every covariance is diagonal (then the O(T·D) path is used). NULL with
+ * VP_ERROR_NUMERIC for NaN/Inf or a covariance that is not symmetric positive
+ * definite, VP_ERROR_INVALID_ARG for K = 0 or D = 0. */
 VpSynth *vp_synth_new (guint n_states, guint dim, const double *means,
                        const double *covs, GError **error);
 void vp_synth_free (VpSynth *synth);
@@ -77,8 +80,9 @@ guint vp_synth_n_states (const VpSynth *synth);
 gboolean vp_synth_is_diagonal (const VpSynth *synth);
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpSynth, vp_synth_free)
 
-/* Trajectory for a state path (states[t] in 0..K−1). The solver reads the
- * per-state precisions in place (no per-frame copy). */
+/* Trajectory for a state path (states[t] in 0..K−1, else
+ * VP_ERROR_INVALID_ARG). The solver reads the per-state precisions in place
+ * (no per-frame copy). */
 gboolean vp_synth_path (const VpSynth *synth, const guint *states, guint T, double alpha,
                         const double *y_prev, double *y, GError **error);
 

@@ -235,9 +235,10 @@ bench_full (GRand *rng, guint D)
   g_autofree double *q = g_new (double, n * n);
   g_autofree double *y = g_new (double, (gsize) T * D), *times = g_new (double, opt_runs);
   g_autofree guint *states = g_new (guint, T);
+  g_autofree double *gamma = NULL;
   g_autoptr (VpSynth) synth = NULL;
   g_autoptr (GError) error = NULL;
-  double t_ours;
+  double t_ours, t_post;
 
   for (guint j = 0; j < K; j++) {
     double *c = covs + j * n * n;
@@ -272,7 +273,26 @@ bench_full (GRand *rng, guint D)
   printf ("== Full covariance D=%u (P_t %ux%u), %u frames, %u states ==\n", D, n, n, T, K);
   printf ("ours, vp_synth_path block Cholesky (median of %d): %.3f s  (%.0f frames/s, %.2f us/frame), "
           "workspace %.0f MB\n", opt_runs, t_ours, T / t_ours, 1e6 * t_ours / T,
-          (double) T * D * D * sizeof (double) / 1e6);
+          (double) T * D * (D + 1) * sizeof (double) / 1e6);
+
+  /* Posterior weighting with 3 states per frame (the path's state + 2 others). */
+  gamma = g_new0 (double, (gsize) T * K);
+  for (guint t = 0; t < T; t++) {
+    gamma[(gsize) t * K + states[t]] += 0.6;
+    gamma[(gsize) t * K + (guint) g_rand_int_range (rng, 0, (gint32) K)] += 0.3;
+    gamma[(gsize) t * K + (guint) g_rand_int_range (rng, 0, (gint32) K)] += 0.1;
+  }
+  for (gint r = 0; r < opt_runs; r++) {
+    gint64 t0 = g_get_monotonic_time ();
+    if (!vp_synth_posterior (synth, gamma, T, 1.0, NULL, y, &error)) {
+      g_printerr ("posterior D=%u failed: %s\n", D, error->message);
+      return;
+    }
+    times[r] = (g_get_monotonic_time () - t0) / 1e6;
+  }
+  t_post = median (times, (guint) opt_runs);
+  printf ("ours, vp_synth_posterior, 3 states/frame (median of %d): %.3f s  (%.0f frames/s)\n",
+          opt_runs, t_post, T / t_post);
 }
 
 int

@@ -144,6 +144,8 @@ vp_lpc_frames (const float *x, gsize n, guint p, double alpha, gsize *n_frames)
   cfg.kinds = VP_FEATURE_LPC | VP_FEATURE_LPC_CEPSTRA;
   cfg.lpc_order = p;
   cfg.preemphasis = alpha;
+  cfg.lpc_noise_floor = 0.0;    /* SPTK has no white-noise correction */
+  cfg.lpc_noise_level = 0.0;
   f = vp_features_new (&cfg, &error);
   g_assert_no_error (error);
   g_assert_cmpuint (vp_features_n_dims (f), ==, 2 * p + 1);
@@ -263,7 +265,7 @@ speech_signal (const gchar *text, gsize *n)
 {
   gchar *dir = g_dir_make_tmp ("vp-espeak-XXXXXX", NULL);
   gchar *wav = g_build_filename (dir, "s.wav", NULL);
-  gchar *cmd, *data = NULL;
+  gchar *cmd, *data = NULL, *espeak = g_find_program_in_path ("espeak-ng");
   gsize len = 0, pos = 12, n16 = 0;
   guint rate = 0;
   const guint8 *d16 = NULL;
@@ -271,9 +273,9 @@ speech_signal (const gchar *text, gsize *n)
   guint32 s = 99;
   GError *error = NULL;
 
-  if (!g_find_program_in_path ("espeak-ng"))
+  if (!espeak)
     g_error ("espeak-ng not found (install Debian package espeak-ng)");
-  cmd = g_strdup_printf ("espeak-ng -w '%s' '%s'", wav, text);
+  cmd = g_strdup_printf ("'%s' -w '%s' '%s'", espeak, wav, text);
   run_sh (cmd);
   g_assert_true (g_file_get_contents (wav, &data, &len, &error));
   g_assert_true (len > 44 && !memcmp (data, "RIFF", 4) && !memcmp (data + 8, "WAVE", 4));
@@ -305,6 +307,7 @@ speech_signal (const gchar *text, gsize *n)
   g_free (wav);
   g_free (dir);
   g_free (cmd);
+  g_free (espeak);
   g_free (data);
   g_free (pcm);
   return out;

@@ -137,6 +137,7 @@ test_analyser_interpolation (void)
   cfg.fps_d = 1;
   cfg.kinds = VP_FEATURE_RASTA_PLP | VP_FEATURE_PLP;
   cfg.av_offset = 0.0125;
+  cfg.analysis_rate = 0;      /* the input as it is: no band-limiting filter */
   f = vp_features_new (&cfg, &error);
   g_assert_no_error (error);
   g_assert_cmpuint (vp_features_n_dims (f), ==, 26);

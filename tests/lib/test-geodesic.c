@@ -856,6 +856,134 @@ test_posterior_mixed (void)
 }
 
 /* ------------------------------------------------------------------ */
+/* long sequences (the solver's large-workspace path)                  */
+
+typedef struct {
+  guint         n;
+  const guint  *states;
+  const double *prec;   /* K × n×n */
+  const double *mean;   /* K × n */
+  guint         next_t;
+} StateFrames;
+
+static void
+state_frames_cb (guint t, gpointer data, const double **prec, const double **mean,
+                 double *scratch_prec, double *scratch_mean)
+{
+  StateFrames *f = data;
+
+  g_assert_cmpuint (t, ==, f->next_t);
+  f->next_t++;
+  *prec = f->prec + (gsize) f->states[t] * f->n * f->n;
+  *mean = f->mean + (gsize) f->states[t] * f->n;
+}
+
+/* ∂J/∂y from the definition, term by term (marginal first frame). */
+static void
+objective_gradient_states (const StateFrames *f, const double *marg0, guint T, guint D,
+                           double alpha, const double *y, double *grad)
+{
+  const guint n = 2 * D;
+  double z[16], q[16];
+
+  memset (grad, 0, sizeof (double) * T * D);
+  for (guint t = 0; t < T; t++) {
+    const double *P = f->prec + (gsize) f->states[t] * n * n;
+    const double *c = f->mean + (gsize) f->states[t] * n;
+    if (t == 0) {
+      for (guint i = 0; i < D; i++)
+        for (guint k = 0; k < D; k++)
+          grad[i] += marg0[i * D + k] * (y[k] - c[k]);
+      continue;
+    }
+    for (guint i = 0; i < D; i++) {
+      z[i] = y[t * D + i] - c[i];
+      z[D + i] = alpha * (y[t * D + i] - y[(t - 1) * D + i]) - c[D + i];
+    }
+    for (guint a = 0; a < n; a++) {
+      q[a] = 0.0;
+      for (guint b = 0; b < n; b++)
+        q[a] += P[a * n + b] * z[b];
+    }
+    for (guint i = 0; i < D; i++) {
+      grad[t * D + i] += q[i] + alpha * q[D + i];
+      grad[(t - 1) * D + i] -= alpha * q[D + i];
+    }
+  }
+}
+
+static void
+test_long (void)
+{
+  g_autoptr (GRand) rng = g_rand_new_with_seed (23);
+  g_autoptr (GError) error = NULL;
+
+  /* Full covariance, T·D(D+1) doubles = 40 MB (> 32 MiB: the solver's mmap
+   * path): gradient from the definition ≈ 0. */
+  {
+    const guint T = 120000, D = 6, K = 12, n = 2 * D;
+    const double alpha = 29.97 / 60.0;
+    g_autofree double *prec = g_new (double, K * n * n), *mean = g_new (double, K * n);
+    g_autofree double *y = g_new (double, T * D), *grad = g_new (double, T * D);
+    g_autofree guint *states = g_new (guint, T);
+    double marg0[36], gmax, scale = 0.0;
+    StateFrames f = { n, states, prec, mean, 0 };
+    VpGeodesicParams p = { D, alpha, FALSE };
+
+    for (guint j = 0; j < K; j++) {
+      rand_spd (rng, n, 0.5, 1.0, prec + j * n * n);
+      for (guint i = 0; i < n; i++)
+        mean[j * n + i] = (i < D ? 2.0 : 0.3) * randn (rng);
+    }
+    rand_path (rng, T, K, states);
+    g_assert_true (vp_geodesic_solve (&p, T, state_frames_cb, &f, NULL, y, &error));
+    g_assert_no_error (error);
+    g_assert_cmpuint (f.next_t, ==, T);
+    marginal_precision (prec + states[0] * n * n, D, marg0);
+    objective_gradient_states (&f, marg0, T, D, alpha, y, grad);
+    gmax = max_abs (grad, T * D);
+    /* Scale: the gradient the same terms give at y = 0. */
+    {
+      g_autofree double *zero = g_new0 (double, T * D);
+      objective_gradient_states (&f, marg0, T, D, alpha, zero, grad);
+      scale = max_abs (grad, T * D);
+    }
+    g_test_message ("long full T=%u D=%u: max |∂J/∂y| at solution %.3g (at y=0: %.3g)", T, D,
+                    gmax, scale);
+    g_assert_cmpfloat (gmax, <=, 1e-11 * scale);
+  }
+
+  /* Diagonal, 150,000 frames × 8 (both paths' large workspaces). */
+  {
+    const guint T = 150000, D = 8, K = 20, n = 2 * D;
+    const double alpha = 2.0;
+    g_autofree double *prec = g_new0 (double, K * n * n), *mean = g_new (double, K * n);
+    g_autofree double *yd = g_new (double, T * D), *yf = g_new (double, T * D);
+    g_autofree guint *states = g_new (guint, T);
+    StateFrames f = { n, states, prec, mean, 0 };
+    VpGeodesicParams p = { D, alpha, TRUE };
+    double err;
+
+    for (guint j = 0; j < K; j++)
+      for (guint i = 0; i < n; i++) {
+        prec[j * n * n + i * n + i] = 1.0 / g_rand_double_range (rng, i < D ? 0.2 : 0.01,
+                                                                 i < D ? 1.0 : 0.2);
+        mean[j * n + i] = (i < D ? 2.0 : 0.3) * randn (rng);
+      }
+    rand_path (rng, T, K, states);
+    g_assert_true (vp_geodesic_solve (&p, T, state_frames_cb, &f, NULL, yd, &error));
+    g_assert_no_error (error);
+    f.next_t = 0;
+    p.diagonal = FALSE;
+    g_assert_true (vp_geodesic_solve (&p, T, state_frames_cb, &f, NULL, yf, &error));
+    g_assert_no_error (error);
+    err = max_abs_diff (yd, yf, T * D) / MAX (1.0, max_abs (yf, T * D));
+    g_test_message ("long diagonal T=%u D=%u: diagonal vs full %.3g", T, D, err);
+    g_assert_cmpfloat (err, <=, 1e-10);
+  }
+}
+
+/* ------------------------------------------------------------------ */
 /* edge cases and errors                                               */
 
 static void
@@ -1031,6 +1159,7 @@ main (int argc, char **argv)
   g_test_add_func ("/geodesic/synth-path-dense", test_synth_path_dense);
   g_test_add_func ("/geodesic/posterior-onehot", test_posterior_onehot);
   g_test_add_func ("/geodesic/posterior-mixed", test_posterior_mixed);
+  g_test_add_func ("/geodesic/long", test_long);
   g_test_add_func ("/geodesic/edges", test_edges);
   g_test_add_func ("/geodesic/errors", test_errors);
   return g_test_run ();

@@ -1,0 +1,214 @@
+/* voicepuppet — C bridge to OpenCV: grey frames and cascade face detection. */
+#include "vp-cv-detect.h"
+
+#include <algorithm>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include "vp-cv-track-internal.hpp"
+
+/* ---- grey frames --------------------------------------------------------- */
+
+extern "C" VpCvGray *
+vp_cv_gray_new (void)
+{
+  try {
+    return new _VpCvGray ();
+  } catch (...) {
+    return NULL;
+  }
+}
+
+extern "C" void
+vp_cv_gray_free (VpCvGray *gray)
+{
+  delete gray;
+}
+
+static int
+bytes_per_pixel (VpCvPixels p)
+{
+  switch (p) {
+    case VP_CV_PIXELS_GRAY8:
+      return 1;
+    case VP_CV_PIXELS_RGB:
+    case VP_CV_PIXELS_BGR:
+      return 3;
+    case VP_CV_PIXELS_YUY2:
+    case VP_CV_PIXELS_UYVY:
+      return 2;
+    default:
+      return 4;
+  }
+}
+
+extern "C" gboolean
+vp_cv_gray_set (VpCvGray *gray, const VpCvView *view, GError **error)
+{
+  g_return_val_if_fail (gray != NULL && view != NULL, FALSE);
+  if (view->data == NULL || view->width <= 0 || view->height <= 0
+      || view->stride < view->width * bytes_per_pixel (view->pixels)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "a %d×%d frame with rows of %d bytes is not a valid image", view->width, view->height,
+        view->stride);
+    return FALSE;
+  }
+  VP_CV_TRY (error, FALSE, "converting a frame to grey",
+    /* Mats over the caller's pixels, with the caller's row stride */
+    void *data = const_cast<guint8 *> (view->data);
+    size_t step = (size_t) view->stride;
+    int w = view->width, h = view->height;
+
+    switch (view->pixels) {
+      case VP_CV_PIXELS_GRAY8:
+        cv::Mat (h, w, CV_8UC1, data, step).copyTo (gray->mat);
+        break;
+      case VP_CV_PIXELS_RGB:
+        cv::cvtColor (cv::Mat (h, w, CV_8UC3, data, step), gray->mat, cv::COLOR_RGB2GRAY);
+        break;
+      case VP_CV_PIXELS_BGR:
+        cv::cvtColor (cv::Mat (h, w, CV_8UC3, data, step), gray->mat, cv::COLOR_BGR2GRAY);
+        break;
+      case VP_CV_PIXELS_RGBX:
+        cv::cvtColor (cv::Mat (h, w, CV_8UC4, data, step), gray->mat, cv::COLOR_RGBA2GRAY);
+        break;
+      case VP_CV_PIXELS_BGRX:
+        cv::cvtColor (cv::Mat (h, w, CV_8UC4, data, step), gray->mat, cv::COLOR_BGRA2GRAY);
+        break;
+      case VP_CV_PIXELS_XRGB:
+      case VP_CV_PIXELS_XBGR:{
+        /* the same weights as cvtColor's, on channels 1..3 */
+        cv::Matx14f w4 = view->pixels == VP_CV_PIXELS_XRGB
+            ? cv::Matx14f (0.f, 0.299f, 0.587f, 0.114f)
+            : cv::Matx14f (0.f, 0.114f, 0.587f, 0.299f);
+        cv::transform (cv::Mat (h, w, CV_8UC4, data, step), gray->mat, w4);
+        break;
+      }
+      case VP_CV_PIXELS_YUY2:
+        cv::extractChannel (cv::Mat (h, w, CV_8UC2, data, step), gray->mat, 0);
+        break;
+      case VP_CV_PIXELS_UYVY:
+        cv::extractChannel (cv::Mat (h, w, CV_8UC2, data, step), gray->mat, 1);
+        break;
+      default:
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "unknown pixel layout %d",
+            (int) view->pixels);
+        return FALSE;
+    }
+  )
+  return TRUE;
+}
+
+extern "C" gint
+vp_cv_gray_width (const VpCvGray *gray)
+{
+  return gray->mat.cols;
+}
+
+extern "C" gint
+vp_cv_gray_height (const VpCvGray *gray)
+{
+  return gray->mat.rows;
+}
+
+extern "C" const guint8 *
+vp_cv_gray_data (const VpCvGray *gray, gint *stride)
+{
+  if (stride)
+    *stride = (gint) gray->mat.step[0];
+  return gray->mat.data;
+}
+
+extern "C" gboolean
+vp_cv_gray_copy (VpCvGray *dst, const VpCvGray *src, GError **error)
+{
+  VP_CV_TRY (error, FALSE, "copying a frame",
+    src->mat.copyTo (dst->mat);
+  )
+  return TRUE;
+}
+
+extern "C" void
+vp_cv_gray_swap (VpCvGray *a, VpCvGray *b)
+{
+  std::swap (a->mat, b->mat);
+}
+
+/* ---- face detection ------------------------------------------------------ */
+
+struct _VpCvDetector {
+  cv::CascadeClassifier cascade;
+  cv::Mat equalised;
+  std::vector<cv::Rect> found;
+};
+
+extern "C" VpCvDetector *
+vp_cv_detector_new (const char *cascade_path, GError **error)
+{
+  VpCvDetector *det = NULL;
+
+  g_return_val_if_fail (cascade_path != NULL, NULL);
+  try {
+    det = new _VpCvDetector ();
+    if (!det->cascade.load (cascade_path) || det->cascade.empty ()) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "“%s” could not be read as an OpenCV cascade file", cascade_path);
+      delete det;
+      return NULL;
+    }
+  } catch (const cv::Exception &e) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "“%s” could not be read as an OpenCV cascade file: %s", cascade_path, e.what ());
+    delete det;
+    return NULL;
+  } catch (const std::exception &e) {
+    g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "loading “%s”: %s", cascade_path, e.what ());
+    delete det;
+    return NULL;
+  } catch (...) {
+    g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "loading “%s”: unknown C++ exception",
+        cascade_path);
+    delete det;
+    return NULL;
+  }
+  return det;
+}
+
+extern "C" void
+vp_cv_detector_free (VpCvDetector *det)
+{
+  delete det;
+}
+
+extern "C" gint
+vp_cv_detector_detect (VpCvDetector *det, const VpCvGray *gray, const VpCvRect *roi,
+    gint min_size, VpCvRect *faces, gint max_faces, GError **error)
+{
+  g_return_val_if_fail (det != NULL && gray != NULL, -1);
+  if (gray->mat.empty ())
+    return 0;
+  VP_CV_TRY (error, -1, "detecting faces",
+    cv::Rect r = roi ? vp_cv_clip_rect (gray->mat, roi->x, roi->y, roi->width, roi->height)
+        : cv::Rect (0, 0, gray->mat.cols, gray->mat.rows);
+    int n;
+
+    det->found.clear ();
+    if (r.width < min_size || r.height < min_size || r.width < 8 || r.height < 8)
+      return 0;
+    cv::equalizeHist (gray->mat (r), det->equalised);
+    det->cascade.detectMultiScale (det->equalised, det->found, 1.1, 3, 0,
+        cv::Size (MAX (min_size, 1), MAX (min_size, 1)));
+    std::stable_sort (det->found.begin (), det->found.end (),
+        [] (const cv::Rect &a, const cv::Rect &b) { return a.area () > b.area (); });
+    n = (int) det->found.size ();
+    for (int i = 0; i < n && i < max_faces; i++) {
+      faces[i].x = det->found[i].x + r.x;
+      faces[i].y = det->found[i].y + r.y;
+      faces[i].width = det->found[i].width;
+      faces[i].height = det->found[i].height;
+    }
+    return n;
+  )
+}

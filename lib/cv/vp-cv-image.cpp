@@ -1,0 +1,158 @@
+/* voicepuppet — C bridge to OpenCV: still images in and out. */
+#include "vp-cv-image.h"
+
+#include <cstring>
+#include <exception>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/vp-error.h"
+
+extern "C" VpRgbaImage *
+vp_rgba_image_new (gint width, gint height)
+{
+  VpRgbaImage *image;
+
+  if (width < 1 || height < 1 || width > VP_CV_IMAGE_MAX_SIDE || height > VP_CV_IMAGE_MAX_SIDE)
+    return NULL;
+  image = g_new0 (VpRgbaImage, 1);
+  image->width = width;
+  image->height = height;
+  image->stride = 4 * width;
+  image->data = (guint8 *) g_malloc0 ((gsize) image->stride * (gsize) height);
+  return image;
+}
+
+extern "C" void
+vp_rgba_image_free (VpRgbaImage *image)
+{
+  if (image == NULL)
+    return;
+  g_free (image->data);
+  g_free (image);
+}
+
+/* Any decoded Mat (1, 3 or 4 channels, 8 or 16 bits) → RGBA. */
+static VpRgbaImage *
+rgba_from_mat (const cv::Mat &decoded, GError **error)
+{
+  cv::Mat m8, rgba;
+
+  if (decoded.cols > VP_CV_IMAGE_MAX_SIDE || decoded.rows > VP_CV_IMAGE_MAX_SIDE) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the image is %d × %d pixels, larger than the %d pixels per side supported",
+        decoded.cols, decoded.rows, VP_CV_IMAGE_MAX_SIDE);
+    return NULL;
+  }
+  if (decoded.depth () == CV_8U)
+    m8 = decoded;
+  else if (decoded.depth () == CV_16U)
+    decoded.convertTo (m8, CV_8U, 1.0 / 257.0);
+  else
+    decoded.convertTo (m8, CV_8U, 255.0);
+  switch (m8.channels ()) {
+    case 1:
+      cv::cvtColor (m8, rgba, cv::COLOR_GRAY2RGBA);
+      break;
+    case 3:
+      cv::cvtColor (m8, rgba, cv::COLOR_BGR2RGBA);
+      break;
+    case 4:
+      cv::cvtColor (m8, rgba, cv::COLOR_BGRA2RGBA);
+      break;
+    default:
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "the image has %d channels; only grey, colour and colour with alpha are supported",
+          m8.channels ());
+      return NULL;
+  }
+  VpRgbaImage *image = vp_rgba_image_new (rgba.cols, rgba.rows);
+  if (image == NULL) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the image is empty");
+    return NULL;
+  }
+  for (int y = 0; y < rgba.rows; y++)
+    memcpy (image->data + (gsize) y * image->stride, rgba.ptr (y), (gsize) rgba.cols * 4);
+  return image;
+}
+
+extern "C" VpRgbaImage *
+vp_cv_image_decode (const guint8 *data, gsize size, GError **error)
+{
+  g_return_val_if_fail (data != NULL || size == 0, NULL);
+  if (size == 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the file is empty");
+    return NULL;
+  }
+  if (size > (gsize) VP_CV_IMAGE_MAX_FILE_SIZE) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the file is larger than %d MB",
+        VP_CV_IMAGE_MAX_FILE_SIZE / (1024 * 1024));
+    return NULL;
+  }
+  try {
+    const cv::Mat raw (1, (int) size, CV_8UC1, (void *) data);
+    cv::Mat decoded = cv::imdecode (raw, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
+
+    if (decoded.empty ()) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "the file is not a PNG or JPEG image that can be decoded");
+      return NULL;
+    }
+    return rgba_from_mat (decoded, error);
+  } catch (const cv::Exception &e) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the image cannot be decoded: %s",
+        e.what ());
+  } catch (const std::exception &e) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the image cannot be decoded: %s",
+        e.what ());
+  } catch (...) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the image cannot be decoded");
+  }
+  return NULL;
+}
+
+extern "C" VpRgbaImage *
+vp_cv_image_load (const char *path, GError **error)
+{
+  gchar *contents = NULL;
+  gsize length = 0;
+  VpRgbaImage *image;
+  GError *local = NULL;
+
+  g_return_val_if_fail (path != NULL, NULL);
+  if (!g_file_get_contents (path, &contents, &length, error))
+    return NULL;
+  image = vp_cv_image_decode ((const guint8 *) contents, length, &local);
+  g_free (contents);
+  if (image == NULL) {
+    g_propagate_prefixed_error (error, local, "“%s”: ", path);
+    return NULL;
+  }
+  return image;
+}
+
+extern "C" gboolean
+vp_cv_image_save_png (const VpRgbaImage *image, const char *path, GError **error)
+{
+  g_return_val_if_fail (image != NULL && path != NULL, FALSE);
+  try {
+    const cv::Mat rgba (image->height, image->width, CV_8UC4, image->data, (size_t) image->stride);
+    cv::Mat bgra;
+    std::vector<uchar> png;
+
+    cv::cvtColor (rgba, bgra, cv::COLOR_RGBA2BGRA);
+    if (!cv::imencode (".png", bgra, png)) {
+      g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "PNG encoding failed");
+      return FALSE;
+    }
+    return g_file_set_contents (path, (const gchar *) png.data (), (gssize) png.size (), error);
+  } catch (const std::exception &e) {
+    g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "PNG encoding failed: %s", e.what ());
+  } catch (...) {
+    g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "PNG encoding failed");
+  }
+  return FALSE;
+}

@@ -1,0 +1,890 @@
+/* voicepuppet — the facial landmark tracker. */
+#include "vp-tracker.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "core/vp-error.h"
+#include "cv/vp-cv-landmarks.h"
+#include "cv/vp-cv-track.h"
+#include "face/vp-layout.h"
+#include "face/vp-springs.h"
+
+#include <stdlib.h>
+static double tune (const char *n, double d) { const char *v = getenv (n); return v ? atof (v) : d; }
+/* Tracker noise model (pixels) and the predictor's (normalised units). */
+#define MEAS_SIGMA       tune("T_MEAS", 0.5)    /* a well-correlated patch track */
+#define PRED_SIGMA       tune("T_PRED", 0.04)   /* the shape predictor, relative to the face size */
+#define NCC_FLOOR        tune("T_NCCF", 0.5)    /* below: a patch is no evidence */
+#define NCC_GOOD         tune("T_NCCG", 0.9)    /* above: full weight */
+#define OUTLIER_SIGMAS   tune("T_OUT", 3.0)
+#define SPRING_K         ((guint) tune("T_K", 4))      /* neighbours per point */
+#define SPRING_PRIOR     tune("T_SPRIOR", 0.05)   /* edge σ before statistics (soft) */
+#define SPRING_FLOOR     tune("T_SFLOOR", 0.006)  /* added to every estimate */
+#define SPRING_HORIZON   300    /* frames of memory */
+#define SPRING_EVERY     30     /* re-estimate this often */
+#define KEY_MAX_ROTATION 0.17   /* radians (~10°) */
+#define KEY_MAX_SCALE    1.15
+#define KEY_MIN_NCC      0.80
+#define BOX_ITERATIONS   4
+
+struct _VpTracker {
+  /* configuration */
+  gint     face_index, min_face_size;
+  double   min_confidence;
+  gboolean use_predictor;
+  guint    detect_interval;
+  double  *init_points;     /* 2 n, or NULL */
+  gboolean init_pending;
+
+  VpCvDetector   *det;
+  VpCvLandmarker *lm;
+  VpCvFlow       *flow;
+  VpCvGray       *gray, *prev, *key;
+  gint            width, height;
+
+  guint   n;                /* tracked points */
+  guint  *model_ids;        /* per tracked point its predictor point, or NULL */
+  guint   n_out;
+  guint  *out;              /* output point → tracked point */
+  double *mean_out;         /* 2 n_out: pose reference */
+  double *mean_all;         /* 2 n: springs' first rest state */
+  gboolean have_mean;
+  double *rel_init;         /* 2 n: points relative to the detection box (no predictor) */
+  gboolean have_rel;
+  VpSprings *springs;
+  guint   *mesh;
+  guint    n_mesh;
+
+  /* state */
+  gboolean tracking;
+  guint    lost_frames;
+  double  *x;               /* 2 n: current points */
+  double  *key_pts;         /* 2 n: keyframe points */
+  double  *offset;          /* 2 n: tracker − predictor at the keyframe, key-normalised */
+  VpPose   key_pose;        /* similarity of the key points to mean_all */
+
+  /* scratch */
+  float   *f_from, *f_ff, *f_kf, *ncc_ff, *ncc_kf, *f_pred, *f_all;
+  guint8  *st_ff, *st_kf;
+  double  *z, *w, *d, *dc, *tmp;
+  gboolean new_key;
+
+  /* result */
+  double  *res_norm, *res_img;
+};
+
+void
+vp_tracker_config_init (VpTrackerConfig *c)
+{
+  memset (c, 0, sizeof (*c));
+  c->face_index = -1;
+  c->min_confidence = 0.4;
+  c->use_predictor = TRUE;
+  c->detect_interval = 1;
+}
+
+static void
+alloc_points (VpTracker *t)
+{
+  guint n = t->n;
+
+  t->x = g_new0 (double, 2 * n);
+  t->key_pts = g_new0 (double, 2 * n);
+  t->offset = g_new0 (double, 2 * n);
+  t->mean_all = g_new0 (double, 2 * n);
+  t->rel_init = g_new0 (double, 2 * n);
+  t->f_from = g_new (float, 2 * n);
+  t->f_ff = g_new (float, 2 * n);
+  t->f_kf = g_new (float, 2 * n);
+  t->f_pred = g_new (float, 2 * VP_IBUG68_N_POINTS);
+  t->f_all = g_new (float, 2 * n);
+  t->ncc_ff = g_new (float, n);
+  t->ncc_kf = g_new (float, n);
+  t->st_ff = g_new (guint8, n);
+  t->st_kf = g_new (guint8, n);
+  t->z = g_new (double, 2 * n);
+  t->w = g_new (double, n);
+  t->d = g_new (double, 2 * n);
+  t->dc = g_new (double, 2 * n);
+  t->tmp = g_new (double, 2 * n);
+  t->out = g_new (guint, t->n_out);
+  t->mean_out = g_new0 (double, 2 * t->n_out);
+  t->res_norm = g_new0 (double, 2 * t->n_out);
+  t->res_img = g_new0 (double, 2 * t->n_out);
+}
+
+/* The normalised mean shape of the given iBUG points. */
+static void
+ibug_mean (const guint *ids, guint n, double *out)
+{
+  const double *mean = vp_layout_ibug68_mean ();
+
+  for (guint i = 0; i < n; i++) {
+    out[2 * i] = mean[2 * ids[i]];
+    out[2 * i + 1] = mean[2 * ids[i] + 1];
+  }
+  vp_shape_normalise (out, n, out);
+}
+
+static void
+build_mesh (VpTracker *t)
+{
+  guint ne;
+
+  t->springs = vp_springs_new (t->mean_all, t->n, SPRING_K, SPRING_PRIOR, SPRING_FLOOR);
+  ne = vp_springs_n_edges (t->springs);
+  t->mesh = g_new (guint, 2 * ne);
+  for (guint e = 0; e < ne; e++)
+    vp_springs_edge (t->springs, e, &t->mesh[2 * e], &t->mesh[2 * e + 1]);
+  t->n_mesh = ne;
+}
+
+VpTracker *
+vp_tracker_new (const VpTrackerConfig *c, GError **error)
+{
+  g_autoptr (VpTracker) t = g_new0 (VpTracker, 1);
+  guint all_ids[VP_IBUG68_N_POINTS];
+  const guint *ids = c->ids;
+  guint n_ids = c->n_ids;
+
+  t->face_index = c->face_index;
+  t->min_face_size = MAX (c->min_face_size, 0);
+  t->min_confidence = CLAMP (c->min_confidence, 0.0, 1.0);
+  t->use_predictor = c->use_predictor;
+  t->detect_interval = MAX (c->detect_interval, 1);
+  t->gray = vp_cv_gray_new ();
+  t->prev = vp_cv_gray_new ();
+  t->key = vp_cv_gray_new ();
+  t->flow = vp_cv_flow_new (NULL);
+  if (!t->gray || !t->prev || !t->key || !t->flow) {
+    g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "out of memory");
+    return NULL;
+  }
+
+  if (ids == NULL) {
+    for (guint i = 0; i < VP_IBUG68_N_POINTS; i++)
+      all_ids[i] = i;
+    ids = all_ids;
+    n_ids = VP_IBUG68_N_POINTS;
+  }
+  for (guint i = 0; i < n_ids && !c->custom_points; i++) {
+    if (ids[i] >= VP_IBUG68_N_POINTS) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%u is not an iBUG 68 point number",
+          ids[i]);
+      return NULL;
+    }
+  }
+  if (n_ids == 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the layout has no points");
+    return NULL;
+  }
+
+  /* which points are tracked, and which of them are output */
+  if (c->custom_points) {
+    if (c->init_points == NULL || c->n_init_points < 3) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "custom points need an init-points file with at least 3 points");
+      return NULL;
+    }
+    t->n = t->n_out = c->n_init_points;
+    alloc_points (t);
+    for (guint i = 0; i < t->n; i++)
+      t->out[i] = i;
+    if (!vp_shape_normalise (c->init_points, t->n, t->mean_all)) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the init points all coincide");
+      return NULL;
+    }
+    memcpy (t->mean_out, t->mean_all, sizeof (double) * 2 * t->n);
+  } else if (c->init_points && c->n_init_points == n_ids && n_ids != VP_IBUG68_N_POINTS) {
+    /* the layout's points only */
+    t->n = t->n_out = n_ids;
+    alloc_points (t);
+    t->model_ids = g_memdup2 (ids, sizeof (guint) * n_ids);
+    for (guint i = 0; i < t->n; i++)
+      t->out[i] = i;
+    ibug_mean (ids, n_ids, t->mean_all);
+    ibug_mean (ids, n_ids, t->mean_out);
+  } else if (c->init_points && c->n_init_points != VP_IBUG68_N_POINTS) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the init-points file holds %u points; the layout needs %u (or all 68)",
+        c->n_init_points, n_ids);
+    return NULL;
+  } else {
+    t->n = VP_IBUG68_N_POINTS;
+    t->n_out = n_ids;
+    alloc_points (t);
+    t->model_ids = g_new (guint, VP_IBUG68_N_POINTS);
+    for (guint i = 0; i < VP_IBUG68_N_POINTS; i++)
+      t->model_ids[i] = i;
+    for (guint i = 0; i < n_ids; i++)
+      t->out[i] = ids[i];
+    ibug_mean (t->model_ids, t->n, t->mean_all);
+    ibug_mean (ids, n_ids, t->mean_out);
+  }
+  if (c->init_points) {
+    t->init_points = g_memdup2 (c->init_points, sizeof (double) * 2 * t->n);
+    t->init_pending = TRUE;
+  }
+
+  if (c->cascade && !(t->det = vp_cv_detector_new (c->cascade, error)))
+    return NULL;
+  if (c->predictor && t->model_ids && !(t->lm = vp_cv_landmarker_new (c->predictor, error)))
+    return NULL;
+  if (t->lm && vp_cv_landmarker_n_points (t->lm) != VP_IBUG68_N_POINTS) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "%s predicts %u points, not the 68 of the iBUG layout", c->predictor,
+        vp_cv_landmarker_n_points (t->lm));
+    return NULL;
+  }
+  if (t->init_points == NULL && (t->lm == NULL || t->det == NULL)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s",
+        t->lm == NULL
+        ? "without a shape predictor, the first frame's points must be given (init-points)"
+        : "without a face detector (cascade), the first frame's points must be given "
+          "(init-points)");
+    return NULL;
+  }
+  build_mesh (t);
+  return g_steal_pointer (&t);
+}
+
+void
+vp_tracker_free (VpTracker *t)
+{
+  if (t == NULL)
+    return;
+  vp_cv_detector_free (t->det);
+  vp_cv_landmarker_free (t->lm);
+  vp_cv_flow_free (t->flow);
+  vp_cv_gray_free (t->gray);
+  vp_cv_gray_free (t->prev);
+  vp_cv_gray_free (t->key);
+  vp_springs_free (t->springs);
+  g_free (t->mesh);
+  g_free (t->init_points);
+  g_free (t->model_ids);
+  g_free (t->out);
+  g_free (t->mean_out);
+  g_free (t->mean_all);
+  g_free (t->rel_init);
+  g_free (t->x);
+  g_free (t->key_pts);
+  g_free (t->offset);
+  g_free (t->f_from);
+  g_free (t->f_ff);
+  g_free (t->f_kf);
+  g_free (t->f_pred);
+  g_free (t->f_all);
+  g_free (t->ncc_ff);
+  g_free (t->ncc_kf);
+  g_free (t->st_ff);
+  g_free (t->st_kf);
+  g_free (t->z);
+  g_free (t->w);
+  g_free (t->d);
+  g_free (t->dc);
+  g_free (t->tmp);
+  g_free (t->res_norm);
+  g_free (t->res_img);
+  g_free (t);
+}
+
+void
+vp_tracker_reset (VpTracker *t)
+{
+  t->tracking = FALSE;
+  t->lost_frames = 0;
+  t->init_pending = t->init_points != NULL;
+  t->have_rel = FALSE;
+  vp_springs_restart (t->springs, t->mean_all);
+}
+
+guint
+vp_tracker_n_points (const VpTracker *t)
+{
+  return t->n_out;
+}
+
+const double *
+vp_tracker_mean_shape (const VpTracker *t)
+{
+  return t->mean_out;
+}
+
+guint
+vp_tracker_n_all_points (const VpTracker *t)
+{
+  return t->n;
+}
+
+const double *
+vp_tracker_all_points (const VpTracker *t)
+{
+  return t->x;
+}
+
+guint
+vp_tracker_mesh (const VpTracker *t, const guint **pairs)
+{
+  *pairs = t->mesh;
+  return t->n_mesh;
+}
+
+/* ---- helpers --------------------------------------------------------------- */
+
+static void
+to_float (const double *in, guint n, float *out)
+{
+  for (guint i = 0; i < 2 * n; i++)
+    out[i] = (float) in[i];
+}
+
+static void
+bounds_of (const double *x, guint n, double *x0, double *y0, double *x1, double *y1)
+{
+  *x0 = *y0 = INFINITY;
+  *x1 = *y1 = -INFINITY;
+  for (guint i = 0; i < n; i++) {
+    *x0 = MIN (*x0, x[2 * i]);
+    *x1 = MAX (*x1, x[2 * i]);
+    *y0 = MIN (*y0, x[2 * i + 1]);
+    *y1 = MAX (*y1, x[2 * i + 1]);
+  }
+}
+
+static gint
+auto_min_face (const VpTracker *t)
+{
+  if (t->min_face_size > 0)
+    return t->min_face_size;
+  return MAX (24, MIN (t->width, t->height) / 12);
+}
+
+/* Predictor points of the face in box, for the tracked points (d, 2n). */
+static gboolean
+predict (VpTracker *t, const VpCvFaceBox *box, double *d, GError **error)
+{
+  if (!vp_cv_landmarker_fit (t->lm, t->gray, box, t->f_pred, error))
+    return FALSE;
+  for (guint i = 0; i < t->n; i++) {
+    d[2 * i] = t->f_pred[2 * t->model_ids[i]];
+    d[2 * i + 1] = t->f_pred[2 * t->model_ids[i] + 1];
+  }
+  return TRUE;
+}
+
+static void
+box_of_points (VpTracker *t, const double *x, VpCvFaceBox *box)
+{
+  to_float (x, t->n, t->f_all);
+  vp_cv_landmarker_box_of (t->lm, t->f_all, t->model_ids, t->n, box);
+}
+
+/* The keyframe becomes the current frame, with points x. With calibrate
+ * (raw predictor points for this frame), the predictor is calibrated
+ * against x: later predictions count with offset = x − calibrate, carried
+ * in the face frame. Renewed keyframes keep the offsets of the face's
+ * initialisation, so the predictor keeps pulling back whatever drift the
+ * keyframes accumulate. */
+static gboolean
+set_keyframe (VpTracker *t, const double *calibrate, GError **error)
+{
+  if (!vp_cv_gray_copy (t->key, t->gray, error))
+    return FALSE;
+  memcpy (t->key_pts, t->x, sizeof (double) * 2 * t->n);
+  if (!vp_shape_pose (t->x, t->mean_all, t->n, &t->key_pose, NULL))
+    vp_pose_init (&t->key_pose);
+  if (calibrate) {
+    VpPose p = t->key_pose;
+
+    for (guint i = 0; i < 2 * t->n; i++)
+      t->tmp[i] = t->x[i] - calibrate[i];
+    p.tx = p.ty = 0;
+    vp_pose_remove (&p, t->tmp, t->n, t->offset);
+  }
+  return TRUE;
+}
+
+/* ---- initialisation ---------------------------------------------------------- */
+
+/* A face starts: until the mesh has statistics of its own, its rest state
+ * is this face's shape (not the generic mean). */
+static void
+start_springs (VpTracker *t)
+{
+  VpPose p;
+
+  if (vp_springs_n_observed (t->springs) >= SPRING_EVERY)
+    return;
+  if (vp_shape_pose (t->x, t->mean_all, t->n, &p, t->tmp))
+    vp_springs_restart (t->springs, t->tmp);
+}
+
+/* Starts tracking the face in the detection box r. */
+static gboolean
+init_from_box (VpTracker *t, const VpCvRect *r, GError **error)
+{
+  if (t->lm) {
+    /* the detector's box convention differs from the predictor's: iterate
+     * predict → fit the predictor's box to the points → predict */
+    VpCvFaceBox box = { r->x + 0.5 * r->width, r->y + 0.5 * r->height, r->width, 0.0 };
+
+    for (guint it = 0; it < BOX_ITERATIONS; it++) {
+      VpCvFaceBox nb;
+
+      if (!predict (t, &box, t->d, error))
+        return FALSE;
+      box_of_points (t, t->d, &nb);
+      if (!(nb.size >= 8.0))
+        break;
+      box = nb;
+    }
+    if (!predict (t, &box, t->d, error))
+      return FALSE;
+    memcpy (t->x, t->d, sizeof (double) * 2 * t->n);
+  } else {
+    /* the first frame's points, carried to the new box */
+    if (!t->have_rel)
+      return TRUE;
+    for (guint i = 0; i < t->n; i++) {
+      t->x[2 * i] = r->x + r->width * t->rel_init[2 * i];
+      t->x[2 * i + 1] = r->y + r->height * t->rel_init[2 * i + 1];
+    }
+  }
+  if (!set_keyframe (t, t->lm ? t->d : NULL, error))
+    return FALSE;
+  start_springs (t);
+  t->tracking = TRUE;
+  return TRUE;
+}
+
+/* Runs the detector (roi NULL: whole frame); picks the configured face. */
+static gint
+detect (VpTracker *t, const VpCvRect *roi, VpCvRect *face, GError **error)
+{
+  VpCvRect found[16];
+  gint n, k, m;
+
+  if (t->det == NULL)
+    return 0;
+  n = vp_cv_detector_detect (t->det, t->gray, roi, auto_min_face (t), found,
+      G_N_ELEMENTS (found), error);
+  if (n <= 0)
+    return n;
+  m = MIN (n, (gint) G_N_ELEMENTS (found));
+  if (t->face_index < 0) {
+    *face = found[0];
+    return n;
+  }
+  if (t->face_index >= m)
+    return 0;
+  /* the k-th from the left: selection by x */
+  for (k = 0; k <= t->face_index; k++) {
+    gint best = k;
+
+    for (gint j = k + 1; j < m; j++)
+      if (found[j].x < found[best].x)
+        best = j;
+    *face = found[best];
+    found[best] = found[k];
+    found[k] = *face;
+  }
+  return n;
+}
+
+static gboolean
+init_from_points (VpTracker *t, gint *n_faces, GError **error)
+{
+  VpCvRect face;
+  double x0, y0, x1, y1;
+  gint n = 0;
+
+  memcpy (t->x, t->init_points, sizeof (double) * 2 * t->n);
+  t->init_pending = FALSE;
+  /* remember the points relative to a box (the detector's, if it sees the
+   * face) for re-initialisation without a predictor */
+  bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
+  if (t->det) {
+    VpCvRect roi = { (gint) (x0 - (x1 - x0)), (gint) (y0 - (y1 - y0)),
+                     (gint) (3 * (x1 - x0)), (gint) (3 * (y1 - y0)) };
+
+    n = detect (t, &roi, &face, error);
+    if (n < 0)
+      return FALSE;
+    *n_faces = n;
+  }
+  if (n == 0) {
+    face.x = (gint) floor (x0);
+    face.y = (gint) floor (y0);
+    face.width = MAX ((gint) ceil (x1 - x0), 1);
+    face.height = MAX ((gint) ceil (y1 - y0), 1);
+  }
+  for (guint i = 0; i < t->n; i++) {
+    t->rel_init[2 * i] = (t->x[2 * i] - face.x) / face.width;
+    t->rel_init[2 * i + 1] = (t->x[2 * i + 1] - face.y) / face.height;
+  }
+  t->have_rel = TRUE;
+  if (t->lm) {
+    VpCvFaceBox box;
+
+    box_of_points (t, t->x, &box);
+    if (!predict (t, &box, t->d, error))
+      return FALSE;
+  }
+  if (!set_keyframe (t, t->lm ? t->d : NULL, error))
+    return FALSE;
+  start_springs (t);
+  t->tracking = TRUE;
+  return TRUE;
+}
+
+/* ---- tracking ---------------------------------------------------------------- */
+
+static double
+ncc_weight (float ncc)
+{
+  double g = CLAMP ((ncc - NCC_FLOOR) / (NCC_GOOD - NCC_FLOOR), 0.0, 1.0);
+
+  return g * g;
+}
+
+static int
+cmp_float (const void *a, const void *b)
+{
+  float x = *(const float *) a, y = *(const float *) b;
+
+  return (x > y) - (x < y);
+}
+
+/* One tracking step from the previous frame; returns the confidence, or a
+ * negative value on error. */
+static double
+track_step (VpTracker *t, GError **error)
+{
+  const guint n = t->n;
+  double x0, y0, x1, y1, margin, m_key[6], w_glob[VP_IBUG68_N_POINTS * 4];
+  double *wg = n <= G_N_ELEMENTS (w_glob) ? w_glob : NULL;
+  g_autofree double *wg_heap = NULL;
+  VpCvRect roi;
+  VpPose pose;
+  double scale_ratio, rot_diff, median_ncc, confidence, agree = 0;
+  gboolean have_pred = FALSE;
+
+  if (wg == NULL)
+    wg = wg_heap = g_new (double, n);
+
+  /* the region round the face, with room for motion */
+  bounds_of (t->x, n, &x0, &y0, &x1, &y1);
+  margin = 0.6 * MAX (x1 - x0, y1 - y0) + 24;
+  roi.x = (gint) floor (x0 - margin);
+  roi.y = (gint) floor (y0 - margin);
+  roi.width = (gint) ceil (x1 + margin) - roi.x;
+  roi.height = (gint) ceil (y1 + margin) - roi.y;
+  roi.width = MIN (roi.x + roi.width, t->width) - MAX (roi.x, 0);
+  roi.height = MIN (roi.y + roi.height, t->height) - MAX (roi.y, 0);
+  roi.x = MAX (roi.x, 0);
+  roi.y = MAX (roi.y, 0);
+  if (roi.width < 32 || roi.height < 32)
+    return 0.0;
+  if (!vp_cv_flow_set_target (t->flow, t->gray, &roi, error))
+    return -1.0;
+
+  /* 1. from the previous frame */
+  to_float (t->x, n, t->f_from);
+  memcpy (t->f_ff, t->f_from, sizeof (float) * 2 * n);
+  if (!vp_cv_flow_track (t->flow, t->prev, NULL, n, t->f_from, t->f_ff, t->st_ff, t->ncc_ff,
+          error))
+    return -1.0;
+
+  /* 2. global motion since the keyframe (robust similarity), then every
+   * point against the keyframe warped by it */
+  for (guint i = 0; i < n; i++) {
+    t->tmp[2 * i] = t->f_ff[2 * i];
+    t->tmp[2 * i + 1] = t->f_ff[2 * i + 1];
+    wg[i] = t->st_ff[i] ? ncc_weight (t->ncc_ff[i]) : 0.0;
+  }
+  if (!vp_similarity_fit (t->key_pts, t->tmp, wg, n, m_key))
+    return 0.0;
+  for (guint it = 0; it < 2; it++) {
+    /* Huber-like reweighting of points that do not follow the head */
+    double pred[2], r, c = 2.0 + 0.02 * t->key_pose.scale;
+
+    for (guint i = 0; i < n; i++) {
+      vp_affine_apply (m_key, t->key_pts + 2 * i, 1, pred);
+      r = hypot (pred[0] - t->tmp[2 * i], pred[1] - t->tmp[2 * i + 1]);
+      wg[i] = (t->st_ff[i] ? ncc_weight (t->ncc_ff[i]) : 0.0) * (r > c ? c / r : 1.0);
+    }
+    if (!vp_similarity_fit (t->key_pts, t->tmp, wg, n, m_key))
+      return 0.0;
+  }
+  to_float (t->key_pts, n, t->f_from);
+  memcpy (t->f_kf, t->f_ff, sizeof (float) * 2 * n);
+  if (!vp_cv_flow_track (t->flow, t->key, m_key, n, t->f_from, t->f_kf, t->st_kf, t->ncc_kf,
+          error))
+    return -1.0;
+
+  /* measurements: keyframe tracks, else previous-frame tracks, weighted by
+   * how well their patches correlate */
+  for (guint i = 0; i < n; i++) {
+    double wk = t->st_kf[i] ? ncc_weight (t->ncc_kf[i]) : 0.0;
+    double wf = t->st_ff[i] ? 0.25 * ncc_weight (t->ncc_ff[i]) : 0.0;
+
+    if (wk >= wf && wk > 0) {
+      t->z[2 * i] = t->f_kf[2 * i];
+      t->z[2 * i + 1] = t->f_kf[2 * i + 1];
+      t->w[i] = wk / (MEAS_SIGMA * MEAS_SIGMA);
+    } else if (wf > 0) {
+      t->z[2 * i] = t->f_ff[2 * i];
+      t->z[2 * i + 1] = t->f_ff[2 * i + 1];
+      t->w[i] = wf / (MEAS_SIGMA * MEAS_SIGMA);
+    } else {
+      /* no evidence: the head motion's prediction, unweighted */
+      vp_affine_apply (m_key, t->key_pts + 2 * i, 1, t->z + 2 * i);
+      t->w[i] = 0.0;
+    }
+  }
+
+  /* the pose the springs hold the shape in: the head motion applied to
+   * the keyframe pose */
+  {
+    double ks, kr, ms, mr, tx, ty;
+
+    vp_similarity_decompose (m_key, &ms, &mr, &tx, &ty);
+    ks = t->key_pose.scale;
+    kr = t->key_pose.rotation;
+    pose.scale = ks * ms;
+    pose.rotation = kr + mr;
+    pose.tx = pose.ty = 0;
+  }
+
+  /* 3. the shape predictor, seeded with the box the measurements imply */
+  if (t->lm && t->use_predictor) {
+    VpCvFaceBox box;
+    VpPose p = pose;
+    double wd = 1.0 / (PRED_SIGMA * PRED_SIGMA * pose.scale * pose.scale);
+
+    box_of_points (t, t->z, &box);
+    if (box.size >= 8.0) {
+      if (!predict (t, &box, t->d, error))
+        return -1.0;
+      /* plus the keyframe calibration, in the current pose */
+      vp_pose_apply (&p, t->offset, n, t->tmp);
+      for (guint i = 0; i < n; i++) {
+        double dx = t->d[2 * i] + t->tmp[2 * i], dy = t->d[2 * i + 1] + t->tmp[2 * i + 1];
+
+        t->dc[2 * i] = dx;
+        t->dc[2 * i + 1] = dy;
+        t->z[2 * i] = (t->w[i] * t->z[2 * i] + wd * dx) / (t->w[i] + wd);
+        t->z[2 * i + 1] = (t->w[i] * t->z[2 * i + 1] + wd * dy) / (t->w[i] + wd);
+        t->w[i] += wd;
+      }
+      have_pred = TRUE;
+    }
+  }
+
+  /* 4. relax the spring mesh; points far from where it holds them are
+   * down-weighted and it is relaxed again */
+  if (!vp_springs_relax (t->springs, &pose, t->z, t->w, t->tmp))
+    return 0.0;
+  for (guint it = 0; it < 2; it++) {
+    gboolean changed = FALSE;
+
+    for (guint i = 0; i < n; i++) {
+      double r, lim;
+
+      if (t->w[i] <= 0)
+        continue;
+      r = hypot (t->tmp[2 * i] - t->z[2 * i], t->tmp[2 * i + 1] - t->z[2 * i + 1]);
+      lim = MAX (OUTLIER_SIGMAS / sqrt (t->w[i]), 1.0);
+      if (r > lim) {
+        t->w[i] *= (lim / r) * (lim / r);
+        changed = TRUE;
+      }
+    }
+    if (!changed || !vp_springs_relax (t->springs, &pose, t->z, t->w, t->tmp))
+      break;
+  }
+  memcpy (t->x, t->tmp, sizeof (double) * 2 * n);
+
+  /* 5. confidence: patch correlation against the keyframe, and agreement
+   * with the predictor */
+  memcpy (t->f_all, t->ncc_kf, sizeof (float) * n);
+  qsort (t->f_all, n, sizeof (float), cmp_float);
+  median_ncc = t->f_all[n / 2];
+  confidence = CLAMP ((median_ncc - 0.3) / 0.5, 0.0, 1.0);
+  if (have_pred) {
+    double ss = 0;
+
+    for (guint i = 0; i < n; i++) {
+      double dx = t->x[2 * i] - t->dc[2 * i], dy = t->x[2 * i + 1] - t->dc[2 * i + 1];
+
+      ss += dx * dx + dy * dy;
+    }
+    agree = sqrt (ss / n) / pose.scale;
+    confidence *= exp (-(agree / 0.1) * (agree / 0.1));
+  }
+
+  /* renew the keyframe when the face no longer looks like it */
+  scale_ratio = pose.scale / t->key_pose.scale;
+  rot_diff = fabs (remainder (pose.rotation - t->key_pose.rotation, 2 * G_PI));
+  if (confidence >= t->min_confidence
+      && (scale_ratio > KEY_MAX_SCALE || scale_ratio < 1.0 / KEY_MAX_SCALE
+          || rot_diff > KEY_MAX_ROTATION || median_ncc < KEY_MIN_NCC)) {
+    if (!set_keyframe (t, NULL, error))
+      return -1.0;
+    t->new_key = TRUE;
+  }
+  return confidence;
+}
+
+/* ---- the frame loop ---------------------------------------------------------- */
+
+static void
+fill_result (VpTracker *t, guint flags, double confidence, VpTrackResult *res)
+{
+  res->flags = flags;
+  res->confidence = confidence;
+  res->n_points = t->n_out;
+  res->points = t->res_norm;
+  res->image_points = t->res_img;
+  memset (&res->box, 0, sizeof (res->box));
+  if (!(flags & VP_TRACK_FOUND)) {
+    /* nothing seen: the mean shape, identity pose, no image points */
+    vp_pose_init (&res->pose);
+    memcpy (t->res_norm, t->mean_out, sizeof (double) * 2 * t->n_out);
+    memset (t->res_img, 0, sizeof (double) * 2 * t->n_out);
+    res->confidence = 0.0;
+    return;
+  }
+  for (guint i = 0; i < t->n_out; i++) {
+    t->res_img[2 * i] = t->x[2 * t->out[i]];
+    t->res_img[2 * i + 1] = t->x[2 * t->out[i] + 1];
+  }
+  if (!vp_shape_pose (t->res_img, t->mean_out, t->n_out, &res->pose, t->res_norm)) {
+    vp_pose_init (&res->pose);
+    memcpy (t->res_norm, t->mean_out, sizeof (double) * 2 * t->n_out);
+  }
+  {
+    double x0, y0, x1, y1;
+
+    bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
+    res->box.x = (gint) floor (x0);
+    res->box.y = (gint) floor (y0);
+    res->box.width = (gint) ceil (x1) - res->box.x;
+    res->box.height = (gint) ceil (y1) - res->box.y;
+  }
+}
+
+/* Learns the spring mesh from a well-tracked frame. */
+static void
+observe_springs (VpTracker *t)
+{
+  VpPose p;
+
+  if (!vp_shape_pose (t->x, t->mean_all, t->n, &p, t->tmp))
+    return;
+  vp_springs_observe (t->springs, t->tmp, SPRING_HORIZON);
+  if (vp_springs_n_observed (t->springs) % SPRING_EVERY == 0)
+    vp_springs_reestimate (t->springs, SPRING_EVERY);
+}
+
+/* Searches the frame for the face: round roi first when given, then all of
+ * it. Starts tracking when found. Returns the faces seen, −1 on error. */
+static gint
+search (VpTracker *t, const VpCvRect *roi, GError **error)
+{
+  VpCvRect face;
+  gint n = 0;
+
+  if (roi)
+    n = detect (t, roi, &face, error);
+  if (n == 0)
+    n = detect (t, NULL, &face, error);
+  if (n > 0 && t->face_index >= n)
+    return n;
+  if (n > 0 && !init_from_box (t, &face, error))
+    return -1;
+  return n;
+}
+
+gboolean
+vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GError **error)
+{
+  guint flags = 0;
+  double confidence = 0.0;
+
+  g_return_val_if_fail (t != NULL && frame != NULL && res != NULL, FALSE);
+  memset (res, 0, sizeof (*res));
+  res->n_faces = -1;
+  if (!vp_cv_gray_set (t->gray, frame, error))
+    return FALSE;
+  if (frame->width != t->width || frame->height != t->height) {
+    if (t->width != 0) {
+      /* a new frame size: the points and keyframe mean nothing any more
+       * (the first frame's points neither) — detect again */
+      t->tracking = FALSE;
+      t->init_pending = FALSE;
+      t->lost_frames = 0;
+    }
+    t->width = frame->width;
+    t->height = frame->height;
+  }
+  t->new_key = FALSE;
+
+  if (t->tracking) {
+    double c = track_step (t, error);
+
+    if (c < 0)
+      return FALSE;
+    if (c >= t->min_confidence && c > 0) {
+      flags = VP_TRACK_FOUND | VP_TRACK_TRACKED;
+      confidence = c;
+    } else {
+      /* lost it: look again round the last position, then everywhere */
+      double x0, y0, x1, y1, w, h;
+      VpCvRect roi;
+
+      t->tracking = FALSE;
+      bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
+      w = x1 - x0;
+      h = y1 - y0;
+      roi.x = (gint) (x0 - w);
+      roi.y = (gint) (y0 - 1.5 * h);
+      roi.width = (gint) (3 * w);
+      roi.height = (gint) (3.5 * h);
+      res->n_faces = search (t, &roi, error);
+      if (res->n_faces < 0)
+        return FALSE;
+    }
+  } else if (t->init_pending) {
+    gint n = -1;
+
+    if (!init_from_points (t, &n, error))
+      return FALSE;
+    res->n_faces = n;
+  } else if (t->lost_frames % t->detect_interval == 0 && (t->lm || t->have_rel)) {
+    res->n_faces = search (t, NULL, error);
+    if (res->n_faces < 0)
+      return FALSE;
+  }
+  if (!(flags & VP_TRACK_FOUND) && t->tracking) {
+    /* (re)initialised on this frame */
+    flags = VP_TRACK_FOUND | VP_TRACK_DETECTED | VP_TRACK_NEW_KEY;
+    confidence = 1.0;
+  }
+  if (t->new_key)
+    flags |= VP_TRACK_NEW_KEY;
+
+  if (flags & VP_TRACK_FOUND) {
+    t->lost_frames = 0;
+    if ((flags & VP_TRACK_TRACKED) && confidence >= 0.5)
+      observe_springs (t);
+  } else {
+    t->lost_frames++;
+  }
+  fill_result (t, flags, confidence, res);
+  /* this frame is the next one's previous */
+  vp_cv_gray_swap (t->prev, t->gray);
+  return TRUE;
+}

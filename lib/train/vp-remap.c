@@ -1,0 +1,106 @@
+/* voicepuppet — remapping of the voice onto the facial states (ALGORITHMS §2.4). */
+#include "vp-remap.h"
+
+#include <math.h>
+#include <string.h>
+#include <cblas.h>
+
+#include "core/vp-error.h"
+#include "vp-entropic.h"
+
+void
+vp_remap_config_init (VpRemapConfig *cfg)
+{
+  *cfg = (VpRemapConfig) { .z = 1.0, .shrinkage = 1.0, .loading = 1e-3 };
+}
+
+void
+vp_zscore_fit (const double *a, guint n, guint V, double *mean, double *std)
+{
+  memset (mean, 0, sizeof (double) * V);
+  memset (std, 0, sizeof (double) * V);
+  if (n == 0) {
+    for (guint i = 0; i < V; i++)
+      std[i] = 1.0;
+    return;
+  }
+  for (guint t = 0; t < n; t++)
+    for (guint i = 0; i < V; i++)
+      mean[i] += a[(gsize) t * V + i];
+  for (guint i = 0; i < V; i++)
+    mean[i] /= n;
+  for (guint t = 0; t < n; t++)
+    for (guint i = 0; i < V; i++) {
+      double e = a[(gsize) t * V + i] - mean[i];
+
+      std[i] += e * e;
+    }
+  for (guint i = 0; i < V; i++) {
+    std[i] = sqrt (std[i] / n);
+    if (!(std[i] > 1e-12 * MAX (1.0, fabs (mean[i]))) || !isfinite (std[i]))
+      std[i] = 1.0;
+  }
+}
+
+gboolean
+vp_remap_gaussians (const double *gamma, guint n, guint K, const double *a, guint V,
+                    const VpRemapConfig *cfg, VpGaussian *out, GError **error)
+{
+  g_autofree double *sums = g_new0 (double, (gsize) K * V);
+  g_autofree double *occ = g_new0 (double, K);
+  g_autofree double *w = g_new (double, MAX ((gsize) n * V, 1));
+  g_autofree double *scatter = g_new (double, (gsize) V * V);
+
+  for (guint t = 0; t < n; t++)
+    for (guint j = 0; j < K; j++)
+      occ[j] += gamma[(gsize) t * K + j];
+  if (n > 0)
+    cblas_dgemm (CblasRowMajor, CblasTrans, CblasNoTrans, (int) K, (int) V, (int) n, 1.0,
+        gamma, (int) K, a, (int) V, 0.0, sums, (int) V);
+
+  for (guint j = 0; j < K; j++) {
+    VpGaussian *g = &out[j];
+    double N = occ[j];
+    guint rows = 0;
+    g_autoptr (GError) local = NULL;
+
+    g_return_val_if_fail (g->dim == V, FALSE);
+    memset (scatter, 0, sizeof (double) * V * V);
+    for (guint i = 0; i < V; i++)
+      g->mean[i] = N > 0.0 ? sums[(gsize) j * V + i] / N : 0.0;
+    for (guint t = 0; t < n && N > 0.0; t++) {
+      double gt = gamma[(gsize) t * K + j], sg;
+      double *wr;
+
+      if (!(gt > 0.0))
+        continue;
+      sg = sqrt (gt);
+      wr = w + (gsize) rows++ * V;
+      for (guint i = 0; i < V; i++)
+        wr[i] = sg * (a[(gsize) t * V + i] - g->mean[i]);
+    }
+    if (rows > 0)
+      cblas_dsyrk (CblasRowMajor, CblasLower, CblasTrans, (int) V, (int) rows, 1.0, w, (int) V,
+          0.0, scatter, (int) V);
+    for (guint i = 0; i < V; i++)
+      for (guint k = 0; k < i; k++)
+        scatter[k * V + i] = scatter[i * V + k];
+    for (guint i = 0; i < V; i++)
+      scatter[i * V + i] += cfg->shrinkage;
+    if (!vp_entropic_gaussian_cov (scatter, N + cfg->shrinkage, cfg->z, V, 0.0, NULL, g->cov)) {
+      /* N + κ + z ≤ 0 only for absurd settings: fall back to the prior */
+      memset (g->cov, 0, sizeof (double) * V * V);
+      for (guint i = 0; i < V; i++)
+        g->cov[i * V + i] = 1.0;
+    }
+    for (guint i = 0; i < V; i++)
+      g->cov[i * V + i] += cfg->loading;
+    vp_condition_covariance (g->cov, V, 1e-6);
+    if (!vp_gaussian_prepare (g, &local)) {
+      g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC, "voice Gaussian of state %u: %s", j,
+          local->message);
+      return FALSE;
+    }
+  }
+  return TRUE;
+}

@@ -1,0 +1,713 @@
+/* voicepuppet — training a puppet (see vp-train.h for the pipeline).
+ *
+ * Observation layout per part, matching the puppet's face Gaussians:
+ * [c (C), pose (Q), Δc (C), Δpose (Q)], Q = 4 (tx, ty, ln scale, rotation)
+ * when the part models the pose, else 0. Scaling (ALGORITHMS §0): every
+ * group (coefficients, translation, log scale, rotation; positions and
+ * velocities separately) is divided by one factor, the RMS standard
+ * deviation of its dimensions, and the pose positions are centred; the
+ * scaling is undone when the Gaussians are stored, so the puppet is in
+ * coefficient units per training frame. */
+#include "vp-train.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "core/vp-error.h"
+#include "face/vp-layout.h"
+#include "vp-baumwelch.h"
+#include "vp-pca.h"
+#include "vp-remap.h"
+
+#define N_POSE 4
+
+typedef struct {
+  guint  T;
+  float *points;   /* T × 2P */
+  float *pose;     /* T × 4 or NULL */
+  float *voice;    /* T × V */
+} Seq;
+
+struct _VpTrain {
+  VpTrainConfig cfg;
+  gchar        *layout, *voice_kinds;
+  GVariant     *voice_config;
+  GPtrArray    *seqs;
+};
+
+static void
+seq_free (gpointer p)
+{
+  Seq *s = p;
+
+  g_free (s->points);
+  g_free (s->pose);
+  g_free (s->voice);
+  g_free (s);
+}
+
+void
+vp_train_config_init (VpTrainConfig *cfg)
+{
+  *cfg = (VpTrainConfig) {
+    .fps_n = 30000, .fps_d = 1001,
+    .layout = "ibug68",
+    .n_points = VP_IBUG68_N_POINTS,
+    .voice_dims = 0,
+    .n_states = 40,
+    .prior = VP_TRAIN_PRIOR_ENTROPIC,
+    .z = 1.0,
+    .seed = 0,
+    .max_iterations = 100,
+    .pca_components = 0,
+    .pca_variance = 0.97,
+    .pca_max = 20,
+    .cov_prior = 1e-3,
+    .voice_loading = 1e-3,
+  };
+}
+
+VpTrain *
+vp_train_new (const VpTrainConfig *cfg, GError **error)
+{
+  VpTrain *tr;
+
+  if (cfg->n_points == 0 || cfg->n_points > 4096) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "a face frame needs 1 to 4096 points, not %u",
+        cfg->n_points);
+    return NULL;
+  }
+  if (cfg->voice_dims == 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "no voice features (voice_dims is 0)");
+    return NULL;
+  }
+  if (cfg->fps_n <= 0 || cfg->fps_d <= 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "frame rate %d/%d is not positive",
+        cfg->fps_n, cfg->fps_d);
+    return NULL;
+  }
+  if (cfg->n_states == 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "at least one state is needed");
+    return NULL;
+  }
+  if (cfg->pca_components == 0 && !(cfg->pca_variance > 0.0 && cfg->pca_variance <= 1.0)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the PCA variance fraction must be in (0, 1], not %g", cfg->pca_variance);
+    return NULL;
+  }
+  tr = g_new0 (VpTrain, 1);
+  tr->cfg = *cfg;
+  tr->layout = g_strdup (cfg->layout != NULL ? cfg->layout : "");
+  tr->voice_kinds = g_strdup (cfg->voice_kinds != NULL ? cfg->voice_kinds : "");
+  tr->voice_config = cfg->voice_config != NULL ? g_variant_ref_sink (cfg->voice_config)
+      : g_variant_ref_sink (g_variant_new_array (G_VARIANT_TYPE ("{sv}"), NULL, 0));
+  tr->cfg.layout = tr->layout;
+  tr->cfg.voice_kinds = tr->voice_kinds;
+  tr->cfg.voice_config = tr->voice_config;
+  tr->seqs = g_ptr_array_new_with_free_func (seq_free);
+  return tr;
+}
+
+void
+vp_train_free (VpTrain *tr)
+{
+  if (tr == NULL)
+    return;
+  g_ptr_array_unref (tr->seqs);
+  g_free (tr->layout);
+  g_free (tr->voice_kinds);
+  g_variant_unref (tr->voice_config);
+  g_free (tr);
+}
+
+static gssize
+first_bad_float (const float *x, gsize n)
+{
+  for (gsize i = 0; i < n; i++)
+    if (!isfinite (x[i]))
+      return (gssize) i;
+  return -1;
+}
+
+gboolean
+vp_train_add_sequence (VpTrain *tr, const float *points, const float *pose, const float *voice,
+                       guint T, GError **error)
+{
+  gsize np = (gsize) T * 2 * tr->cfg.n_points, nv = (gsize) T * tr->cfg.voice_dims;
+  gssize bad;
+  Seq *s;
+
+  if (T == 0)
+    return TRUE;
+  if (tr->cfg.pose && pose == NULL) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "pose modelling needs the head pose");
+    return FALSE;
+  }
+  if ((bad = first_bad_float (points, np)) >= 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "face frame %" G_GSSIZE_FORMAT " of the sequence has a non-finite point", bad / (gssize) (2 * tr->cfg.n_points));
+    return FALSE;
+  }
+  if ((bad = first_bad_float (voice, nv)) >= 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "voice frame %" G_GSSIZE_FORMAT " of the sequence has a non-finite feature", bad / (gssize) tr->cfg.voice_dims);
+    return FALSE;
+  }
+  if (pose != NULL && tr->cfg.pose) {
+    if ((bad = first_bad_float (pose, (gsize) T * N_POSE)) >= 0) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "face frame %" G_GSSIZE_FORMAT " of the sequence has a non-finite head pose", bad / N_POSE);
+      return FALSE;
+    }
+    for (guint t = 0; t < T; t++)
+      if (!(pose[t * N_POSE + 2] > 0.0f)) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+            "face frame %u of the sequence has head scale %g (must be > 0)", t, pose[t * N_POSE + 2]);
+        return FALSE;
+      }
+  }
+  s = g_new0 (Seq, 1);
+  s->T = T;
+  s->points = g_memdup2 (points, sizeof (float) * np);
+  s->voice = g_memdup2 (voice, sizeof (float) * nv);
+  if (pose != NULL && tr->cfg.pose)
+    s->pose = g_memdup2 (pose, sizeof (float) * T * N_POSE);
+  g_ptr_array_add (tr->seqs, s);
+  return TRUE;
+}
+
+guint
+vp_train_n_sequences (const VpTrain *tr)
+{
+  return tr->seqs->len;
+}
+
+guint64
+vp_train_n_frames (const VpTrain *tr)
+{
+  guint64 n = 0;
+
+  for (guint i = 0; i < tr->seqs->len; i++) {
+    const Seq *s = g_ptr_array_index (tr->seqs, i);
+
+    if (s->T >= 2)
+      n += s->T - 1;
+  }
+  return n;
+}
+
+/* ---- one part -------------------------------------------------------------- */
+
+typedef struct {
+  const gchar *name;
+  guint        n_points;
+  guint       *points;     /* layout-local indices */
+  guint        Q;          /* 0 or 4 */
+  VpPca       *pca;
+  guint        C, D;       /* D = 2 (C + Q) */
+  double      *scale, *offset;   /* D */
+  VpBwModel   *model;
+  VpBwResult   res;
+  guint        states_requested;
+  /* diagnostics */
+  VpPerplexity pp_stat, pp_occ;
+  double       entropy_rate, marginal_entropy;
+} Part;
+
+static void
+part_clear (Part *p)
+{
+  g_free (p->points);
+  vp_pca_free (p->pca);
+  g_free (p->scale);
+  g_free (p->offset);
+  vp_bw_model_free (p->model);
+  vp_bw_result_clear (&p->res);
+}
+
+typedef struct {
+  VpTrainProgressFunc func;
+  gpointer            user_data;
+  VpTrainProgress     prog;
+} ProgressFwd;
+
+static gboolean
+report (ProgressFwd *f, const gchar *stage)
+{
+  if (f->func == NULL)
+    return TRUE;
+  f->prog.stage = stage;
+  return f->func (&f->prog, f->user_data);
+}
+
+static gboolean
+bw_progress (const VpBwProgress *bp, gpointer user_data)
+{
+  ProgressFwd *f = user_data;
+
+  f->prog.iteration = bp->iteration;
+  f->prog.n_states = bp->n_states;
+  f->prog.z = bp->z;
+  f->prog.log_posterior = bp->log_posterior;
+  f->prog.log_likelihood = bp->log_likelihood;
+  return report (f, "em");
+}
+
+static const char *const pose_group_names[] = { "translation", "translation", "scale", "rotation" };
+
+/* Group id of dimension i of the position block (C coefficients then Q pose). */
+static guint
+group_of (guint i, guint C)
+{
+  if (i < C)
+    return 0;
+  i -= C;
+  return i < 2 ? 1 : i == 2 ? 2 : 3;
+}
+
+static gboolean
+cancelled (GError **error)
+{
+  g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "cancelled");
+  return FALSE;
+}
+
+/* Builds the scaled observations of part p and trains its HMM. zvoice: the
+ * z-scored voice of the used frames (U × V), for the remapping done by the caller. */
+static gboolean
+train_part (VpTrain *tr, Part *p, guint index, ProgressFwd *fwd, GError **error)
+{
+  const VpTrainConfig *cfg = &tr->cfg;
+  guint P = cfg->n_points, len = 2 * p->n_points, Cq, n_all = 0, U = 0, pos;
+  g_autofree double *shapes = NULL, *coef = NULL, *obs = NULL, *var = NULL;
+  g_autoptr (VpBwData) data = NULL;
+  VpBwConfig bc;
+  double z = cfg->prior == VP_TRAIN_PRIOR_ML ? 0.0 : cfg->z;
+  guint K;
+
+  for (guint s = 0; s < tr->seqs->len; s++) {
+    const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+    if (sq->T >= 2) {
+      n_all += sq->T;
+      U += sq->T - 1;
+    }
+  }
+
+  /* PCA of the part's shapes over every frame of the usable sequences */
+  fwd->prog.n_states = 0;
+  if (!report (fwd, "pca"))
+    return cancelled (error);
+  shapes = g_new (double, (gsize) n_all * len);
+  pos = 0;
+  for (guint s = 0; s < tr->seqs->len; s++) {
+    const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+    if (sq->T < 2)
+      continue;
+    for (guint t = 0; t < sq->T; t++, pos++)
+      for (guint k = 0; k < p->n_points; k++) {
+        shapes[(gsize) pos * len + 2 * k] = sq->points[(gsize) t * 2 * P + 2 * p->points[k]];
+        shapes[(gsize) pos * len + 2 * k + 1] = sq->points[(gsize) t * 2 * P + 2 * p->points[k] + 1];
+      }
+  }
+  p->pca = vp_pca_fit (shapes, n_all, len, cfg->pca_components, cfg->pca_variance,
+      MIN (cfg->pca_max > 0 ? cfg->pca_max : len, MAX (n_all - 1, 1)));
+  if (p->pca == NULL || p->pca->n_comp == 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the %s face never moves in the training data (no shape variation to model)", p->name);
+    return FALSE;
+  }
+  p->C = p->pca->n_comp;
+  Cq = p->C + p->Q;
+  p->D = 2 * Cq;
+  if (U < 2 * (p->D + 1)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "too few frames to train: %u usable frames (the first frame of each sequence has no "
+        "velocity), but the %s model (%u PCA components%s) needs at least %u",
+        U, p->name, p->C, p->Q ? " plus head pose" : "", 2 * (p->D + 1));
+    return FALSE;
+  }
+  coef = g_new (double, (gsize) n_all * p->C);
+  vp_pca_project (p->pca, shapes, n_all, coef);
+
+  /* observations [x_t, x_t − x_{t−1}] for t ≥ 1 of each sequence */
+  obs = g_new (double, (gsize) U * p->D);
+  {
+    guint row = 0, base = 0;
+    g_autofree double *xprev = g_new (double, Cq), *xcur = g_new (double, Cq);
+
+    for (guint s = 0; s < tr->seqs->len; s++) {
+      const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+      if (sq->T < 2)
+        continue;
+      for (guint t = 0; t < sq->T; t++) {
+        memcpy (xcur, coef + (gsize) (base + t) * p->C, sizeof (double) * p->C);
+        if (p->Q) {
+          const float *ps = sq->pose + (gsize) t * N_POSE;
+
+          xcur[p->C] = ps[0];
+          xcur[p->C + 1] = ps[1];
+          xcur[p->C + 2] = log (ps[2]);
+          xcur[p->C + 3] = ps[3];
+        }
+        if (t > 0) {
+          double *o = obs + (gsize) row++ * p->D;
+
+          for (guint i = 0; i < Cq; i++) {
+            o[i] = xcur[i];
+            o[Cq + i] = xcur[i] - xprev[i];
+          }
+        }
+        memcpy (xprev, xcur, sizeof (double) * Cq);
+      }
+      base += sq->T;
+    }
+  }
+
+  /* block scaling: one factor per group, pose positions centred */
+  var = g_new0 (double, p->D);
+  p->scale = g_new (double, p->D);
+  p->offset = g_new0 (double, p->D);
+  for (guint t = 0; t < U; t++)
+    for (guint i = p->C; i < Cq; i++)
+      p->offset[i] += obs[(gsize) t * p->D + i];
+  for (guint i = p->C; i < Cq; i++)
+    p->offset[i] /= U;
+  for (guint t = 0; t < U; t++)
+    for (guint i = 0; i < p->D; i++) {
+      double e = obs[(gsize) t * p->D + i] - (i < Cq ? p->offset[i] : 0.0);
+
+      var[i] += e * e / U;
+    }
+  for (guint blk = 0; blk < 2; blk++)
+    for (guint g = 0; g < 4; g++) {
+      double sum = 0.0, sc;
+      guint cnt = 0;
+
+      for (guint i = 0; i < Cq; i++)
+        if (group_of (i, p->C) == g) {
+          sum += var[blk * Cq + i];
+          cnt++;
+        }
+      if (cnt == 0)
+        continue;
+      sc = sqrt (sum / cnt);
+      if (!(sc > 1e-12)) {
+        if (g == 0)
+          g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+              "the %s face never moves within a sequence (no velocity to model)", p->name);
+        else
+          g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+              "pose modelling is on, but the head %s never changes%s in the training data; "
+              "train without pose", pose_group_names[g - 1], blk ? " within a sequence" : "");
+        return FALSE;
+      }
+      for (guint i = 0; i < Cq; i++)
+        if (group_of (i, p->C) == g)
+          p->scale[blk * Cq + i] = sc;
+    }
+  data = vp_bw_data_new (p->D);
+  {
+    guint row = 0;
+
+    for (guint t = 0; t < U; t++)
+      for (guint i = 0; i < p->D; i++)
+        obs[(gsize) t * p->D + i] = (obs[(gsize) t * p->D + i] - p->offset[i]) / p->scale[i];
+    for (guint s = 0; s < tr->seqs->len; s++) {
+      const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+      if (sq->T < 2)
+        continue;
+      vp_bw_data_add (data, obs + (gsize) row * p->D, sq->T - 1);
+      row += sq->T - 1;
+    }
+  }
+
+  /* initial model and training */
+  K = MIN (cfg->n_states, U / (p->D + 1));
+  p->states_requested = cfg->n_states;
+  if (!report (fwd, "init"))
+    return cancelled (error);
+  p->model = vp_bw_model_init (data, MAX (K, 1), cfg->seed + 0x632be5abu * index, error);
+  if (p->model == NULL)
+    return FALSE;
+  vp_bw_config_init (&bc, z);
+  bc.max_iterations = cfg->max_iterations;
+  bc.anneal = cfg->anneal && z > 0.0;
+  bc.cov_prior = cfg->cov_prior;
+  fwd->prog.max_iterations = cfg->max_iterations;
+  if (!vp_bw_train (&p->model, data, &bc, bw_progress, fwd, &p->res, error))
+    return FALSE;
+
+  /* diagnostics of the training path (ALGORITHMS §2.6) */
+  {
+    VpHmm *hmm = vp_bw_model_to_hmm (p->model, error);
+    VpBwStats fs = { 0 };
+    guint n = vp_bw_data_n_frames (data);
+
+    if (hmm == NULL)
+      return FALSE;
+    if (!vp_bw_estep (p->model, data, &fs, error)) {
+      vp_hmm_free (hmm);
+      return FALSE;
+    }
+    p->entropy_rate = fs.path_entropy / n;
+    p->marginal_entropy = fs.marginal_entropy / n;
+    vp_bw_stats_clear (&fs);
+    vp_hmm_perplexity (hmm, NULL, &p->pp_stat);
+    vp_hmm_perplexity (hmm, p->res.stats.occ, &p->pp_occ);
+    vp_hmm_free (hmm);
+  }
+  return TRUE;
+}
+
+/* Stores part p (trained) into the puppet part pp. */
+static gboolean
+store_part (const VpTrain *tr, Part *p, VpPuppetPart *pp, const double *zvoice, guint U,
+            GError **error)
+{
+  const VpBwModel *m = p->model;
+  guint K = m->n_states, D = p->D, V = tr->cfg.voice_dims, len = 2 * p->n_points;
+  g_autofree double *pi = g_new (double, K);
+  VpRemapConfig rc;
+  double occ_sum = 0.0;
+
+  vp_puppet_part_init (pp, p->name, p->n_points, p->C, p->Q, K, V);
+  memcpy (pp->points, p->points, sizeof (guint) * p->n_points);
+  memcpy (pp->basis, p->pca->basis, sizeof (double) * p->C * len);
+  for (guint k = 0; k < p->C; k++)
+    pp->basis_sd[k] = sqrt (MAX (p->pca->variance[k], 0.0));
+
+  /* a novel utterance may begin in any state: π = training occupancy */
+  for (guint j = 0; j < K; j++)
+    occ_sum += p->res.stats.occ[j];
+  for (guint j = 0; j < K; j++)
+    pi[j] = occ_sum > 0.0 ? p->res.stats.occ[j] / occ_sum : 1.0 / K;
+  pp->hmm = vp_hmm_new_dense (K, pi, m->a);
+
+  for (guint j = 0; j < K; j++) {
+    const VpGaussian *g = &m->gauss[j];
+    VpGaussian *o = &pp->face[j];
+
+    for (guint i = 0; i < D; i++)
+      o->mean[i] = p->offset[i] + p->scale[i] * g->mean[i];
+    for (guint i = 0; i < D; i++)
+      for (guint k = 0; k <= i; k++)
+        o->cov[i * D + k] = o->cov[k * D + i] = (p->scale[i] * p->scale[k]) * g->cov[i * D + k];
+  }
+
+  vp_remap_config_init (&rc);
+  rc.z = tr->cfg.prior == VP_TRAIN_PRIOR_ML ? 0.0 : tr->cfg.z;
+  rc.loading = tr->cfg.voice_loading;
+  return vp_remap_gaussians (p->res.stats.gamma, U, K, zvoice, V, &rc, pp->voice, error);
+}
+
+static GVariant *
+double_array (const GArray *a)
+{
+  return g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, a->data, a->len, sizeof (double));
+}
+
+static GVariant *
+part_metadata (const Part *p)
+{
+  GVariantDict d;
+  VpHmm *hmm = vp_bw_model_to_hmm (p->model, NULL);
+  guint nnz = hmm != NULL ? vp_hmm_nnz (hmm) : 0;
+
+  vp_hmm_free (hmm);
+  g_variant_dict_init (&d, NULL);
+  g_variant_dict_insert (&d, "name", "s", p->name);
+  g_variant_dict_insert (&d, "states-requested", "u", p->states_requested);
+  g_variant_dict_insert (&d, "states-initial", "u", p->res.states_initial);
+  g_variant_dict_insert (&d, "states-final", "u", p->res.states_final);
+  g_variant_dict_insert (&d, "states-deleted", "u", p->res.states_deleted);
+  g_variant_dict_insert (&d, "transitions", "u", nnz);
+  g_variant_dict_insert (&d, "transitions-trimmed", "u", p->res.transitions_trimmed);
+  g_variant_dict_insert (&d, "iterations", "u", p->res.iterations);
+  g_variant_dict_insert (&d, "converged", "b", p->res.converged);
+  g_variant_dict_insert_value (&d, "log-posterior", double_array (p->res.log_posterior));
+  g_variant_dict_insert_value (&d, "log-likelihood", double_array (p->res.log_likelihood));
+  g_variant_dict_insert (&d, "perplexity", "d", p->pp_stat.perplexity);
+  g_variant_dict_insert (&d, "perplexity-occupancy", "d", p->pp_occ.perplexity);
+  g_variant_dict_insert (&d, "transition-entropy", "d", p->pp_stat.entropy_bits);
+  g_variant_dict_insert (&d, "context", "d", p->pp_stat.context);
+  g_variant_dict_insert (&d, "context-occupancy", "d", p->pp_occ.context);
+  g_variant_dict_insert (&d, "entropy-rate", "d", p->entropy_rate);
+  g_variant_dict_insert (&d, "marginal-entropy", "d", p->marginal_entropy);
+  g_variant_dict_insert (&d, "pca-components", "u", p->C);
+  g_variant_dict_insert (&d, "pca-variance", "d", p->pca->kept_fraction);
+  return g_variant_dict_end (&d);
+}
+
+VpPuppet *
+vp_train_run (VpTrain *tr, VpTrainProgressFunc func, gpointer user_data, GError **error)
+{
+  const VpTrainConfig *cfg = &tr->cfg;
+  guint P = cfg->n_points, V = cfg->voice_dims, n_parts = cfg->split ? 2 : 1, U = 0, n_seq = 0;
+  g_autoptr (VpPuppet) pp = NULL;
+  g_autofree guint *ids = g_new (guint, MAX (P, VP_IBUG68_N_POINTS));
+  g_autofree double *voice = NULL, *zvoice = NULL, *vmean = NULL, *vstd = NULL;
+  Part parts[2];
+  ProgressFwd fwd = { func, user_data, { 0 } };
+  gboolean known_layout;
+  gboolean ok = FALSE;
+
+  memset (parts, 0, sizeof (parts));
+  fwd.prog.n_parts = n_parts;
+  for (guint s = 0; s < tr->seqs->len; s++) {
+    const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+    if (sq->T >= 2) {
+      U += sq->T - 1;
+      n_seq++;
+    }
+  }
+  if (U == 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "no training data: no sequence of at least 2 synchronised face and voice frames");
+    return NULL;
+  }
+
+  /* layout and parts */
+  known_layout = vp_layout_subset (tr->layout, NULL) == P;
+  if (known_layout)
+    vp_layout_subset (tr->layout, ids);
+  else
+    for (guint i = 0; i < P; i++)
+      ids[i] = i;
+  if (!cfg->split) {
+    parts[0].name = "face";
+    parts[0].n_points = P;
+    parts[0].points = g_new (guint, P);
+    for (guint i = 0; i < P; i++)
+      parts[0].points[i] = i;
+  } else {
+    static const char *const names[2] = { "upper", "lower" };
+
+    if (!known_layout) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "cannot split a face of layout '%s' with %u points into upper and lower parts "
+          "(an iBUG-68 layout or subset is needed)", tr->layout, P);
+      return NULL;
+    }
+    for (guint q = 0; q < 2; q++) {
+      guint sub[VP_IBUG68_N_POINTS], n_sub = vp_layout_subset (names[q], sub);
+
+      parts[q].name = names[q];
+      parts[q].points = g_new (guint, P);
+      for (guint i = 0; i < P; i++)
+        for (guint k = 0; k < n_sub; k++)
+          if (ids[i] == sub[k])
+            parts[q].points[parts[q].n_points++] = i;
+      if (parts[q].n_points == 0) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+            "cannot split the face: layout '%s' has no %s-face points", tr->layout, names[q]);
+        goto out;
+      }
+    }
+  }
+  parts[0].Q = cfg->pose ? N_POSE : 0;
+
+  /* z-scored voice of the used frames (t ≥ 1 of each sequence) */
+  voice = g_new (double, (gsize) U * V);
+  zvoice = g_new (double, (gsize) U * V);
+  vmean = g_new (double, V);
+  vstd = g_new (double, V);
+  {
+    guint row = 0;
+
+    for (guint s = 0; s < tr->seqs->len; s++) {
+      const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+      for (guint t = 1; t < sq->T; t++, row++)
+        for (guint i = 0; i < V; i++)
+          voice[(gsize) row * V + i] = sq->voice[(gsize) t * V + i];
+    }
+  }
+  vp_zscore_fit (voice, U, V, vmean, vstd);
+  for (guint t = 0; t < U; t++)
+    for (guint i = 0; i < V; i++)
+      zvoice[(gsize) t * V + i] = (voice[(gsize) t * V + i] - vmean[i]) / vstd[i];
+
+  for (guint q = 0; q < n_parts; q++) {
+    fwd.prog.part = q;
+    fwd.prog.part_name = parts[q].name;
+    fwd.prog.iteration = 0;
+    if (!train_part (tr, &parts[q], q, &fwd, error))
+      goto out;
+  }
+
+  /* the puppet */
+  fwd.prog.iteration = 0;
+  if (!report (&fwd, "remap")) {
+    cancelled (error);
+    goto out;
+  }
+  pp = vp_puppet_new ();
+  pp->fps_n = cfg->fps_n;
+  pp->fps_d = cfg->fps_d;
+  pp->layout = g_strdup (tr->layout);
+  pp->n_points = P;
+  pp->point_ids = g_memdup2 (ids, sizeof (guint) * P);
+  pp->mean_face = g_new0 (double, 2 * P);
+  for (guint q = 0; q < n_parts; q++)
+    for (guint k = 0; k < parts[q].n_points; k++) {
+      pp->mean_face[2 * parts[q].points[k]] = parts[q].pca->mean[2 * k];
+      pp->mean_face[2 * parts[q].points[k] + 1] = parts[q].pca->mean[2 * k + 1];
+    }
+  pp->voice_dims = V;
+  pp->voice_kinds = g_strdup (tr->voice_kinds);
+  pp->voice_mean = g_steal_pointer (&vmean);
+  pp->voice_std = g_steal_pointer (&vstd);
+  pp->voice_config = g_variant_ref (tr->voice_config);
+  vp_puppet_alloc_parts (pp, n_parts);
+  for (guint q = 0; q < n_parts; q++)
+    if (!store_part (tr, &parts[q], &pp->parts[q], zvoice, U, error))
+      goto out;
+
+  {
+    GVariantDict meta;
+    GVariantBuilder pb;
+    guint s0 = 0, s1 = 0;
+
+    g_variant_builder_init (&pb, G_VARIANT_TYPE ("aa{sv}"));
+    for (guint q = 0; q < n_parts; q++) {
+      s0 += parts[q].res.states_initial;
+      s1 += parts[q].res.states_final;
+      g_variant_builder_add_value (&pb, part_metadata (&parts[q]));
+    }
+    g_variant_dict_init (&meta, NULL);
+    g_variant_dict_insert (&meta, "source", "s", "vptrain");
+    g_variant_dict_insert (&meta, "frames", "t", (guint64) U);
+    g_variant_dict_insert (&meta, "sequences", "u", n_seq);
+    g_variant_dict_insert (&meta, "prior", "s", cfg->prior == VP_TRAIN_PRIOR_ML ? "ml" : "entropic");
+    g_variant_dict_insert (&meta, "z", "d", cfg->prior == VP_TRAIN_PRIOR_ML ? 0.0 : cfg->z);
+    g_variant_dict_insert (&meta, "annealed", "b", cfg->anneal && cfg->prior != VP_TRAIN_PRIOR_ML);
+    g_variant_dict_insert (&meta, "seed", "u", cfg->seed);
+    g_variant_dict_insert (&meta, "states-initial", "u", s0);
+    g_variant_dict_insert (&meta, "states-final", "u", s1);
+    g_variant_dict_insert_value (&meta, "log-posterior", double_array (parts[0].res.log_posterior));
+    g_variant_dict_insert (&meta, "perplexity", "d", parts[0].pp_stat.perplexity);
+    g_variant_dict_insert (&meta, "perplexity-occupancy", "d", parts[0].pp_occ.perplexity);
+    g_variant_dict_insert (&meta, "context", "d", parts[0].pp_stat.context);
+    g_variant_dict_insert (&meta, "entropy-rate", "d", parts[0].entropy_rate);
+    g_variant_dict_insert_value (&meta, "parts", g_variant_builder_end (&pb));
+    pp->metadata = g_variant_ref_sink (g_variant_dict_end (&meta));
+  }
+
+  if (!vp_puppet_validate (pp, error))
+    goto out;
+  fwd.prog.n_states = vp_puppet_total_states (pp);
+  ok = TRUE;
+
+out:
+  for (guint q = 0; q < 2; q++)
+    part_clear (&parts[q]);
+  if (!ok)
+    return NULL;
+  report (&fwd, "done");
+  return g_steal_pointer (&pp);
+}
