@@ -2,6 +2,7 @@
 #include "config.h"
 
 #include <gst/gst.h>
+#include <cblas.h>
 
 #include "vp-elements.h"
 
@@ -9,6 +10,12 @@ static gboolean
 plugin_init (GstPlugin *plugin)
 {
   gboolean ret = FALSE;
+
+  /* Our matrices are small (≤ 64×64 blocks): OpenBLAS threads only add
+   * synchronisation (full-covariance D=32 synthesis is 2.4–5.5× slower with 2
+   * threads, docs/benchmarks.md). Respect an explicit user choice. */
+  if (g_getenv ("OPENBLAS_NUM_THREADS") == NULL && g_getenv ("OMP_NUM_THREADS") == NULL)
+    openblas_set_num_threads (1);
 
 #ifdef VP_HAVE_VPFEATURES
   ret |= GST_ELEMENT_REGISTER (vpfeatures, plugin);
