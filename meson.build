@@ -56,6 +56,6 @@ if valgrind.found()
                    '--suppressions=/usr/share/glib-2.0/valgrind/glib.supp',
                    '--suppressions=' + meson.project_source_root() / 'tests' / 'valgrind.supp',
                    '--num-callers=30'],
-    env : ['CK_FORK=no', 'G_SLICE=always-malloc', 'G_DEBUG=gc-friendly'],
+    env : ['CK_FORK=no', 'G_SLICE=always-malloc', 'G_DEBUG=gc-friendly', 'VP_TEST_LIGHT=1'],
     timeout_multiplier : 10)
 endif
