@@ -250,25 +250,42 @@ vp_hmm_forward_backward (const VpHmm *hmm, const double *logb, guint T,
 
     for (guint j = 0; j < K; j++)
       bb[j] = bn[j] * beta_next[j] / c[t];
-    for (guint i = 0; i < K; i++) {
-      guint k0 = hmm->row_ptr[i], k1 = hmm->row_ptr[i + 1];
-      double s = 0.0, a = g[i];
+    /* β is renormalised every frame (its scale cancels in γ, ξ and
+     * P(j | i, X)): with peaked emissions an unnormalised β_t(i) can reach
+     * 1/α_t(i) and overflow for states the filter has all but ruled out. */
+    {
+      double z = 0.0, bmax = 0.0;
 
-      for (guint k = k0; k < k1; k++)
-        s += hmm->val[k] * bb[hmm->col[k]];
-      beta[i] = s;
-      if (a > 0.0 && s > 0.0) {
-        double hrow = 0.0;
+      for (guint i = 0; i < K; i++) {
+        guint k0 = hmm->row_ptr[i], k1 = hmm->row_ptr[i + 1];
+        double s = 0.0;
 
-        for (guint k = k0; k < k1; k++) {
-          double w = hmm->val[k] * bb[hmm->col[k]];
-
-          if (w > 0.0)
-            hrow -= w * log (w / s);
-        }
-        h_path += a * hrow;
+        for (guint k = k0; k < k1; k++)
+          s += hmm->val[k] * bb[hmm->col[k]];
+        beta[i] = s;
+        z += g[i] * s;
+        bmax = MAX (bmax, s);
       }
-      g[i] = a * s;
+      for (guint i = 0; i < K; i++) {
+        guint k0 = hmm->row_ptr[i], k1 = hmm->row_ptr[i + 1];
+        double a = g[i], s = beta[i];
+
+        if (a > 0.0 && s > 0.0 && z > 0.0) {
+          double hrow = 0.0;   /* H(s_{t+1} | s_t = i, X) */
+
+          for (guint k = k0; k < k1; k++) {
+            double w = hmm->val[k] * bb[hmm->col[k]] / s;
+
+            if (w > 0.0)
+              hrow -= w * log (w);
+          }
+          h_path += a * s / z * hrow;
+        }
+        g[i] = z > 0.0 ? a * s / z : 0.0;
+      }
+      if (bmax > 0.0)
+        for (guint i = 0; i < K; i++)
+          beta[i] /= bmax;
     }
     h_marg += entropy_nats (g, K);
     tmp = beta_next;

@@ -1,0 +1,653 @@
+/* voicepuppet — the paper's evaluation (§5.1) on a generated corpus (issue 7).
+ *
+ *   vp-eval CORPUS_DIR [--states N] [--seed N] [--iterations N] [--save-puppet FILE] [--markdown]
+ *
+ * Trains an entropic puppet and a conventional (maximum-likelihood) one on
+ * the corpus' "train" utterances (ground-truth landmarks + vpfeatures'
+ * default features of the audio), then reports on the held-out sentences
+ * and the held-out voices, for the mean face, the oracle state sequence
+ * (Viterbi of the facial HMM on the true face), a ridge regression from a
+ * ±5-frame audio context, the conventional HMM and the entropic puppet
+ * (Viterbi path and posterior-weighted):
+ *   Err  eq. 7 as a sequence-level ratio of sums on motion relative to the
+ *        mean face, Σ‖x−y‖² / Σ‖x+y‖² (ALGORITHMS §5.1)
+ *   RMSE in face units (the normalised face frame)
+ *   r    correlation of the inner-lip opening (points 62 ↔ 66)
+ * and the perplexity, context length and entropy rate of the predicted
+ * state paths, and bits per frame of the state track. Uses the library
+ * directly (no GStreamer), so it is exactly what the elements compute. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <zlib.h>
+#include <glib.h>
+#include <lapacke.h>
+
+#include "audio/vp-features.h"
+#include "model/vp-analyzer.h"
+#include "model/vp-synthesizer.h"
+#include "train/vp-train.h"
+
+#define FPS_N 30000
+#define FPS_D 1001
+#define NP 68
+#define CTX 5
+
+typedef struct {
+  gchar *id, *split;
+  guint T, V;
+  float *points;   /* T × 2NP, normalised frame */
+  float *voice;    /* T × V */
+} Utt;
+
+/* ---- loading -------------------------------------------------------------- */
+
+static float *
+read_wav (const char *path, guint *n, guint *rate)
+{
+  g_autofree gchar *data = NULL;
+  gsize len;
+  guint32 r;
+  const guint8 *p, *end;
+  float *out;
+
+  if (!g_file_get_contents (path, &data, &len, NULL) || len < 44 || memcmp (data, "RIFF", 4) != 0)
+    return NULL;
+  memcpy (&r, data + 24, 4);
+  *rate = GUINT32_FROM_LE (r);
+  p = (const guint8 *) data + 12;
+  end = (const guint8 *) data + len;
+  while (p + 8 <= end && memcmp (p, "data", 4) != 0) {
+    guint32 sz;
+
+    memcpy (&sz, p + 4, 4);
+    p += 8 + GUINT32_FROM_LE (sz);
+  }
+  if (p + 8 > end)
+    return NULL;
+  {
+    guint32 sz;
+
+    memcpy (&sz, p + 4, 4);
+    sz = MIN (GUINT32_FROM_LE (sz), (guint32) (end - p - 8));
+    *n = sz / 2;
+    out = g_new (float, MAX (*n, 1));
+    for (guint i = 0; i < *n; i++) {
+      gint16 s;
+
+      memcpy (&s, p + 8 + 2 * i, 2);
+      out[i] = GINT16_FROM_LE (s) / 32768.0f;
+    }
+  }
+  return out;
+}
+
+static float *
+read_face_csv (const char *path, guint *T)
+{
+  g_autofree gchar *data = NULL;
+  gchar **lines;
+  GArray *pts = g_array_new (FALSE, FALSE, sizeof (float));
+
+  if (!g_file_get_contents (path, &data, NULL, NULL))
+    return NULL;
+  lines = g_strsplit (data, "\n", -1);
+  *T = 0;
+  for (guint l = 1; lines[l] != NULL; l++) {
+    gchar **f;
+
+    if (*lines[l] == '\0')
+      continue;
+    f = g_strsplit (lines[l], ",", -1);
+    if (g_strv_length (f) == 6 + 2 * NP) {
+      for (guint i = 0; i < 2 * NP; i++) {
+        float v = (float) g_ascii_strtod (f[6 + i], NULL);
+
+        g_array_append_val (pts, v);
+      }
+      (*T)++;
+    }
+    g_strfreev (f);
+  }
+  g_strfreev (lines);
+  return (float *) g_array_free (pts, FALSE);
+}
+
+static float *
+compute_features (const float *pcm, guint n, guint rate, guint *T, guint *V, gchar **kinds)
+{
+  VpFeaturesConfig cfg;
+  g_autoptr (GError) error = NULL;
+  VpFeatures *f;
+  GArray *out;
+  guint64 idx;
+
+  vp_features_config_init (&cfg);
+  cfg.sample_rate = rate;
+  cfg.fps_n = FPS_N;
+  cfg.fps_d = FPS_D;
+  f = vp_features_new (&cfg, &error);
+  if (f == NULL) {
+    fprintf (stderr, "vp-eval: %s\n", error->message);
+    exit (1);
+  }
+  *V = vp_features_n_dims (f);
+  if (kinds)
+    *kinds = vp_feature_kinds_to_string (vp_features_get_config (f)->kinds);
+  out = g_array_new (FALSE, FALSE, sizeof (float));
+  vp_features_push (f, pcm, n);
+  vp_features_flush (f);
+  {
+    g_autofree float *frame = g_new (float, *V);
+
+    while (vp_features_pull (f, frame, &idx))
+      g_array_append_vals (out, frame, *V);
+  }
+  *T = out->len / *V;
+  vp_features_free (f);
+  return (float *) g_array_free (out, FALSE);
+}
+
+static GPtrArray *
+load_corpus (const char *dir, gchar **kinds)
+{
+  g_autofree gchar *tsv_path = g_build_filename (dir, "corpus.tsv", NULL);
+  g_autofree gchar *tsv = NULL;
+  gchar **lines;
+  GPtrArray *utts = g_ptr_array_new ();
+
+  if (!g_file_get_contents (tsv_path, &tsv, NULL, NULL)) {
+    fprintf (stderr, "vp-eval: no corpus at %s (run vp-corpus -o %s)\n", tsv_path, dir);
+    exit (1);
+  }
+  lines = g_strsplit (tsv, "\n", -1);
+  for (guint l = 1; lines[l] != NULL; l++) {
+    gchar **f = g_strsplit (lines[l], "\t", -1);
+
+    if (g_strv_length (f) >= 4) {
+      Utt *u = g_new0 (Utt, 1);
+      g_autofree gchar *base = g_build_filename (dir, f[0], NULL);
+      g_autofree gchar *wav = g_strconcat (base, ".wav", NULL);
+      g_autofree gchar *csv = g_strconcat (base, ".csv", NULL);
+      g_autofree float *pcm = NULL;
+      guint n = 0, rate = 0, Tf = 0, Ta = 0;
+
+      u->id = g_strdup (f[0]);
+      u->split = g_strdup (f[3]);
+      pcm = read_wav (wav, &n, &rate);
+      u->points = read_face_csv (csv, &Tf);
+      if (pcm == NULL || u->points == NULL) {
+        fprintf (stderr, "vp-eval: cannot read %s\n", base);
+        exit (1);
+      }
+      u->voice = compute_features (pcm, n, rate, &Ta, &u->V, kinds);
+      u->T = MIN (Tf, Ta);
+      g_ptr_array_add (utts, u);
+    }
+    g_strfreev (f);
+  }
+  g_strfreev (lines);
+  return utts;
+}
+
+/* ---- metrics -------------------------------------------------------------- */
+
+typedef struct {
+  double num, den, sq;    /* Σ‖x−y‖², Σ‖x+y‖², Σ squared error */
+  guint64 n;              /* frames */
+  GArray *gap_true, *gap_pred;
+} Score;
+
+static void
+score_init (Score *s)
+{
+  memset (s, 0, sizeof (*s));
+  s->gap_true = g_array_new (FALSE, FALSE, sizeof (double));
+  s->gap_pred = g_array_new (FALSE, FALSE, sizeof (double));
+}
+
+static void
+score_add (Score *s, const float *truth, const float *pred, guint T, const double *mean)
+{
+  for (guint t = 0; t < T; t++) {
+    const float *a = truth + (gsize) t * 2 * NP, *b = pred + (gsize) t * 2 * NP;
+    double gt = a[2 * 66 + 1] - a[2 * 62 + 1], gp = b[2 * 66 + 1] - b[2 * 62 + 1];
+
+    for (guint i = 0; i < 2 * NP; i++) {
+      double x = a[i] - mean[i], y = b[i] - mean[i];
+
+      s->num += (x - y) * (x - y);
+      s->den += (x + y) * (x + y);
+      s->sq += (x - y) * (x - y);
+    }
+    g_array_append_val (s->gap_true, gt);
+    g_array_append_val (s->gap_pred, gp);
+  }
+  s->n += T;
+}
+
+static double
+correlation (GArray *a, GArray *b)
+{
+  double ma = 0, mb = 0, sab = 0, saa = 0, sbb = 0;
+  guint n = a->len;
+
+  for (guint i = 0; i < n; i++) {
+    ma += g_array_index (a, double, i);
+    mb += g_array_index (b, double, i);
+  }
+  ma /= n;
+  mb /= n;
+  for (guint i = 0; i < n; i++) {
+    double x = g_array_index (a, double, i) - ma, y = g_array_index (b, double, i) - mb;
+
+    sab += x * y;
+    saa += x * x;
+    sbb += y * y;
+  }
+  return saa > 0 && sbb > 0 ? sab / sqrt (saa * sbb) : 0.0;
+}
+
+typedef struct {
+  double err, rmse, r;
+} Result;
+
+static Result
+score_result (Score *s)
+{
+  Result r;
+
+  r.err = s->den > 0 ? s->num / s->den : 1.0;
+  r.rmse = s->n > 0 ? sqrt (s->sq / ((double) s->n * NP)) : 0.0;   /* per point (x,y) */
+  r.r = correlation (s->gap_true, s->gap_pred);
+  g_array_unref (s->gap_true);
+  g_array_unref (s->gap_pred);
+  return r;
+}
+
+/* ---- predictors ------------------------------------------------------------ */
+
+static VpPuppet *
+train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint iters,
+       const gchar *kinds, double *secs)
+{
+  VpTrainConfig cfg;
+  g_autoptr (GError) error = NULL;
+  g_autoptr (VpTrain) tr = NULL;
+  VpPuppet *pp;
+  gint64 t0 = g_get_monotonic_time ();
+
+  vp_train_config_init (&cfg);
+  cfg.fps_n = FPS_N;
+  cfg.fps_d = FPS_D;
+  cfg.layout = "ibug68";
+  cfg.n_points = NP;
+  cfg.voice_dims = ((Utt *) utts->pdata[0])->V;
+  cfg.voice_kinds = kinds;
+  cfg.n_states = states;
+  cfg.prior = prior;
+  cfg.seed = seed;
+  cfg.max_iterations = iters;
+  tr = vp_train_new (&cfg, &error);
+  for (guint i = 0; tr && i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+
+    if (strcmp (u->split, "train") == 0
+        && !vp_train_add_sequence (tr, u->points, NULL, u->voice, u->T, &error))
+      break;
+  }
+  pp = tr && error == NULL ? vp_train_run (tr, NULL, NULL, &error) : NULL;
+  if (pp == NULL) {
+    fprintf (stderr, "vp-eval: training failed: %s\n", error ? error->message : "?");
+    exit (1);
+  }
+  *secs = (g_get_monotonic_time () - t0) / 1e6;
+  return pp;
+}
+
+/* Coefficients of one part from landmarks: c = basis · (p_part − mean_part). */
+static void
+project (const VpPuppet *pp, guint part, const float *points, double *c)
+{
+  const VpPuppetPart *pt = &pp->parts[part];
+
+  for (guint k = 0; k < pt->n_pc; k++) {
+    double s = 0;
+
+    for (guint i = 0; i < pt->n_points; i++) {
+      guint id = pt->points[i];
+
+      s += pt->basis[k * 2 * pt->n_points + 2 * i] * (points[2 * id] - pp->mean_face[2 * id]);
+      s += pt->basis[k * 2 * pt->n_points + 2 * i + 1]
+          * (points[2 * id + 1] - pp->mean_face[2 * id + 1]);
+    }
+    c[k] = s;
+  }
+  for (guint k = pt->n_pc; k < vp_puppet_part_dim (pt); k++)
+    c[k] = 0;
+}
+
+/* Synthesises points for a given global state path (posteriors optional). */
+static float *
+synthesise (const VpPuppet *pp, const guint32 *states, const float *post, guint T)
+{
+  VpSynthesizerConfig cfg = { FPS_N, FPS_D, FPS_N, FPS_D, VP_DECODER_WHOLE, post != NULL, 1.0 };
+  g_autoptr (GError) error = NULL;
+  VpSynthesizer *sy = vp_synthesizer_new (pp, &cfg, &error);
+  float *out = g_new (float, (gsize) T * 2 * NP);
+  guint n = 0, K = vp_puppet_total_states (pp);
+  VpSynthFrame fr;
+
+  g_assert (sy != NULL);
+  for (guint t = 0; t < T; t++)
+    vp_synthesizer_push (sy, states + (gsize) t * pp->n_parts, post ? post + (gsize) t * K : NULL,
+        NULL);
+  vp_synthesizer_finish (sy, NULL);
+  while (n < T && vp_synthesizer_pop (sy, &fr, out + (gsize) n * 2 * NP))
+    n++;
+  g_assert (n == T);
+  vp_synthesizer_free (sy);
+  return out;
+}
+
+typedef struct {
+  double path_entropy;
+  guint64 frames;
+  double code_bits, zlib_bits;
+} PathStats;
+
+/* Voice → states with the puppet's analyzer (whole utterance). */
+static void
+decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, PathStats *ps)
+{
+  VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, TRUE, 0);
+  VpFbStats st;
+  guint n = 0, nf;
+
+  for (guint t = 0; t < u->T; t++)
+    vp_analyzer_push (an, u->voice + (gsize) t * u->V);
+  vp_analyzer_finish (an);
+  while (vp_analyzer_pop (an, states + (gsize) n * pp->n_parts,
+          post + (gsize) n * vp_puppet_total_states (pp)))
+    n++;
+  g_assert (n == u->T);
+  if (vp_analyzer_get_stats (an, &nf, &st)) {
+    ps->path_entropy += st.path_entropy;
+    ps->frames += nf;
+  }
+  /* coding cost of part 0's track: model code length and zlib */
+  {
+    const VpHmm *h = pp->parts[0].hmm;
+    guint8 *bytes = g_new (guint8, u->T);
+    uLongf zlen = compressBound (u->T);
+    guint8 *z = g_new (guint8, zlen);
+
+    for (guint t = 0; t < u->T; t++) {
+      guint s = states[(gsize) t * pp->n_parts];
+      double p = t == 0 ? h->pi[s] : vp_hmm_transition (h, states[(gsize) (t - 1) * pp->n_parts], s);
+
+      ps->code_bits += p > 0 ? -log2 (p) : 64;
+      bytes[t] = (guint8) s;
+    }
+    compress2 (z, &zlen, bytes, u->T, 9);
+    ps->zlib_bits += 8.0 * zlen;
+    g_free (bytes);
+    g_free (z);
+  }
+  vp_analyzer_free (an);
+}
+
+/* Oracle: Viterbi of the facial HMM on the true face ([c, Δc]). */
+static void
+oracle_states (const VpPuppet *pp, const Utt *u, guint32 *states)
+{
+  guint off = 0;
+
+  for (guint p = 0; p < pp->n_parts; p++) {
+    const VpPuppetPart *pt = &pp->parts[p];
+    guint d = vp_puppet_part_dim (pt), K = pt->hmm->n_states;
+    g_autofree double *x = g_new (double, (gsize) u->T * 2 * d);
+    g_autofree double *logb = g_new (double, (gsize) u->T * K);
+    g_autofree guint *path = g_new (guint, u->T);
+
+    for (guint t = 0; t < u->T; t++)
+      project (pp, p, u->points + (gsize) t * 2 * NP, x + (gsize) t * 2 * d);
+    for (guint t = 0; t < u->T; t++)
+      for (guint k = 0; k < d; k++) {
+        guint tp = t > 0 ? t - 1 : 0, tn = t > 0 ? t : MIN (1, u->T - 1);
+
+        x[(gsize) t * 2 * d + d + k] = x[(gsize) tn * 2 * d + k] - x[(gsize) tp * 2 * d + k];
+      }
+    vp_gaussian_logpdf_frames (pt->face, K, x, u->T, logb);
+    vp_hmm_viterbi (pt->hmm, logb, u->T, path);
+    for (guint t = 0; t < u->T; t++)
+      states[(gsize) t * pp->n_parts + p] = off + path[t];
+    off += K;
+  }
+}
+
+/* Ridge regression from a ±CTX audio window (z-scored with the puppet's
+ * normalisation) to the displacement from the mean face. */
+typedef struct {
+  guint in;       /* (2 CTX + 1) V + 1 */
+  double *W;      /* in × 2NP */
+} Ridge;
+
+static void
+ridge_row (const VpPuppet *pp, const Utt *u, guint t, double *row)
+{
+  guint V = u->V, c = 0;
+
+  for (gint o = -CTX; o <= CTX; o++) {
+    gint tt = CLAMP ((gint) t + o, 0, (gint) u->T - 1);
+
+    for (guint i = 0; i < V; i++)
+      row[c++] = (u->voice[(gsize) tt * V + i] - pp->voice_mean[i]) / pp->voice_std[i];
+  }
+  row[c] = 1.0;
+}
+
+static Ridge
+ridge_train (const VpPuppet *pp, GPtrArray *utts, double lambda)
+{
+  guint V = ((Utt *) utts->pdata[0])->V;
+  Ridge r = { (2 * CTX + 1) * V + 1, NULL };
+  g_autofree double *XtX = g_new0 (double, (gsize) r.in * r.in);
+  g_autofree double *row = g_new (double, r.in);
+
+  r.W = g_new0 (double, (gsize) r.in * 2 * NP);
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+
+    if (strcmp (u->split, "train") != 0)
+      continue;
+    for (guint t = 0; t < u->T; t++) {
+      ridge_row (pp, u, t, row);
+      for (guint a = 0; a < r.in; a++) {
+        for (guint b = 0; b < r.in; b++)
+          XtX[(gsize) a * r.in + b] += row[a] * row[b];
+        for (guint k = 0; k < 2 * NP; k++)
+          r.W[(gsize) a * 2 * NP + k] += row[a] * (u->points[(gsize) t * 2 * NP + k] - pp->mean_face[k]);
+      }
+    }
+  }
+  for (guint a = 0; a + 1 < r.in; a++)   /* the bias is not penalised */
+    XtX[(gsize) a * r.in + a] += lambda;
+  XtX[(gsize) (r.in - 1) * r.in + r.in - 1] += 1e-9;
+  LAPACKE_dposv (LAPACK_ROW_MAJOR, 'L', (lapack_int) r.in, 2 * NP, XtX, (lapack_int) r.in, r.W,
+      2 * NP);
+  return r;
+}
+
+static float *
+ridge_predict (const Ridge *r, const VpPuppet *pp, const Utt *u)
+{
+  float *out = g_new (float, (gsize) u->T * 2 * NP);
+  g_autofree double *row = g_new (double, r->in);
+
+  for (guint t = 0; t < u->T; t++) {
+    ridge_row (pp, u, t, row);
+    for (guint k = 0; k < 2 * NP; k++) {
+      double s = pp->mean_face[k];
+
+      for (guint a = 0; a < r->in; a++)
+        s += row[a] * r->W[(gsize) a * 2 * NP + k];
+      out[(gsize) t * 2 * NP + k] = (float) s;
+    }
+  }
+  return out;
+}
+
+/* ---- main ----------------------------------------------------------------- */
+
+enum { M_MEAN, M_ORACLE, M_RIDGE, M_ML, M_ENT, M_ENT_POST, N_METHODS };
+static const char *const method_names[N_METHODS] = {
+  "mean face", "state sequence (oracle, from the true face)", "ridge regression, ±5 frames of audio",
+  "conventional HMM (maximum likelihood), Viterbi", "entropic puppet, Viterbi",
+  "entropic puppet, posterior-weighted",
+};
+
+int
+main (int argc, char **argv)
+{
+  gint states = 40, seed = 1, iters = 60;
+  gchar *save = NULL;
+  gboolean markdown = FALSE;
+  GOptionEntry entries[] = {
+    { "states", 0, 0, G_OPTION_ARG_INT, &states, "Initial states (default 40)", "N" },
+    { "seed", 0, 0, G_OPTION_ARG_INT, &seed, "Training seed (default 1)", "N" },
+    { "iterations", 0, 0, G_OPTION_ARG_INT, &iters, "EM iterations (default 60)", "N" },
+    { "save-puppet", 0, 0, G_OPTION_ARG_FILENAME, &save, "Write the entropic puppet here", "FILE" },
+    { "markdown", 0, 0, G_OPTION_ARG_NONE, &markdown, "Print the tables as Markdown", NULL },
+    { NULL }
+  };
+  g_autoptr (GOptionContext) ctx = g_option_context_new ("CORPUS_DIR - the paper's evaluation");
+  g_autoptr (GError) error = NULL;
+  g_autofree gchar *kinds = NULL;
+  const char *splits[2] = { "test-sentence", "test-voice" };
+  Result res[2][N_METHODS];
+  PathStats ps[2][2];   /* [split][ml, entropic] */
+  GPtrArray *utts;
+  VpPuppet *ent, *ml;
+  double t_ent, t_ml;
+  Ridge ridge;
+  guint64 train_frames = 0;
+
+  g_option_context_add_main_entries (ctx, entries, NULL);
+  if (!g_option_context_parse (ctx, &argc, &argv, &error) || argc < 2) {
+    fprintf (stderr, "vp-eval: %s\n", error ? error->message : "give the corpus directory");
+    return 2;
+  }
+  utts = load_corpus (argv[1], &kinds);
+  for (guint i = 0; i < utts->len; i++)
+    if (strcmp (((Utt *) utts->pdata[i])->split, "train") == 0)
+      train_frames += ((Utt *) utts->pdata[i])->T;
+  ent = train (utts, VP_TRAIN_PRIOR_ENTROPIC, states, seed, iters, kinds, &t_ent);
+  ml = train (utts, VP_TRAIN_PRIOR_ML, states, seed, iters, kinds, &t_ml);
+  if (save && !vp_puppet_save (ent, save, &error)) {
+    fprintf (stderr, "vp-eval: %s\n", error->message);
+    return 1;
+  }
+  ridge = ridge_train (ent, utts, 10.0);
+  memset (ps, 0, sizeof ps);
+
+  for (int sp = 0; sp < 2; sp++) {
+    Score sc[N_METHODS];
+
+    for (int m = 0; m < N_METHODS; m++)
+      score_init (&sc[m]);
+    for (guint i = 0; i < utts->len; i++) {
+      Utt *u = utts->pdata[i];
+      guint K = vp_puppet_total_states (ent), Kml = vp_puppet_total_states (ml);
+      g_autofree float *mean = g_new (float, (gsize) u->T * 2 * NP);
+      g_autofree guint32 *st = g_new (guint32, (gsize) u->T * ent->n_parts);
+      g_autofree float *post = g_new (float, (gsize) u->T * K);
+      g_autofree guint32 *st_ml = g_new (guint32, (gsize) u->T * ml->n_parts);
+      g_autofree float *post_ml = g_new (float, (gsize) u->T * Kml);
+      g_autofree float *y = NULL;
+
+      if (strcmp (u->split, splits[sp]) != 0)
+        continue;
+      for (guint t = 0; t < u->T; t++)
+        for (guint k = 0; k < 2 * NP; k++)
+          mean[(gsize) t * 2 * NP + k] = (float) ent->mean_face[k];
+      score_add (&sc[M_MEAN], u->points, mean, u->T, ent->mean_face);
+
+      oracle_states (ent, u, st);
+      y = synthesise (ent, st, NULL, u->T);
+      score_add (&sc[M_ORACLE], u->points, y, u->T, ent->mean_face);
+      g_free (y);
+
+      y = ridge_predict (&ridge, ent, u);
+      score_add (&sc[M_RIDGE], u->points, y, u->T, ent->mean_face);
+      g_free (y);
+
+      decode_voice (ml, u, st_ml, post_ml, &ps[sp][0]);
+      y = synthesise (ml, st_ml, NULL, u->T);
+      score_add (&sc[M_ML], u->points, y, u->T, ent->mean_face);
+      g_free (y);
+
+      decode_voice (ent, u, st, post, &ps[sp][1]);
+      y = synthesise (ent, st, NULL, u->T);
+      score_add (&sc[M_ENT], u->points, y, u->T, ent->mean_face);
+      g_free (y);
+      y = synthesise (ent, st, post, u->T);
+      score_add (&sc[M_ENT_POST], u->points, y, u->T, ent->mean_face);
+    }
+    for (int m = 0; m < N_METHODS; m++)
+      res[sp][m] = score_result (&sc[m]);
+  }
+
+  printf ("%s voicepuppet evaluation: %s, %" G_GUINT64_FORMAT " training frames, features \"%s\" (%u dims)\n",
+      markdown ? "####" : "#", argv[1], train_frames, kinds, ((Utt *) utts->pdata[0])->V);
+  printf ("\n| model | held-out sentences: Err | RMSE | lip r | held-out voices: Err | RMSE | lip r |\n");
+  printf ("|---|---|---|---|---|---|---|\n");
+  for (int m = 0; m < N_METHODS; m++)
+    printf ("| %s | %.3f | %.4f | %.2f | %.3f | %.4f | %.2f |\n", method_names[m],
+        res[0][m].err, res[0][m].rmse, res[0][m].r, res[1][m].err, res[1][m].rmse, res[1][m].r);
+
+  printf ("\n| model | states (initial → final) | transitions | perplexity (stationary / occupancy) | context (frames, occupancy) | entropy rate, held-out sentences / voices (nats/frame) | bits/frame (model / zlib) | training time (s) |\n");
+  printf ("|---|---|---|---|---|---|---|---|\n");
+  for (int k = 0; k < 2; k++) {
+    const VpPuppet *pp = k == 0 ? ml : ent;
+    const VpHmm *h = pp->parts[0].hmm;
+    VpPerplexity pst, pocc;
+    double rate[2], bits = 0, zbits = 0, frames = 0;
+    g_autofree double *occ = g_new0 (double, h->n_states);
+
+    /* occupancy: the facial Viterbi paths of the training data */
+    for (guint i = 0; i < utts->len; i++) {
+      Utt *u = utts->pdata[i];
+      g_autofree guint32 *st = NULL;
+
+      if (strcmp (u->split, "train") != 0)
+        continue;
+      st = g_new (guint32, (gsize) u->T * pp->n_parts);
+      oracle_states (pp, u, st);
+      for (guint t = 0; t < u->T; t++)
+        occ[st[(gsize) t * pp->n_parts]] += 1.0;
+    }
+    vp_hmm_perplexity (h, NULL, &pst);
+    vp_hmm_perplexity (h, occ, &pocc);
+    for (int sp = 0; sp < 2; sp++) {
+      rate[sp] = ps[sp][k].frames ? ps[sp][k].path_entropy / ps[sp][k].frames : 0;
+      bits += ps[sp][k].code_bits;
+      zbits += ps[sp][k].zlib_bits;
+      frames += ps[sp][k].frames;
+    }
+    printf ("| %s | %d → %u | %u | %.2f / %.2f | %.2f | %.4f / %.4f | %.2f / %.2f | %.1f |\n",
+        k == 0 ? "conventional (ML)" : "entropic", states, h->n_states, vp_hmm_nnz (h),
+        pst.perplexity, pocc.perplexity, pocc.context, rate[0], rate[1], frames ? bits / frames : 0,
+        frames ? zbits / frames : 0, k == 0 ? t_ml : t_ent);
+  }
+  /* machine-readable summary for tests: key=value */
+  printf ("\nsummary err_ent=%.5f err_ent_voice=%.5f err_ml=%.5f err_ridge=%.5f err_mean=%.5f "
+      "err_oracle=%.5f rate_ent=%.5f rate_ml=%.5f states_ent=%u states_ml=%u\n",
+      res[0][M_ENT].err, res[1][M_ENT].err, res[0][M_ML].err, res[0][M_RIDGE].err,
+      res[0][M_MEAN].err, res[0][M_ORACLE].err,
+      ps[0][1].frames ? ps[0][1].path_entropy / ps[0][1].frames : 0,
+      ps[0][0].frames ? ps[0][0].path_entropy / ps[0][0].frames : 0,
+      ent->parts[0].hmm->n_states, ml->parts[0].hmm->n_states);
+  return 0;
+}
