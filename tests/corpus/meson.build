@@ -6,3 +6,10 @@ endif
 if zlib_dep.found() and fs.exists('../../lib/train/vp-train.c')
   vp_eval = executable('vp-eval', 'vp-eval.c', dependencies : [vp_lib_dep, zlib_dep])
 endif
+
+if espeak_dep.found() and zlib_dep.found() and fs.exists('../../lib/train/vp-train.c')
+  test('e2e', find_program('test-e2e.sh'),
+    args : [vp_corpus.full_path(), vp_eval.full_path()],
+    env : vp_test_env, suite : 'e2e', timeout : 600,
+    depends : [vp_corpus, vp_eval, gstvoicepuppet])
+endif

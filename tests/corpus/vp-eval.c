@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <zlib.h>
+#include <unistd.h>
 #include <glib.h>
 #include <lapacke.h>
 
@@ -268,6 +269,23 @@ score_result (Score *s)
 
 /* ---- predictors ------------------------------------------------------------ */
 
+/* Progress on stderr: one line, rewritten in place on a terminal. */
+static gboolean
+show_progress (const VpTrainProgress *p, gpointer user_data)
+{
+  const char *label = user_data;
+  gboolean tty = isatty (fileno (stderr));
+
+  if (!tty && strcmp (p->stage, "done") != 0 && p->iteration % 10 != 0)
+    return TRUE;
+  fprintf (stderr, "%straining %s: %s, part %u/%u, iteration %u/%u, %u states, log posterior %.1f%s",
+      tty ? "\r" : "", label, p->stage, p->part + 1, p->n_parts, p->iteration, p->max_iterations,
+      p->n_states, p->log_posterior, tty ? "   " : "\n");
+  if (tty && strcmp (p->stage, "done") == 0)
+    fprintf (stderr, "\n");
+  return TRUE;
+}
+
 static VpPuppet *
 train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint iters,
        const gchar *kinds, double *secs)
@@ -297,7 +315,8 @@ train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint it
         && !vp_train_add_sequence (tr, u->points, NULL, u->voice, u->T, &error))
       break;
   }
-  pp = tr && error == NULL ? vp_train_run (tr, NULL, NULL, &error) : NULL;
+  pp = tr && error == NULL ? vp_train_run (tr, show_progress,
+      (gpointer) (prior == VP_TRAIN_PRIOR_ML ? "conventional HMM" : "entropic puppet"), &error) : NULL;
   if (pp == NULL) {
     fprintf (stderr, "vp-eval: training failed: %s\n", error ? error->message : "?");
     exit (1);
