@@ -73,6 +73,7 @@ struct _GstFaceWarp {
   gfloat       pose_confidence;
   gboolean     have_pose;
   guint        face_sub;           /* frames of the peeked face buffer already used */
+  GstClockTime face_end;           /* video mode: running time where the face data used ends */
   guint64      n_out;
   GstClockTime next_pts;           /* still mode: for face buffers without timestamps */
   gboolean     warned_points;      /* video mode: told once that meta lacks 68 points */

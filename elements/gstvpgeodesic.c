@@ -422,9 +422,18 @@ gst_vp_geodesic_drain (GstVpGeodesic *self)
     hdr.rotation = frame.pose[3];
     gst_buffer_fill (out, 0, &hdr, sizeof (hdr));
     gst_buffer_fill (out, sizeof (hdr), self->points, frame_size - sizeof (hdr));
-    GST_BUFFER_PTS (out) = self->utt_pts
-        + vp_frame_to_time (k, self->out_info.fps_n, self->out_info.fps_d);
-    GST_BUFFER_DURATION (out) = vp_frame_duration (k, self->out_info.fps_n, self->out_info.fps_d);
+    if (self->utt_on_grid) {
+      /* counted on the output grid, so no rounding error accumulates */
+      GST_BUFFER_PTS (out) = vp_frame_to_time (self->utt_grid + k, self->out_info.fps_n,
+          self->out_info.fps_d);
+      GST_BUFFER_DURATION (out) = vp_frame_duration (self->utt_grid + k, self->out_info.fps_n,
+          self->out_info.fps_d);
+    } else {
+      GST_BUFFER_PTS (out) = self->utt_pts
+          + vp_frame_to_time (k, self->out_info.fps_n, self->out_info.fps_d);
+      GST_BUFFER_DURATION (out) = vp_frame_duration (k, self->out_info.fps_n,
+          self->out_info.fps_d);
+    }
     GST_BUFFER_OFFSET (out) = frame.index;
     GST_BUFFER_OFFSET_END (out) = frame.index + 1;
     if (self->discont) {
@@ -480,15 +489,21 @@ gst_vp_geodesic_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
   /* A discontinuity or a jump in time starts a new utterance (the face
    * stays continuous across it). */
   pts = GST_BUFFER_PTS (buf);
-  if (self->in_utterance && (GST_BUFFER_FLAG_IS_SET (buf, GST_BUFFER_FLAG_DISCONT)
-          || (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (self->next_in_pts)
-              && (pts > self->next_in_pts + frame_dur / 2
-                  || pts + frame_dur / 2 < self->next_in_pts)))) {
-    ret = gst_vp_geodesic_finish_utterance (self);
-    if (ret != GST_FLOW_OK) {
-      gst_buffer_unref (buf);
-      return ret;
+  {
+    gboolean jump = GST_BUFFER_FLAG_IS_SET (buf, GST_BUFFER_FLAG_DISCONT)
+        || (GST_CLOCK_TIME_IS_VALID (pts) && GST_CLOCK_TIME_IS_VALID (self->next_in_pts)
+            && (pts > self->next_in_pts + frame_dur / 2
+                || pts + frame_dur / 2 < self->next_in_pts));
+
+    if (jump && self->in_utterance) {
+      ret = gst_vp_geodesic_finish_utterance (self);
+      if (ret != GST_FLOW_OK) {
+        gst_buffer_unref (buf);
+        return ret;
+      }
     }
+    if (jump)
+      self->discont = TRUE;   /* the next output frame follows the discontinuity */
   }
   if (!GST_CLOCK_TIME_IS_VALID (pts))
     pts = GST_CLOCK_TIME_IS_VALID (self->next_in_pts) ? self->next_in_pts : self->segment.start;
@@ -519,6 +534,15 @@ gst_vp_geodesic_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
       self->in_utterance = TRUE;
       self->utt_pts = pts + vp_frame_to_time (i, self->in_info.fps_n, self->in_info.fps_d);
       self->utt_index = self->n_out;
+      /* Does the utterance start on the output frame grid (within rounding)? */
+      self->utt_grid = gst_util_uint64_scale_round (self->utt_pts, self->out_info.fps_n,
+          (guint64) self->out_info.fps_d * GST_SECOND);
+      {
+        GstClockTime g = vp_frame_to_time (self->utt_grid, self->out_info.fps_n,
+            self->out_info.fps_d);
+
+        self->utt_on_grid = (g > self->utt_pts ? g - self->utt_pts : self->utt_pts - g) <= 2;
+      }
     }
     if (!vp_synthesizer_push (self->synth, st, post, &error)) {
       GST_ELEMENT_ERROR (self, STREAM, FORMAT, ("Invalid facial state: %s", error->message),

@@ -33,6 +33,8 @@ struct _GstVpGeodesic {
   gboolean       in_utterance;
   GstClockTime   utt_pts;           /* PTS of the current utterance's first frame */
   guint64        utt_index;         /* output index of the utterance's first frame */
+  guint64        utt_grid;          /* its frame number on the output grid ... */
+  gboolean       utt_on_grid;       /* ... when it starts on that grid */
   GstClockTime   next_in_pts;       /* expected PTS of the next input frame */
   guint64        n_out;             /* output frames produced since the last reset */
   gboolean       discont;

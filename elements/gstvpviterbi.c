@@ -37,6 +37,9 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_viterbi_debug);
 #define DEFAULT_POSTERIORS  FALSE
 #define DEFAULT_SILENCE     1000
 
+/* Flag bit on queued timestamps (2^63 ns is ~292 years, never a real PTS). */
+#define VP_PENDING_DISCONT (G_GUINT64_CONSTANT (1) << 63)
+
 enum {
   PROP_0,
   PROP_PUPPET,
@@ -404,6 +407,10 @@ gst_vp_viterbi_drain (GstVpViterbi *self)
 
     g_assert (self->pending_head < self->pending_pts->len);
     pts = g_array_index (self->pending_pts, GstClockTime, self->pending_head++);
+    if (pts & VP_PENDING_DISCONT) {
+      GST_BUFFER_FLAG_SET (out, GST_BUFFER_FLAG_DISCONT);
+      pts &= ~VP_PENDING_DISCONT;
+    }
     gst_buffer_fill (out, 0, self->state_buf, state_bytes);
     if (with_post)
       gst_buffer_fill (out, state_bytes, self->post_buf,
@@ -413,10 +420,6 @@ gst_vp_viterbi_drain (GstVpViterbi *self)
         self->out_info.fps_d);
     GST_BUFFER_OFFSET (out) = self->out_offset;
     GST_BUFFER_OFFSET_END (out) = ++self->out_offset;
-    if (self->discont) {
-      GST_BUFFER_FLAG_SET (out, GST_BUFFER_FLAG_DISCONT);
-      self->discont = FALSE;
-    }
     if (list == NULL)
       list = gst_buffer_list_new ();
     gst_buffer_list_add (list, out);
@@ -481,7 +484,16 @@ gst_vp_viterbi_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
   n_frames = map.size / frame_size;
   /* Frame i of the buffer is at base + i frames; without timestamps the
    * base continues from the previous buffer (counted, not summed, so no
-   * rounding drift). */
+   * rounding drift). A jump away from the expected time is a discontinuity
+   * too, and the frame after it carries DISCONT downstream. */
+  if (GST_BUFFER_PTS_IS_VALID (buf) && GST_CLOCK_TIME_IS_VALID (self->base_pts)) {
+    GstClockTime expect = self->base_pts
+        + vp_frame_to_time (self->base_frames, self->in_info.fps_n, self->in_info.fps_d);
+    GstClockTime half = vp_frame_duration (0, self->in_info.fps_n, self->in_info.fps_d) / 2;
+
+    if (GST_BUFFER_PTS (buf) > expect + half || GST_BUFFER_PTS (buf) + half < expect)
+      self->discont = TRUE;
+  }
   if (GST_BUFFER_PTS_IS_VALID (buf)) {
     self->base_pts = GST_BUFFER_PTS (buf);
     self->base_frames = 0;
@@ -497,6 +509,11 @@ gst_vp_viterbi_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     GstClockTime pts = self->base_pts
         + vp_frame_to_time (self->base_frames++, self->in_info.fps_n, self->in_info.fps_d);
 
+    /* the top bit of a pending timestamp marks "DISCONT before this frame" */
+    if (self->discont) {
+      pts |= VP_PENDING_DISCONT;
+      self->discont = FALSE;
+    }
     g_array_append_val (self->pending_pts, pts);
     flags = vp_analyzer_push (self->analyzer, feat);
     if ((flags & VP_ANALYZER_BAD_INPUT) && !self->warned_bad_input) {

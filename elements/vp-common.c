@@ -28,13 +28,20 @@ vp_element_post_puppet_error (GstElement *element, const gchar *location, const 
 {
   gboolean missing = error->domain == G_FILE_ERROR && error->code == G_FILE_ERROR_NOENT;
 
-  if (missing)
+  if (location == NULL || *location == '\0')
     GST_ELEMENT_ERROR (element, RESOURCE, NOT_FOUND,
-        ("Could not find the puppet file \"%s\".", location ? location : ""),
+        ("No puppet set: set the 'puppet' property to a puppet file (or \"builtin\")."),
         ("%s", error->message));
+  else if (missing)
+    GST_ELEMENT_ERROR (element, RESOURCE, NOT_FOUND,
+        ("Could not find the puppet file \"%s\".", location), ("%s", error->message));
+  else if (strstr (error->message, location) != NULL)
+    /* the library's message already names the file */
+    GST_ELEMENT_ERROR (element, RESOURCE, OPEN_READ,
+        ("Could not load the puppet: %s", error->message), ("%s", error->message));
   else
     GST_ELEMENT_ERROR (element, RESOURCE, OPEN_READ,
-        ("Could not load the puppet \"%s\": %s", location ? location : "", error->message),
+        ("Could not load the puppet \"%s\": %s", location, error->message),
         ("%s", error->message));
 }
 

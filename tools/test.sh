@@ -12,5 +12,10 @@ else
 fi
 ninja -C build
 meson test -C build --print-errorlogs --num-processes 2
-# Library and element tests again under valgrind (leaks and invalid accesses fail).
-meson test -C build --print-errorlogs --setup valgrind --suite lib --suite elements
+# A fast subset again under valgrind (leaks and invalid accesses fail): the
+# numerical core and the streaming elements. The OpenCV/dlib tests are left
+# out here (minutes each under valgrind); run the whole lib and elements
+# suites with: meson test -C build --setup valgrind --suite lib --suite elements
+meson test -C build --print-errorlogs --setup valgrind --num-processes 2 \
+  hmm decoder geodesic puppet layout audio-lpc audio-plp audio-bands audio-features \
+  vpviterbi vpgeodesic vpfeatures states

@@ -191,8 +191,8 @@ solve_range (VpSynthesizer *sy, guint64 end, guint64 emit_upto, GError **error)
         const float *post = &g_array_index (sy->in_post, float, j * sy->n_states + sy->offset[p]);
         double sum = 0.0;
 
-        for (guint s = 0; s < kk; s++)
-          sum += gamma[i * kk + s] = MAX (post[s], 0.0f);
+        for (guint s = 0; s < kk; s++)   /* NaN, Inf and negatives count as 0 */
+          sum += gamma[i * kk + s] = isfinite (post[s]) && post[s] > 0.0f ? post[s] : 0.0;
         for (guint s = 0; s < kk; s++)
           gamma[i * kk + s] = sum > 0.0 ? gamma[i * kk + s] / sum : (s == path[i] ? 1.0 : 0.0);
       }
@@ -219,7 +219,9 @@ solve_range (VpSynthesizer *sy, guint64 end, guint64 emit_upto, GError **error)
       sy->coeff[p] = (double *) c;
       if (sy->cfg.use_posteriors) {
         guint32 st = g_array_index (sy->in_states, guint32, j * sy->n_parts + p);
-        conf *= g_array_index (sy->in_post, float, j * sy->n_states + st);
+        float pst = g_array_index (sy->in_post, float, j * sy->n_states + st);
+
+        conf *= isfinite (pst) ? CLAMP (pst, 0.0f, 1.0f) : 0.0f;
       }
       if (part->n_pose == 4) {
         of->frame.pose[0] = (float) c[part->n_pc];
