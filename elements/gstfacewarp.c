@@ -698,8 +698,7 @@ gst_face_warp_set_face_caps (GstFaceWarp *self, GstCaps *caps)
   g_autoptr (GError) error = NULL;
   VpFaceInfo info;
   guint ids[VP_MESH_N_LANDMARKS], n;
-  double mean[2 * VP_MESH_N_LANDMARKS];
-  const double *mean_ptr = mean;
+  const double *mean_ptr = NULL;       /* the layout's standard mean face */
   const guint *ids_ptr = ids;
   VpRetarget *rt;
 
@@ -724,8 +723,6 @@ gst_face_warp_set_face_caps (GstFaceWarp *self, GstCaps *caps)
     ids_ptr = self->puppet->point_ids;
     mean_ptr = self->puppet->mean_face;
   } else {
-    const double *canon = vp_layout_ibug68_mean ();
-
     n = vp_layout_subset (info.layout, ids);
     if (n == 0 || n != (guint) info.n_points) {
       GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
@@ -734,10 +731,6 @@ gst_face_warp_set_face_caps (GstFaceWarp *self, GstCaps *caps)
               info.layout, info.n_points), ("caps %" GST_PTR_FORMAT, caps));
       vp_face_info_clear (&info);
       return FALSE;
-    }
-    for (guint k = 0; k < n; k++) {
-      mean[2 * k] = canon[2 * ids[k]];
-      mean[2 * k + 1] = canon[2 * ids[k] + 1];
     }
   }
   rt = vp_retarget_new (n, ids_ptr, mean_ptr, &error);
@@ -831,8 +824,10 @@ gst_face_warp_sink_event (GstAggregator *agg, GstAggregatorPad *pad, GstEvent *e
       /* the output follows the video, or in still mode the face stream */
       if ((video != NULL && pad == video) || (video == NULL && is_face))
         gst_aggregator_update_segment (agg, segment);
-      if (is_face)
+      if (is_face) {
         self->face_sub = 0;
+        self->next_pts = GST_CLOCK_TIME_NONE;
+      }
       break;
     }
     case GST_EVENT_STREAM_START:
@@ -1256,17 +1251,9 @@ gst_face_warp_attach_meta (GstFaceWarp *self, GstBuffer *out, const double *draw
 {
   VpFaceMetaInfo info;
   gfloat pose[4], points[2 * VP_MESH_N_LANDMARKS], image_points[2 * VP_MESH_N_LANDMARKS];
-  double x0 = G_MAXDOUBLE, y0 = G_MAXDOUBLE, x1 = -G_MAXDOUBLE, y1 = -G_MAXDOUBLE;
+  gint box[4];
 
-  vp_retarget_describe (self->retarget, drawn, pose, points);
-  for (guint i = 0; i < VP_MESH_N_LANDMARKS; i++) {
-    image_points[2 * i] = (gfloat) drawn[2 * i];
-    image_points[2 * i + 1] = (gfloat) drawn[2 * i + 1];
-    x0 = MIN (x0, drawn[2 * i]);
-    x1 = MAX (x1, drawn[2 * i]);
-    y0 = MIN (y0, drawn[2 * i + 1]);
-    y1 = MAX (y1, drawn[2 * i + 1]);
-  }
+  vp_retarget_describe (self->retarget, drawn, pose, points, image_points, box);
   memset (&info, 0, sizeof (info));
   info.n_points = VP_MESH_N_LANDMARKS;
   info.layout = "ibug68";
@@ -1278,10 +1265,10 @@ gst_face_warp_attach_meta (GstFaceWarp *self, GstBuffer *out, const double *draw
   info.header.rotation = pose[3];
   info.points = points;
   info.image_points = image_points;
-  info.box_x = (gint) floor (x0);
-  info.box_y = (gint) floor (y0);
-  info.box_w = (gint) ceil (x1 - x0);
-  info.box_h = (gint) ceil (y1 - y0);
+  info.box_x = box[0];
+  info.box_y = box[1];
+  info.box_w = box[2];
+  info.box_h = box[3];
   vp_face_meta_set (out, &info);
 }
 
@@ -1379,9 +1366,8 @@ gst_face_warp_render_video (GstFaceWarp *self, GstBuffer *in)
     /* no face caps yet: the standard face, no motion */
     guint ids[VP_MESH_N_LANDMARKS];
 
-    for (guint i = 0; i < VP_MESH_N_LANDMARKS; i++)
-      ids[i] = i;
-    self->retarget = vp_retarget_new (VP_MESH_N_LANDMARKS, ids, vp_layout_ibug68_mean (), NULL);
+    vp_layout_subset ("ibug68", ids);
+    self->retarget = vp_retarget_new (VP_MESH_N_LANDMARKS, ids, NULL, NULL);
   }
   gst_face_warp_get_config (self, TRUE, &cfg);
   if (!vp_retarget_apply_video (self->retarget, &cfg.retarget, meta.image_points,
@@ -1585,12 +1571,9 @@ gst_face_warp_collect_faces (GstFaceWarp *self, GstClockTime mid, gboolean timeo
       gst_buffer_unref (buf);
       return GST_FLOW_ERROR;
     }
-    if (!GST_CLOCK_TIME_IS_VALID (pts)) {
-      GST_ELEMENT_ERROR (self, STREAM, FORMAT,
-          ("Face buffers for dubbing need timestamps."), (NULL));
-      gst_buffer_unref (buf);
-      return GST_FLOW_ERROR;
-    }
+    /* untimed face frames (e.g. from a file): stamped from the frame count */
+    if (!GST_CLOCK_TIME_IS_VALID (pts))
+      pts = GST_CLOCK_TIME_IS_VALID (self->next_pts) ? self->next_pts : pad->segment.start;
     if (n == 0) {
       GstClockTime rt = gst_segment_to_running_time (&pad->segment, GST_FORMAT_TIME, pts);
 
@@ -1601,6 +1584,7 @@ gst_face_warp_collect_faces (GstFaceWarp *self, GstClockTime mid, gboolean timeo
       /* a gap: keeps the pose */
       if (GST_CLOCK_TIME_IS_VALID (rt))
         self->face_end = rt + (GST_BUFFER_DURATION_IS_VALID (buf) ? GST_BUFFER_DURATION (buf) : dur);
+      self->next_pts = pts + (GST_BUFFER_DURATION_IS_VALID (buf) ? GST_BUFFER_DURATION (buf) : dur);
       gst_buffer_unref (buf);
       gst_aggregator_pad_drop_buffer (pad);
       continue;
@@ -1629,6 +1613,7 @@ gst_face_warp_collect_faces (GstFaceWarp *self, GstClockTime mid, gboolean timeo
     gst_buffer_unref (buf);
     gst_aggregator_pad_drop_buffer (pad);
     self->face_sub = 0;
+    self->next_pts = pts + (guint64) n * dur;
   }
 }
 

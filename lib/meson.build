@@ -45,6 +45,11 @@ vp_optional_sources = [
   'audio/vp-formants.c',
   'audio/vp-bands.c',
   'audio/vp-features.c',
+  # exports and animator controls (issue 8)
+  'export/vp-track.c',
+  'export/vp-cues.c',
+  'export/vp-controls.c',
+  'export/vp-voice-fit.c',
 ]
 foreach f : vp_optional_sources
   if fs.exists(f)

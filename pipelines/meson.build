@@ -1,6 +1,12 @@
 gstapp_dep = dependency('gstreamer-app-1.0', version : gst_req)
 
-voicepuppet_cli = executable('voicepuppet', 'voicepuppet.c',
-  dependencies : [vp_elements_dep, gstapp_dep],
+voicepuppet_cli = executable('voicepuppet',
+  'voicepuppet.c', 'vp-cli.c', 'vp-cli-synth.c', 'vp-cli-draw.c',
+  'cmd-demo.c', 'cmd-export.c', 'cmd-inspect.c', 'cmd-media.c',
+  dependencies : [vp_elements_dep, gstapp_dep, cairo_dep],
   include_directories : [config_inc],
   install : true)
+
+# The ready gst-launch-1.0 scripts (pipelines/*.sh), for the tests.
+vp_pipeline_scripts = ['train.sh', 'animate.sh', 'dub.sh', 'live.sh', 'export.sh',
+                       'features.sh', 'track.sh']

@@ -20,6 +20,7 @@ vp_lib_tests = [
   'audio-lpc', 'audio-plp', 'audio-formants', 'audio-bands', 'audio-features',
   'face-warp', 'face-retarget',
   'face-shape', 'face-tracker',
+  'entropic', 'train',
 ]
 foreach t : vp_lib_tests
   src = 'lib' / 'test-' + t + '.c'
@@ -31,6 +32,8 @@ endforeach
 
 subdir('corpus')
 subdir('elements')
+subdir('cli')
+subdir('reliability')
 
 if get_option('fuzzing')
   subdir('fuzz')

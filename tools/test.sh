@@ -11,7 +11,8 @@ else
   meson setup build
 fi
 ninja -C build
-meson test -C build --print-errorlogs --num-processes 2
+# suite 'slow' (wall-clock and full video runs) is left out: meson test -C build --suite slow
+meson test -C build --print-errorlogs --num-processes 2 --no-suite slow
 # A fast subset again under valgrind (leaks and invalid accesses fail): the
 # numerical core and the streaming elements. The OpenCV/dlib tests are left
 # out here (minutes each under valgrind); run the whole lib and elements

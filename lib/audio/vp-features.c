@@ -15,11 +15,15 @@
 /* Used until a frame with three formants is seen (neutral vowel). */
 static const double formant_default_f[N_FORMANTS] = { 500.0, 1500.0, 2500.0 };
 static const double formant_default_b[N_FORMANTS] = { 100.0, 100.0, 100.0 };
-/* Frame power (per sample, after pre-emphasis and window) below which the
- * formants are flagged invalid: about −100 dB re full scale. */
-#define FORMANT_MIN_POWER 1e-10
+/* Mean-square level of the pre-emphasised, windowed frame (re full scale)
+ * below which the formants are flagged invalid: −80 dB. */
+#define FORMANT_MIN_POWER 1e-8
 /* Added to r_0 in any case, so that Levinson never sees r_0 = 0. */
 #define LPC_R0_FLOOR 1e-20
+
+/* Bit positions of the groups (VP_FEATURE_X == 1 << G_X). */
+enum { G_LPC, G_LPC_CEPSTRA, G_RASTA_PLP, G_PLP, G_FORMANTS, G_BANDS };
+G_STATIC_ASSERT (VP_FEATURE_BANDS == 1 << G_BANDS && VP_FEATURE_LPC == 1 << G_LPC);
 
 static const gchar *kind_names[VP_FEATURE_N_KINDS] = {
   "lpc", "lpc-cepstra", "rasta-plp", "plp", "formants", "bands",
@@ -47,6 +51,7 @@ struct VpFeatures {
   /* LPC / formants */
   guint    lpc_len;
   double  *lpc_win;
+  double   lpc_sw2;            /* Σ w² of the LPC window */
   double   lpc_r0_add;         /* LPC_R0_FLOOR + σ² Σ w² */
   double  *lpc_buf;            /* lpc_len + 1 */
   double   last_f[N_FORMANTS], last_b[N_FORMANTS];
@@ -317,9 +322,10 @@ vp_features_new (const VpFeaturesConfig *cfg, GError **error)
   f->lpc_len = (guint) lround (VP_FEATURES_LPC_WINDOW_S * f->ra);
   f->lpc_win = g_new (double, f->lpc_len);
   vp_window_fill (VP_WINDOW_HAMMING, f->lpc_win, f->lpc_len);
-  f->lpc_r0_add = LPC_R0_FLOOR;
+  f->lpc_sw2 = 0.0;
   for (guint i = 0; i < f->lpc_len; i++)
-    f->lpc_r0_add += c.lpc_noise_level * c.lpc_noise_level * f->lpc_win[i] * f->lpc_win[i];
+    f->lpc_sw2 += f->lpc_win[i] * f->lpc_win[i];
+  f->lpc_r0_add = LPC_R0_FLOOR + c.lpc_noise_level * c.lpc_noise_level * f->lpc_sw2;
   f->lpc_buf = g_new (double, f->lpc_len + 1);
 
   f->bands = vp_bands_new (f->ra);
@@ -541,7 +547,7 @@ compute_lpc (VpFeatures *f, gint64 c, float *v)
 {
   gint64 start = c - f->lpc_len / 2;
   double *x = f->lpc_buf, r[VP_LPC_MAX_ORDER + 1], a[VP_LPC_MAX_ORDER + 1];
-  double e, ln_g, alpha = f->cfg.preemphasis;
+  double e, ln_g, level, alpha = f->cfg.preemphasis;
   guint p = f->p;
   gint off;
 
@@ -554,29 +560,30 @@ compute_lpc (VpFeatures *f, gint64 c, float *v)
     x[i] = inside ? (x[i] - alpha * x[i - 1]) * f->lpc_win[i - 1] : 0.0;
   }
   vp_autocorr (x + 1, f->lpc_len, p, r);
+  level = r[0] / f->lpc_sw2;
   r[0] += f->lpc_r0_add + f->cfg.lpc_noise_floor * r[0];
   e = vp_levinson (r, p, a, NULL);
   ln_g = 0.5 * log (MAX (e, LPC_R0_FLOOR));
 
-  if ((off = f->group_off[0]) >= 0) {
+  if ((off = f->group_off[G_LPC]) >= 0) {
     v[off] = (float) ln_g;
     for (guint i = 1; i <= p; i++)
       v[off + i] = (float) a[i];
   }
-  if ((off = f->group_off[1]) >= 0) {
+  if ((off = f->group_off[G_LPC_CEPSTRA]) >= 0) {
     double cep[VP_LPC_MAX_ORDER + 1];
 
     vp_lpc_to_cepstrum (a, p, ln_g, cep, p + 1);
     for (guint i = 1; i <= p; i++)
       v[off + i - 1] = (float) cep[i];
   }
-  if ((off = f->group_off[4]) >= 0) {
+  if ((off = f->group_off[G_FORMANTS]) >= 0) {
     double fr[N_FORMANTS], bw[N_FORMANTS];
     gboolean valid = FALSE;
 
     f->have_roots = f->have_roots ? vp_poly_roots_warm (a, p, f->roots_re, f->roots_im)
                                   : vp_poly_roots (a, p, f->roots_re, f->roots_im);
-    if (f->have_roots && r[0] / f->lpc_len > FORMANT_MIN_POWER)
+    if (f->have_roots && level > FORMANT_MIN_POWER)
       valid = vp_formants_from_roots (f->roots_re, f->roots_im, p, f->ra, fr, bw,
                                       N_FORMANTS) == N_FORMANTS;
     if (valid) {
@@ -632,13 +639,13 @@ frames_advance (VpFeatures *f)
 
     if (need_lpc)
       compute_lpc (f, c, v);
-    if ((off = f->group_off[2]) >= 0)
+    if ((off = f->group_off[G_RASTA_PLP]) >= 0)
       for (guint i = 0; i < f->n_ceps; i++)
         v[off + i] = (float) cep[i];
-    if ((off = f->group_off[3]) >= 0)
+    if ((off = f->group_off[G_PLP]) >= 0)
       for (guint i = 0; i < f->n_ceps; i++)
         v[off + i] = (float) cep[f->n_ceps + i];
-    if ((off = f->group_off[5]) >= 0) {
+    if ((off = f->group_off[G_BANDS]) >= 0) {
       double b[VP_BANDS_N_OUT];
 
       get_samples (f, c - lb / 2, lb, f->bands_buf);

@@ -4,14 +4,14 @@
  *
  * Output frame k describes the audio centred at t_k = k·fps_d/fps_n +
  * av_offset seconds, t = 0 being the first pushed sample (see also
- * vp_features_restart()). The input is
- * converted to a fixed analysis rate (16 kHz by default) through one
- * low-pass filter (−6 dB at 7.4 kHz, flat to 6.8 kHz, ≥ 70 dB from 8 kHz),
- * applied also to input already at that rate, so the same speech at 16 and
- * 48 kHz gives the same features and the same dimensions.
- * A stream of N input samples gives ⌈N·fps_n / (rate·fps_d)⌉ frames (every
- * frame whose time lies inside the stream); windows reaching past either
- * end of the stream see zeros.
+ * vp_features_restart()). A stream of N input samples gives
+ * ⌈N·fps_n / (rate·fps_d)⌉ frames (every frame whose time lies inside the
+ * stream); windows reaching past either end of the stream see zeros.
+ *
+ * The input is converted to a fixed analysis rate (16 kHz by default)
+ * through one low-pass filter (−6 dB at 7.4 kHz, flat to 6.8 kHz, ≥ 70 dB
+ * from 8 kHz), applied also to input already at that rate, so the same
+ * speech at 16 and 48 kHz gives the same features and the same dimensions.
  *
  * Feature groups, in this order in the vector (docs/features.md):
  *   lpc          ln G, a_1..a_p              (SPTK `lpc` with ln of the gain, when

@@ -165,19 +165,23 @@ vp_sample_queue_discard_before (VpSampleQueue *q, guint64 index)
 void
 vp_sample_queue_copy (const VpSampleQueue *q, gint64 start, gsize n, double *out)
 {
-  gint64 end = (gint64) vp_sample_queue_end (q), lo, hi;
-  const float *d = q->data + q->offset;
+  gint64 end = (gint64) vp_sample_queue_end (q), stop = start + (gint64) n, lo, hi;
 
   /* zeros before 0 and from the end on, stored samples in between */
-  lo = MIN (MAX (0, start), start + (gint64) n);
-  hi = MAX (MIN (end, start + (gint64) n), lo);
-  for (gint64 s = start; s < lo; s++)
-    out[s - start] = 0.0;
-  g_assert (lo >= hi || lo >= (gint64) q->first);
-  for (gint64 s = lo; s < hi; s++)
-    out[s - start] = d[s - (gint64) q->first];
-  for (gint64 s = hi; s < start + (gint64) n; s++)
-    out[s - start] = 0.0;
+  lo = MIN (MAX (0, start), stop);
+  hi = MAX (MIN (end, stop), lo);
+  memset (out, 0, (gsize) (lo - start) * sizeof (double));
+  if (hi > lo) {
+    const float *src;
+    double *dst = out + (lo - start);
+    gsize cnt = (gsize) (hi - lo);
+
+    g_assert (lo >= (gint64) q->first);
+    src = q->data + q->offset + (lo - (gint64) q->first);
+    for (gsize i = 0; i < cnt; i++)
+      dst[i] = src[i];
+  }
+  memset (out + (hi - start), 0, (gsize) (stop - hi) * sizeof (double));
 }
 
 /* ---- sample-rate conversion --------------------------------------------- */
@@ -199,6 +203,7 @@ struct VpResampler {
   float  *edge;           /* ntaps scratch: input run with zero padding */
   VpSampleQueue in;
   guint64 m_next;         /* next output index */
+  guint64 n0, phase;      /* its input position: n0 + phase/up */
   guint64 n_in;           /* input samples received */
 };
 
@@ -334,6 +339,8 @@ vp_resampler_reset (VpResampler *r)
 {
   vp_sample_queue_reset (&r->in);
   r->m_next = 0;
+  r->n0 = 0;
+  r->phase = 0;
   r->n_in = 0;
 }
 
@@ -362,11 +369,13 @@ rs_produce (VpResampler *r, VpSampleQueue *out, gboolean flushing)
 {
   guint64 m_end = (r->n_in * r->up + r->down - 1) / r->down;   /* ceil */
   guint64 in_end = vp_sample_queue_end (&r->in);
+  const guint64 step_q = r->down / r->up, step_r = r->down % r->up;
+  float buf[256];
+  guint nbuf = 0;
 
   while (r->m_next < m_end) {
-    guint64 pos = r->m_next * r->down;
-    guint64 n0 = pos / r->up, phase = pos % r->up;
-    gint64 lo = (gint64) n0 - (gint64) r->hw + 1;
+    /* output m_next sits at input position n0 + phase/up */
+    gint64 lo = (gint64) r->n0 - (gint64) r->hw + 1;
     const float *x, *c;
 
     if (!flushing && lo + (gint64) r->ntaps > (gint64) in_end)
@@ -381,17 +390,28 @@ rs_produce (VpResampler *r, VpSampleQueue *out, gboolean flushing)
       x = r->edge;
     }
     if (r->table) {
-      c = r->table + phase * r->ntaps;
+      c = r->table + r->phase * r->ntaps;
     } else {
-      rs_fill_dense (r, (double) phase / r->up, r->coef);
+      rs_fill_dense (r, (double) r->phase / r->up, r->coef);
       c = r->coef;
     }
-    *vp_sample_queue_append_space (out, 1) = rs_dot (x, c, r->ntaps);
+    buf[nbuf++] = rs_dot (x, c, r->ntaps);
+    if (nbuf == G_N_ELEMENTS (buf)) {
+      vp_sample_queue_append (out, buf, nbuf);
+      nbuf = 0;
+    }
     r->m_next++;
+    r->n0 += step_q;
+    r->phase += step_r;
+    if (r->phase >= r->up) {
+      r->phase -= r->up;
+      r->n0++;
+    }
   }
+  vp_sample_queue_append (out, buf, nbuf);
   /* keep from the first input sample the next output needs */
-  if (r->m_next * r->down / r->up + 1 > r->hw)
-    vp_sample_queue_discard_before (&r->in, r->m_next * r->down / r->up + 1 - r->hw);
+  if (r->n0 + 1 > r->hw)
+    vp_sample_queue_discard_before (&r->in, r->n0 + 1 - r->hw);
 }
 
 void

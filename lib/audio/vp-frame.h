@@ -1,8 +1,9 @@
 /* voicepuppet — framing for the acoustic front end: analysis windows, a
- * sample queue addressed by absolute sample index, and a streaming
- * sample-rate converter (Kaiser-windowed sinc, polyphase).
+ * real FFT wrapper, a sample queue addressed by absolute sample index, and a
+ * streaming sample-rate converter (Kaiser-windowed sinc, polyphase).
  *
- * Nothing here keeps global state; every object may live on its own thread. */
+ * Every object keeps its own state and may live on its own thread; the one
+ * shared thing is the lock around FFTW's planner (see VpRealFft). */
 #pragma once
 
 #include <glib.h>

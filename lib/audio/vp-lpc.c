@@ -54,12 +54,12 @@ vp_lpc_to_cepstrum (const double *a, guint p, double ln_gain, double *c, guint n
     return;
   c[0] = ln_gain;
   for (guint n = 1; n < n_c; n++) {
-    double s = n <= p ? -a[n] : 0.0;
+    double s = 0.0;
     guint k0 = n > p ? n - p : 1;
 
     for (guint k = k0; k < n; k++)
-      s -= (double) k / n * c[k] * a[n - k];
-    c[n] = s;
+      s += k * c[k] * a[n - k];
+    c[n] = (n <= p ? -a[n] : 0.0) - s / n;
   }
 }
 

@@ -29,8 +29,8 @@ void vp_lpc_to_cepstrum (const double *a, guint p, double ln_gain, double *c, gu
  * VP_LPC_MAX_ORDER. Aberth–Ehrlich iteration, with the companion-matrix
  * eigenvalues (LAPACK dhseqr) as fallback. Returns FALSE if both fail. */
 gboolean vp_poly_roots (const double *a, guint p, double *re, double *im);
-/* The same, starting from the p guesses in re/im (e.g. the previous frame's
- * roots: a tracker converges in a few iterations instead of ~10). */
+/* The same, starting the iteration from the p guesses in re/im (e.g. the
+ * previous frame's roots); from scratch if that does not converge. */
 gboolean vp_poly_roots_warm (const double *a, guint p, double *re, double *im);
 
 G_END_DECLS

@@ -256,14 +256,18 @@ plp_cepstra (VpPlp *p, const double *log_bands, double *out)
 void
 vp_plp_process (VpPlp *p, const double *frame, double *rasta, double *plp)
 {
-  double *x = vp_real_fft_data (p->fft), *spec = vp_real_fft_spectrum (p->fft);
+  double *restrict x = vp_real_fft_data (p->fft);
+  const double *restrict spec = vp_real_fft_spectrum (p->fft);
+  const double *restrict w = p->window;
+  double *restrict pw = p->power;
+  const double dither = p->winpts;
 
-  for (guint i = 0; i < p->winpts; i++)
-    x[i] = frame[i] * p->window[i];
+  for (gsize i = 0; i < p->winpts; i++)
+    x[i] = frame[i] * w[i];
   memset (x + p->winpts, 0, (p->nfft - p->winpts) * sizeof (double));
   vp_real_fft_forward (p->fft);
-  for (guint b = 0; b < p->nbins; b++)
-    p->power[b] = spec[2 * b] * spec[2 * b] + spec[2 * b + 1] * spec[2 * b + 1] + p->winpts;
+  for (gsize b = 0; b < p->nbins; b++)
+    pw[b] = spec[2 * b] * spec[2 * b] + spec[2 * b + 1] * spec[2 * b + 1] + dither;
   cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) p->nb, (int) p->nbins, 1.0,
                p->wts, (int) p->nbins, p->power, 1, 0.0, p->bands, 1);
 

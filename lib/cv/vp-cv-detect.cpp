@@ -9,6 +9,10 @@
 
 #include "vp-cv-track-internal.hpp"
 
+/* Overlapping hits needed for a detection: 5 keeps collars and suits from
+ * being taken for faces (OpenCV's default, 3, does not). */
+#define MIN_NEIGHBOURS 5
+
 /* ---- grey frames --------------------------------------------------------- */
 
 extern "C" VpCvGray *
@@ -140,7 +144,7 @@ vp_cv_gray_swap (VpCvGray *a, VpCvGray *b)
 
 struct _VpCvDetector {
   cv::CascadeClassifier cascade;
-  cv::Mat equalised;
+  cv::Mat work;
   std::vector<cv::Rect> found;
 };
 
@@ -150,6 +154,12 @@ vp_cv_detector_new (const char *cascade_path, GError **error)
   VpCvDetector *det = NULL;
 
   g_return_val_if_fail (cascade_path != NULL, NULL);
+  /* (checked first: OpenCV would also log its own complaint to stderr) */
+  if (!g_file_test (cascade_path, G_FILE_TEST_IS_REGULAR)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "“%s” does not exist or is not a file",
+        cascade_path);
+    return NULL;
+  }
   try {
     det = new _VpCvDetector ();
     if (!det->cascade.load (cascade_path) || det->cascade.empty ()) {
@@ -197,12 +207,33 @@ vp_cv_detector_detect (VpCvDetector *det, const VpCvGray *gray, const VpCvRect *
     det->found.clear ();
     if (r.width < min_size || r.height < min_size || r.width < 8 || r.height < 8)
       return 0;
-    cv::equalizeHist (gray->mat (r), det->equalised);
-    det->cascade.detectMultiScale (det->equalised, det->found, 1.1, 3, 0,
+    /* a flat region (a blank or faded-out frame) holds no face: skip the
+     * cascade, the dearest step of all */
+    {
+      cv::Scalar mean, sd;
+
+      cv::meanStdDev (gray->mat (r), mean, sd);
+      if (sd[0] < 2.0)
+        return 0;
+    }
+    /* (no histogram equalisation: the cascades normalise each window's
+     * contrast themselves, and a global one would let far-away pixels
+     * move the detections) */
+    gray->mat (r).copyTo (det->work);
+    /* pad to whole multiples of 32 pixels: the cascade's scale pyramid
+     * depends on the image size, so this keeps detections (and all that
+     * follows from them) the same for frames a few pixels wider or higher */
+    if (r.width % 32 != 0 || r.height % 32 != 0)
+      cv::copyMakeBorder (det->work, det->work, 0, (32 - r.height % 32) % 32, 0,
+          (32 - r.width % 32) % 32, cv::BORDER_REPLICATE);
+    det->cascade.detectMultiScale (det->work, det->found, 1.1, MIN_NEIGHBOURS, 0,
         cv::Size (MAX (min_size, 1), MAX (min_size, 1)));
     std::stable_sort (det->found.begin (), det->found.end (),
         [] (const cv::Rect &a, const cv::Rect &b) { return a.area () > b.area (); });
     n = (int) det->found.size ();
+    /* (boxes reaching into the padding are clipped to the region) */
+    for (int i = 0; i < n; i++)
+      det->found[i] &= cv::Rect (0, 0, r.width, r.height);
     for (int i = 0; i < n && i < max_faces; i++) {
       faces[i].x = det->found[i].x + r.x;
       faces[i].y = det->found[i].y + r.y;

@@ -68,7 +68,8 @@ void          vp_cv_detector_free (VpCvDetector *det);
 /* Finds faces of at least min_size pixels inside roi (NULL: the whole
  * frame). Writes at most max_faces boxes (in frame coordinates), largest
  * first; returns how many were found in all (may exceed max_faces), or -1
- * with error set. */
+ * with error set. A region with almost no contrast (grey level standard
+ * deviation below 2) is not searched. */
 gint vp_cv_detector_detect (VpCvDetector *det, const VpCvGray *gray, const VpCvRect *roi,
                             gint min_size, VpCvRect *faces, gint max_faces, GError **error);
 

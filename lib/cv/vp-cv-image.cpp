@@ -79,9 +79,59 @@ rgba_from_mat (const cv::Mat &decoded, GError **error)
   return image;
 }
 
+/* The size a PNG or JPEG header announces, without decoding (so that a
+ * forged header cannot make the decoder allocate gigabytes). FALSE when the
+ * header is not recognised; the decoder then decides. */
+static gboolean
+header_size (const guint8 *d, gsize n, guint64 *w, guint64 *h)
+{
+  static const guint8 png_sig[8] = { 0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n' };
+
+  if (n >= 24 && memcmp (d, png_sig, 8) == 0 && memcmp (d + 12, "IHDR", 4) == 0) {
+    *w = ((guint64) d[16] << 24) | ((guint64) d[17] << 16) | ((guint64) d[18] << 8) | d[19];
+    *h = ((guint64) d[20] << 24) | ((guint64) d[21] << 16) | ((guint64) d[22] << 8) | d[23];
+    return TRUE;
+  }
+  if (n >= 4 && d[0] == 0xFF && d[1] == 0xD8) {
+    gsize i = 2;
+
+    /* walk the markers up to the first start-of-frame */
+    while (i + 4 <= n) {
+      guint8 m;
+      gsize len;
+
+      if (d[i] != 0xFF)
+        return FALSE;
+      m = d[i + 1];
+      if (m == 0xFF) {
+        i++;
+        continue;
+      }
+      if (m == 0xD8 || m == 0x01 || (m >= 0xD0 && m <= 0xD7)) {
+        i += 2;
+        continue;
+      }
+      len = ((gsize) d[i + 2] << 8) | d[i + 3];
+      if (m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC) {
+        if (i + 9 > n || len < 7)
+          return FALSE;
+        *h = ((guint64) d[i + 5] << 8) | d[i + 6];
+        *w = ((guint64) d[i + 7] << 8) | d[i + 8];
+        return TRUE;
+      }
+      if (len < 2)
+        return FALSE;
+      i += 2 + len;
+    }
+  }
+  return FALSE;
+}
+
 extern "C" VpRgbaImage *
 vp_cv_image_decode (const guint8 *data, gsize size, GError **error)
 {
+  guint64 hw, hh;
+
   g_return_val_if_fail (data != NULL || size == 0, NULL);
   if (size == 0) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the file is empty");
@@ -91,6 +141,18 @@ vp_cv_image_decode (const guint8 *data, gsize size, GError **error)
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the file is larger than %d MB",
         VP_CV_IMAGE_MAX_FILE_SIZE / (1024 * 1024));
     return NULL;
+  }
+  if (header_size (data, size, &hw, &hh)) {
+    if (hw == 0 || hh == 0) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "its header gives it no pixels");
+      return NULL;
+    }
+    if (hw > VP_CV_IMAGE_MAX_SIDE || hh > VP_CV_IMAGE_MAX_SIDE) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "its header says %" G_GUINT64_FORMAT " × %" G_GUINT64_FORMAT
+          " pixels, more than the %d pixels per side supported", hw, hh, VP_CV_IMAGE_MAX_SIDE);
+      return NULL;
+    }
   }
   try {
     const cv::Mat raw (1, (int) size, CV_8UC1, (void *) data);
@@ -102,14 +164,10 @@ vp_cv_image_decode (const guint8 *data, gsize size, GError **error)
       return NULL;
     }
     return rgba_from_mat (decoded, error);
-  } catch (const cv::Exception &e) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the image cannot be decoded: %s",
-        e.what ());
-  } catch (const std::exception &e) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the image cannot be decoded: %s",
-        e.what ());
   } catch (...) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the image cannot be decoded");
+    /* OpenCV's own messages are multi-line assertion dumps: say it plainly */
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the image cannot be decoded (it is damaged, or larger than the decoder accepts)");
   }
   return NULL;
 }
@@ -120,17 +178,12 @@ vp_cv_image_load (const char *path, GError **error)
   gchar *contents = NULL;
   gsize length = 0;
   VpRgbaImage *image;
-  GError *local = NULL;
 
   g_return_val_if_fail (path != NULL, NULL);
   if (!g_file_get_contents (path, &contents, &length, error))
     return NULL;
-  image = vp_cv_image_decode ((const guint8 *) contents, length, &local);
+  image = vp_cv_image_decode ((const guint8 *) contents, length, error);
   g_free (contents);
-  if (image == NULL) {
-    g_propagate_prefixed_error (error, local, "“%s”: ", path);
-    return NULL;
-  }
   return image;
 }
 

@@ -26,7 +26,9 @@ typedef struct {
  * alpha, 16 bits per channel are converted). Errors: G_FILE_ERROR from
  * reading the file (G_FILE_ERROR_NOENT when it does not exist),
  * VP_ERROR_INVALID_ARG when the file is not a decodable image or is larger
- * than VP_CV_IMAGE_MAX_SIDE. */
+ * than VP_CV_IMAGE_MAX_SIDE (checked in PNG and JPEG headers before
+ * decoding). Messages are one lower-case clause without the path, for the
+ * caller to put in a sentence. */
 VpRgbaImage *vp_cv_image_load (const char *path, GError **error);
 /* The same from a file's contents already in memory. */
 VpRgbaImage *vp_cv_image_decode (const guint8 *data, gsize size, GError **error);

@@ -1,6 +1,7 @@
 /* voicepuppet — C bridge to dlib's shape predictor. */
 #include "vp-cv-landmarks.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -18,8 +19,11 @@
  * we read the same members from the file (in shape_predictor.h's
  * serialisation order) into flat arrays and run the same cascade with
  * sub-pixel output, bilinear sampling and rotated boxes (predict below).
- * Flat storage matters: the leaves are ~65 MB, and summing 7500 of them
- * per face is bound by memory latency unless they are fetched ahead.
+ * Flat storage matters: the leaves are ~65 MB as floats, and summing 7500
+ * of them per face is bound by memory latency unless they are fetched
+ * ahead — and they are stored as 16-bit integers with one scale per
+ * level (half the memory traffic; the rounding moves a point by ~1e-5 of
+ * the box, a thousandth of a pixel).
  * Immutable after loading, so handles on many threads may share it. */
 struct VpCvLevel {
   std::vector<guint32> anchor;        /* per feature pixel: anchoring point */
@@ -28,8 +32,28 @@ struct VpCvLevel {
   std::vector<float> split_thresh;
   std::vector<guint32> tree_split;    /* per tree + 1: first split */
   std::vector<guint64> tree_leaf;     /* per tree: first leaf value */
-  std::vector<float> leaves;          /* leaf vectors, dim floats each */
+  std::vector<float> leaves;          /* leaf vectors, dim floats each (while loading) */
+  std::vector<gint16> q;              /* the leaves, quantised: value = scale × q */
+  float scale;
 };
+
+/* Replaces a level's float leaves by 16-bit integers and a scale. */
+static void
+quantise_level (VpCvLevel &lv)
+{
+  float top = 0;
+
+  for (float v : lv.leaves) {
+    if (!std::isfinite (v))
+      throw std::runtime_error ("a leaf value is not a finite number");
+    top = std::max (top, std::fabs (v));
+  }
+  lv.scale = top > 0 ? top / 32767.f : 1.f;
+  lv.q.resize (lv.leaves.size ());
+  for (size_t i = 0; i < lv.leaves.size (); i++)
+    lv.q[i] = (gint16) std::lround (lv.leaves[i] / lv.scale);
+  std::vector<float> ().swap (lv.leaves);
+}
 
 struct VpCvModel {
   dlib::matrix<float, 0, 1> initial;
@@ -59,6 +83,7 @@ struct _VpCvLandmarker {
   std::vector<float> shape;           /* scratch */
   std::vector<float> features;
   std::vector<guint64> leaf;
+  std::vector<gint32> acc;
 };
 
 /* The slow, general way: dlib's own deserialisation from a stream, then
@@ -132,6 +157,7 @@ load_model_dlib (const std::string &path)
       std::vector<dlib::matrix<float, 0, 1>> ().swap (tree.leaf_values);
     }
     lv.tree_split.push_back ((guint32) lv.split_thresh.size ());
+    quantise_level (lv);
   }
   return model;
 }
@@ -272,6 +298,7 @@ load_model_fast (const std::string &path)
         }
       }
       lv.tree_split.push_back ((guint32) lv.split_thresh.size ());
+      quantise_level (lv);
     }
     if (r.count (big) != n_levels)
       throw std::runtime_error ("inconsistent model");
@@ -511,6 +538,7 @@ vp_cv_landmarker_fit (VpCvLandmarker *lm, const VpCvGray *gray, const VpCvFaceBo
     float *shape;
 
     lm->shape.assign (initial, initial + dim);
+    lm->acc.resize (dim);
     shape = lm->shape.data ();
     for (const VpCvLevel &lv : md.levels) {
       const size_t n_feat = lv.anchor.size (), n_trees = lv.tree_leaf.size ();
@@ -542,18 +570,22 @@ vp_cv_landmarker_fit (VpCvLandmarker *lm, const VpCvGray *gray, const VpCvFaceBo
         }
         lm->leaf[k] = lv.tree_leaf[k] + (guint64) (i - ns) * dim;
       }
+      std::fill (lm->acc.begin (), lm->acc.end (), 0);
       for (size_t k = 0; k < n_trees; k++) {
-        const float *leaf = &lv.leaves[lm->leaf[k]];
+        const gint16 *leaf = &lv.q[lm->leaf[k]];
+        gint32 *acc = lm->acc.data ();
 
         if (k + 8 < n_trees) {
-          const char *ahead = (const char *) &lv.leaves[lm->leaf[k + 8]];
+          const char *ahead = (const char *) &lv.q[lm->leaf[k + 8]];
 
-          for (long off = 0; off < dim * (long) sizeof (float); off += 64)
+          for (long off = 0; off < dim * (long) sizeof (gint16); off += 64)
             __builtin_prefetch (ahead + off);
         }
         for (long j = 0; j < dim; j++)
-          shape[j] += leaf[j];
+          acc[j] += leaf[j];
       }
+      for (long j = 0; j < dim; j++)
+        shape[j] += lv.scale * (float) lm->acc[j];
     }
     for (long i = 0; i < n; i++) {
       const float u = shape[2 * i], v = shape[2 * i + 1];

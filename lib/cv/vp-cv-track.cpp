@@ -2,6 +2,7 @@
  * and patch correlation. */
 #include "vp-cv-track.h"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -22,10 +23,11 @@ vp_cv_flow_params_init (VpCvFlowParams *params)
 
 struct _VpCvFlow {
   VpCvFlowParams p;
+  int build_window, build_levels;     /* what the pyramids are built for */
   const VpCvGray *target = NULL;
   cv::Rect roi;
   std::vector<cv::Mat> pyramid;
-  cv::Mat warped, patch_a, patch_b;
+  cv::Mat warped, patch_a, patch_b, map;
   std::vector<cv::Point2f> a, b;
   std::vector<uchar> status;
   std::vector<float> err;
@@ -49,6 +51,8 @@ vp_cv_flow_new (const VpCvFlowParams *params)
   flow->p.patch = MAX (flow->p.patch | 1, 3);
   flow->p.levels = CLAMP (flow->p.levels, 0, 8);
   flow->p.iterations = MAX (flow->p.iterations, 1);
+  flow->build_window = flow->p.window;
+  flow->build_levels = flow->p.levels;
   return flow;
 }
 
@@ -67,17 +71,24 @@ vp_cv_flow_set_target (VpCvFlow *flow, const VpCvGray *to, const VpCvRect *roi, 
     cv::Rect r = roi ? vp_cv_clip_rect (to->mat, roi->x, roi->y, roi->width, roi->height)
         : cv::Rect (0, 0, to->mat.cols, to->mat.rows);
 
-    if (r.width < flow->p.window || r.height < flow->p.window) {
+    if (r.width < flow->build_window || r.height < flow->build_window) {
       g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
           "the tracking region (%d×%d) is smaller than the tracker window", r.width, r.height);
       return FALSE;
     }
     flow->roi = r;
     cv::buildOpticalFlowPyramid (to->mat (r), flow->pyramid,
-        cv::Size (flow->p.window, flow->p.window), flow->p.levels, false);
+        cv::Size (flow->build_window, flow->build_window), flow->build_levels, false);
     flow->target = to;
   )
   return TRUE;
+}
+
+extern "C" void
+vp_cv_flow_set_window (VpCvFlow *flow, gint window, gint levels)
+{
+  flow->p.window = CLAMP (window | 1, 5, flow->build_window);
+  flow->p.levels = CLAMP (levels, 0, flow->build_levels);
 }
 
 /* Normalised cross-correlation of two float patches; 0 if either is flat. */
@@ -105,6 +116,44 @@ ncc_of (const cv::Mat &a, const cv::Mat &b)
   return (float) ((sab - sa * sb / n) / std::sqrt (va * vb));
 }
 
+/* LK from `src` (already in target-region coordinates, points a) into the
+ * target; results (frame coordinates) into pts_to, status and ncc. */
+static void
+track_region (VpCvFlow *flow, const cv::Mat &src, guint n, float *pts_to, guint8 *status,
+    float *ncc)
+{
+  const cv::Rect r = flow->roi;
+  const float ox = (float) r.x, oy = (float) r.y;
+  const int half = flow->p.patch / 2;
+
+  cv::calcOpticalFlowPyrLK (src, flow->pyramid, flow->a, flow->b, flow->status, flow->err,
+      cv::Size (flow->p.window, flow->p.window), flow->p.levels,
+      cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS, flow->p.iterations,
+          flow->p.epsilon),
+      cv::OPTFLOW_USE_INITIAL_FLOW, 1e-4);
+  for (guint i = 0; i < n; i++) {
+    const cv::Point2f &q = flow->b[i];
+    bool ok = flow->status[i] && std::isfinite (q.x) && std::isfinite (q.y)
+        && q.x >= half && q.y >= half && q.x < r.width - half && q.y < r.height - half;
+
+    status[i] = ok ? 1 : 0;
+    if (ok) {
+      pts_to[2 * i] = q.x + ox;
+      pts_to[2 * i + 1] = q.y + oy;
+    }
+    if (ncc == NULL)
+      continue;
+    ncc[i] = 0.f;
+    if (!ok)
+      continue;
+    cv::getRectSubPix (src, cv::Size (flow->p.patch, flow->p.patch), flow->a[i], flow->patch_a,
+        CV_32F);
+    cv::getRectSubPix (flow->pyramid[0], cv::Size (flow->p.patch, flow->p.patch), q,
+        flow->patch_b, CV_32F);
+    ncc[i] = ncc_of (flow->patch_a, flow->patch_b);
+  }
+}
+
 extern "C" gboolean
 vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *warp, guint n,
     const float *pts_from, float *pts_to, guint8 *status, float *ncc, GError **error)
@@ -119,7 +168,6 @@ vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *warp, guin
   VP_CV_TRY (error, FALSE, "tracking points",
     const cv::Rect r = flow->roi;
     const float ox = (float) r.x, oy = (float) r.y;
-    const int half = flow->p.patch / 2;
     cv::Mat src;
 
     if (warp) {
@@ -152,32 +200,192 @@ vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *warp, guin
       flow->b[i].x = pts_to[2 * i] - ox;
       flow->b[i].y = pts_to[2 * i + 1] - oy;
     }
-    cv::calcOpticalFlowPyrLK (src, flow->pyramid, flow->a, flow->b, flow->status, flow->err,
-        cv::Size (flow->p.window, flow->p.window), flow->p.levels,
-        cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS, flow->p.iterations,
-            flow->p.epsilon),
-        cv::OPTFLOW_USE_INITIAL_FLOW, 1e-4);
-    for (guint i = 0; i < n; i++) {
-      const cv::Point2f &q = flow->b[i];
-      bool ok = flow->status[i] && std::isfinite (q.x) && std::isfinite (q.y)
-          && q.x >= half && q.y >= half && q.x < r.width - half && q.y < r.height - half;
-
-      status[i] = ok ? 1 : 0;
-      if (ok) {
-        pts_to[2 * i] = q.x + ox;
-        pts_to[2 * i + 1] = q.y + oy;
-      }
-      if (ncc == NULL)
-        continue;
-      ncc[i] = 0.f;
-      if (!ok)
-        continue;
-      cv::getRectSubPix (src, cv::Size (flow->p.patch, flow->p.patch), flow->a[i], flow->patch_a,
-          CV_32F);
-      cv::getRectSubPix (flow->pyramid[0], cv::Size (flow->p.patch, flow->p.patch), q,
-          flow->patch_b, CV_32F);
-      ncc[i] = ncc_of (flow->patch_a, flow->patch_b);
-    }
+    track_region (flow, src, n, pts_to, status, ncc);
   )
   return TRUE;
+}
+
+/* Affine map of triangle (p0, p1, p2) onto (q0, q1, q2); false if degenerate. */
+static bool
+triangle_affine (const cv::Point2f p[3], const cv::Point2f q[3], double m[6])
+{
+  double ax = p[1].x - p[0].x, ay = p[1].y - p[0].y, bx = p[2].x - p[0].x, by = p[2].y - p[0].y;
+  double det = ax * by - bx * ay;
+  double ux = q[1].x - q[0].x, uy = q[1].y - q[0].y, vx = q[2].x - q[0].x, vy = q[2].y - q[0].y;
+
+  if (std::fabs (det) < 1e-9)
+    return false;
+  /* [ux vx; uy vy] [ax bx; ay by]⁻¹ */
+  m[0] = (ux * by - vx * ay) / det;
+  m[1] = (vx * ax - ux * bx) / det;
+  m[3] = (uy * by - vy * ay) / det;
+  m[4] = (vy * ax - uy * bx) / det;
+  m[2] = q[0].x - (m[0] * p[0].x + m[1] * p[0].y);
+  m[5] = q[0].y - (m[3] * p[0].x + m[4] * p[0].y);
+  return true;
+}
+
+static inline double
+orient (const cv::Point2f &a, const cv::Point2f &b, const cv::Point2f &c)
+{
+  return (double) (b.x - a.x) * (c.y - a.y) - (double) (b.y - a.y) * (c.x - a.x);
+}
+
+extern "C" gboolean
+vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outside, guint n,
+    const float *src, const float *dst, const guint *tri, guint n_tri, guint n_track,
+    float *pts_to, guint8 *status, float *ncc, GError **error)
+{
+  g_return_val_if_fail (flow != NULL && from != NULL && outside != NULL, FALSE);
+  if (flow->target == NULL) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "no target frame to track into");
+    return FALSE;
+  }
+  if (n == 0)
+    return TRUE;
+  VP_CV_TRY (error, FALSE, "tracking points through a mesh",
+    const cv::Rect r = flow->roi;
+    double inv[6], det;
+
+    /* backward map, target region → from: the outside affine first ... */
+    det = outside[0] * outside[4] - outside[1] * outside[3];
+    if (!(std::fabs (det) > 1e-12)) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "a singular warp");
+      return FALSE;
+    }
+    inv[0] = outside[4] / det;
+    inv[1] = -outside[1] / det;
+    inv[3] = -outside[3] / det;
+    inv[4] = outside[0] / det;
+    inv[2] = -(inv[0] * outside[2] + inv[1] * outside[5]);
+    inv[5] = -(inv[3] * outside[2] + inv[4] * outside[5]);
+    flow->map.create (r.size (), CV_32FC2);
+    for (int y = 0; y < r.height; y++) {
+      cv::Vec2f *row = flow->map.ptr<cv::Vec2f> (y);
+      const double fy = y + r.y;
+
+      for (int x = 0; x < r.width; x++) {
+        const double fx = x + r.x;
+
+        row[x][0] = (float) (inv[0] * fx + inv[1] * fy + inv[2]);
+        row[x][1] = (float) (inv[3] * fx + inv[4] * fy + inv[5]);
+      }
+    }
+    /* ... then each triangle, rasterised over its target-side footprint */
+    for (guint k = 0; k < n_tri; k++) {
+      cv::Point2f p[3], q[3];
+      double m[6], area_src, area_dst;
+      int x0, x1, y0, y1;
+
+      for (int v = 0; v < 3; v++) {
+        guint i = tri[3 * k + v];
+
+        if (i >= n)
+          goto next;
+        p[v] = cv::Point2f (src[2 * i], src[2 * i + 1]);
+        q[v] = cv::Point2f (dst[2 * i] - r.x, dst[2 * i + 1] - r.y);
+      }
+      area_src = orient (p[0], p[1], p[2]);
+      area_dst = orient (q[0], q[1], q[2]);
+      /* a fold (or a collapse) keeps the outside map there */
+      if (area_src * area_dst <= 0 || std::fabs (area_dst) < 1e-3)
+        continue;
+      if (!triangle_affine (q, p, m))
+        continue;
+      x0 = std::max (0, (int) std::floor (std::min ({ q[0].x, q[1].x, q[2].x })));
+      x1 = std::min (r.width - 1, (int) std::ceil (std::max ({ q[0].x, q[1].x, q[2].x })));
+      y0 = std::max (0, (int) std::floor (std::min ({ q[0].y, q[1].y, q[2].y })));
+      y1 = std::min (r.height - 1, (int) std::ceil (std::max ({ q[0].y, q[1].y, q[2].y })));
+      for (int y = y0; y <= y1; y++) {
+        cv::Vec2f *row = flow->map.ptr<cv::Vec2f> (y);
+
+        for (int x = x0; x <= x1; x++) {
+          cv::Point2f c ((float) x, (float) y);
+          double e0 = orient (q[0], q[1], c), e1 = orient (q[1], q[2], c), e2 = orient (q[2], q[0], c);
+
+          if (area_dst < 0) {
+            e0 = -e0;
+            e1 = -e1;
+            e2 = -e2;
+          }
+          if (e0 < 0 || e1 < 0 || e2 < 0)
+            continue;
+          row[x][0] = (float) (m[0] * x + m[1] * y + m[2]);
+          row[x][1] = (float) (m[3] * x + m[4] * y + m[5]);
+        }
+      }
+    next:
+      ;
+    }
+    cv::remap (from->mat, flow->warped, flow->map, cv::noArray (), cv::INTER_LINEAR,
+        cv::BORDER_REPLICATE);
+    n_track = std::min (n_track, n);
+    flow->a.resize (n_track);
+    flow->b.resize (n_track);
+    for (guint i = 0; i < n_track; i++) {
+      flow->a[i].x = dst[2 * i] - r.x;
+      flow->a[i].y = dst[2 * i + 1] - r.y;
+      flow->b[i] = flow->a[i];
+    }
+    if (n_track > 0)
+      track_region (flow, flow->warped, n_track, pts_to, status, ncc);
+  )
+  return TRUE;
+}
+
+extern "C" gint
+vp_cv_triangulate (const float *pts, guint n, guint *tri, guint max_tri, GError **error)
+{
+  if (n < 3)
+    return 0;
+  VP_CV_TRY (error, -1, "triangulating points",
+    float x0 = pts[0], x1 = pts[0], y0 = pts[1], y1 = pts[1];
+    std::vector<cv::Vec6f> tris;
+    guint count = 0;
+
+    for (guint i = 1; i < n; i++) {
+      x0 = std::min (x0, pts[2 * i]);
+      x1 = std::max (x1, pts[2 * i]);
+      y0 = std::min (y0, pts[2 * i + 1]);
+      y1 = std::max (y1, pts[2 * i + 1]);
+    }
+    {
+      float mx = 0.1f * (x1 - x0) + 1, my = 0.1f * (y1 - y0) + 1;
+      cv::Subdiv2D sub (cv::Rect ((int) std::floor (x0 - mx), (int) std::floor (y0 - my),
+          (int) std::ceil (x1 - x0 + 2 * mx), (int) std::ceil (y1 - y0 + 2 * my)));
+
+      for (guint i = 0; i < n; i++)
+        sub.insert (cv::Point2f (pts[2 * i], pts[2 * i + 1]));
+      sub.getTriangleList (tris);
+    }
+    for (const cv::Vec6f &t : tris) {
+      guint idx[3];
+      bool ok = true;
+
+      /* back to point numbers (Subdiv2D merges duplicates: nearest match) */
+      for (int v = 0; v < 3 && ok; v++) {
+        float best = 0.25f;
+        idx[v] = G_MAXUINT;
+        for (guint i = 0; i < n; i++) {
+          float dx = pts[2 * i] - t[2 * v], dy = pts[2 * i + 1] - t[2 * v + 1];
+          float d2 = dx * dx + dy * dy;
+
+          if (d2 < best) {
+            best = d2;
+            idx[v] = i;
+          }
+        }
+        ok = idx[v] != G_MAXUINT;
+      }
+      if (!ok || idx[0] == idx[1] || idx[1] == idx[2] || idx[0] == idx[2])
+        continue;
+      if (count < max_tri) {
+        tri[3 * count] = idx[0];
+        tri[3 * count + 1] = idx[1];
+        tri[3 * count + 2] = idx[2];
+      }
+      count++;
+    }
+    return (gint) MIN (count, max_tri);
+  )
 }

@@ -45,6 +45,27 @@ gboolean vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *w
                            const float *pts_from, float *pts_to, guint8 *status, float *ncc,
                            GError **error);
 
+/* Like vp_cv_flow_track(), but `from` is resampled by a piecewise-affine
+ * warp: each triangle of tri (n_tri × 3 point indices) carries src (points
+ * in `from`) onto dst (the same points in target coordinates); pixels
+ * outside every triangle, and inside triangles that fold over, follow the
+ * affine `outside` (from → target). A point's patch is thus matched after
+ * undoing the deformation of the mesh round it, not just the global
+ * motion. The first n_track ≤ n points are tracked, starting at dst;
+ * pts_to receives the results (pts_to may be dst). */
+gboolean vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outside,
+                                guint n, const float *src, const float *dst, const guint *tri,
+                                guint n_tri, guint n_track, float *pts_to, guint8 *status,
+                                float *ncc, GError **error);
+
+/* Changes the LK window and pyramid levels used by later track calls; at
+ * most those the flow was created with (its pyramids are built for them). */
+void vp_cv_flow_set_window (VpCvFlow *flow, gint window, gint levels);
+
+/* Delaunay triangulation of n points (2n values): writes at most max_tri
+ * triangles (3 indices each) to tri, returns how many (−1 with error). */
+gint vp_cv_triangulate (const float *pts, guint n, guint *tri, guint max_tri, GError **error);
+
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpCvFlow, vp_cv_flow_free)
 
 G_END_DECLS

@@ -642,16 +642,11 @@ vp_mesh_points_load (const char *path, double *xy, GError **error)
 {
   g_autofree gchar *text = NULL;
   gsize length = 0;
-  GError *local = NULL;
 
   g_return_val_if_fail (path != NULL, FALSE);
   if (!g_file_get_contents (path, &text, &length, error))
     return FALSE;
-  if (!vp_mesh_points_parse (text, length, xy, &local)) {
-    g_propagate_prefixed_error (error, local, "%s: ", path);
-    return FALSE;
-  }
-  return TRUE;
+  return vp_mesh_points_parse (text, length, xy, error);
 }
 
 gboolean

@@ -89,7 +89,8 @@ double vp_mesh_render (const VpMesh *mesh, const VpImage *src, VpImage *dst, con
 /* Parses a points file's contents into xy (2 × 68). Every malformed input
  * is VP_ERROR_INVALID_ARG with a message naming the line. */
 gboolean vp_mesh_points_parse (const char *text, gsize length, double *xy, GError **error);
-/* Reads and parses a points file (G_FILE_ERROR when it cannot be read). */
+/* Reads and parses a points file (G_FILE_ERROR when it cannot be read;
+ * parse errors do not repeat the path, the caller names the file). */
 gboolean vp_mesh_points_load (const char *path, double *xy, GError **error);
 /* Checks that 68 points plausibly belong to a width × height image: every
  * point within half the image's size of it (VP_ERROR_INVALID_ARG). */

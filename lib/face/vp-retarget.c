@@ -156,10 +156,24 @@ vp_retarget_new (guint n_points, const guint *ids, const double *mean, GError **
   VpRetarget *rt;
   VpRetargetSim sim;
 
-  if (n_points < 3 || n_points > N68 || ids == NULL || mean == NULL) {
+  double canon_subset[2 * N68];
+
+  if (n_points < 3 || n_points > N68 || ids == NULL) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
         "retargeting needs 3 to %d face points, not %u", N68, n_points);
     return NULL;
+  }
+  if (mean == NULL) {
+    for (guint k = 0; k < n_points; k++) {
+      if (ids[k] >= N68) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+            "face point %u has iBUG number %u, which is out of range", k, ids[k]);
+        return NULL;
+      }
+      canon_subset[2 * k] = canon[2 * ids[k]];
+      canon_subset[2 * k + 1] = canon[2 * ids[k] + 1];
+    }
+    mean = canon_subset;
   }
   rt = g_new0 (VpRetarget, 1);
   for (guint i = 0; i < N68; i++)
@@ -632,10 +646,29 @@ vp_retarget_apply_video (VpRetarget *rt, const VpRetargetConfig *config,
 }
 
 void
-vp_retarget_describe (const VpRetarget *rt, const double *xy68, float *pose, float *points)
+vp_retarget_describe (const VpRetarget *rt, const double *xy68, float *pose, float *points,
+    float *image_points, gint *box)
 {
   VpRetargetSim sim, inv;
+  double x0 = G_MAXDOUBLE, y0 = G_MAXDOUBLE, x1 = -G_MAXDOUBLE, y1 = -G_MAXDOUBLE;
 
+  for (guint i = 0; i < N68; i++) {
+    image_points[2 * i] = (float) xy68[2 * i];
+    image_points[2 * i + 1] = (float) xy68[2 * i + 1];
+    x0 = MIN (x0, xy68[2 * i]);
+    x1 = MAX (x1, xy68[2 * i]);
+    y0 = MIN (y0, xy68[2 * i + 1]);
+    y1 = MAX (y1, xy68[2 * i + 1]);
+  }
+  if (x0 <= x1 && y0 <= y1 && fabs (x0) < 1e7 && fabs (x1) < 1e7 && fabs (y0) < 1e7
+      && fabs (y1) < 1e7) {
+    box[0] = (gint) floor (x0);
+    box[1] = (gint) floor (y0);
+    box[2] = (gint) ceil (x1) - box[0];
+    box[3] = (gint) ceil (y1) - box[1];
+  } else {
+    box[0] = box[1] = box[2] = box[3] = 0;
+  }
   if (!vp_retarget_sim_fit (rt->mean68, xy68, NULL, N68, &sim) || !vp_retarget_sim_invert (&sim, &inv)) {
     pose[0] = pose[1] = pose[3] = 0;
     pose[2] = 1;

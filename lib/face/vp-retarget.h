@@ -51,7 +51,8 @@ gboolean vp_retarget_sim_invert (const VpRetargetSim *sim, VpRetargetSim *inv);
 typedef struct _VpRetarget VpRetarget;
 
 /* The puppet's side: n_points points with iBUG numbers ids (distinct, < 68)
- * and its mean face (2 × n_points, normalised face frame). Errors
+ * and its mean face (2 × n_points, normalised face frame; NULL: those
+ * points of the standard mean face, vp_layout_ibug68_mean). Errors
  * (VP_ERROR_INVALID_ARG): fewer than 3 points, an id out of range or
  * repeated, a mean face that is not finite or degenerate. */
 VpRetarget *vp_retarget_new (guint n_points, const guint *ids, const double *mean,
@@ -92,10 +93,13 @@ void vp_retarget_reset_actor (VpRetarget *rt);
  * the last apply call (still: the portrait's; video: that frame's). */
 void vp_retarget_similarity (const VpRetarget *rt, VpRetargetSim *sim);
 
-/* Describes 68 image points the way x-vp-face does: pose (tx, ty, scale,
- * rotation) of the similarity from the puppet's completed mean face, and
- * the points in the normalised frame (2 × 68) with that pose removed. */
-void vp_retarget_describe (const VpRetarget *rt, const double *xy68, float *pose, float *points);
+/* Describes 68 image points the way x-vp-face and VpFaceMeta do: pose
+ * (tx, ty, scale, rotation) of the similarity from the puppet's completed
+ * mean face, the points in the normalised frame (2 × 68) with that pose
+ * removed, the image points as floats (2 × 68) and their bounding box
+ * (x, y, width, height; whole pixels enclosing the points). */
+void vp_retarget_describe (const VpRetarget *rt, const double *xy68, float *pose, float *points,
+                           float *image_points, gint *box);
 
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpRetarget, vp_retarget_free)
 

@@ -10,17 +10,23 @@
 #include "face/vp-layout.h"
 #include "face/vp-springs.h"
 
-#include <stdlib.h>
-static double tune (const char *n, double d) { const char *v = getenv (n); return v ? atof (v) : d; }
 /* Tracker noise model (pixels) and the predictor's (normalised units). */
-#define MEAS_SIGMA       tune("T_MEAS", 0.5)    /* a well-correlated patch track */
-#define PRED_SIGMA       tune("T_PRED", 0.04)   /* the shape predictor, relative to the face size */
-#define NCC_FLOOR        tune("T_NCCF", 0.5)    /* below: a patch is no evidence */
-#define NCC_GOOD         tune("T_NCCG", 0.9)    /* above: full weight */
-#define OUTLIER_SIGMAS   tune("T_OUT", 3.0)
-#define SPRING_K         ((guint) tune("T_K", 4))      /* neighbours per point */
-#define SPRING_PRIOR     tune("T_SPRIOR", 0.05)   /* edge σ before statistics (soft) */
-#define SPRING_FLOOR     tune("T_SFLOOR", 0.006)  /* added to every estimate */
+#define MEAS_SIGMA       0.5    /* a well-correlated patch track */
+#define PRED_SIGMA       0.04   /* the shape predictor, relative to the face size */
+#define NCC_FLOOR        0.5    /* below: a patch is no evidence */
+#define NCC_GOOD         0.9    /* above: full weight */
+#define FF_WEIGHT        0.25   /* previous-frame tracks count this much (they drift) */
+#define OUTLIER_SIGMAS   3.0
+#define RING             12     /* points round the face that follow the head motion */
+#define RING_RADIUS      1.8    /* × the RMS radius of the face */
+#define MESH_ITERS       2      /* keyframe warps through the mesh per frame */
+#define MESH_WINDOW      9      /* LK window after the mesh warp (residual motion is small) */
+#define MESH_LEVELS      1
+#define FLOW_WINDOW      21     /* LK window from the previous frame */
+#define FLOW_LEVELS      3
+#define SPRING_K         4      /* neighbours per point */
+#define SPRING_PRIOR     0.05   /* edge σ before statistics (soft) */
+#define SPRING_FLOOR     0.006  /* added to every estimate */
 #define SPRING_HORIZON   300    /* frames of memory */
 #define SPRING_EVERY     30     /* re-estimate this often */
 #define KEY_MAX_ROTATION 0.17   /* radians (~10°) */
@@ -55,6 +61,9 @@ struct _VpTracker {
   VpSprings *springs;
   guint   *mesh;
   guint    n_mesh;
+  guint   *tri;             /* triangulation of the keyframe points and ring */
+  guint    n_tri;
+  double   key_ring[2 * RING];
 
   /* state */
   gboolean tracking;
@@ -94,9 +103,9 @@ alloc_points (VpTracker *t)
   t->offset = g_new0 (double, 2 * n);
   t->mean_all = g_new0 (double, 2 * n);
   t->rel_init = g_new0 (double, 2 * n);
-  t->f_from = g_new (float, 2 * n);
+  t->f_from = g_new (float, 2 * (n + RING));
   t->f_ff = g_new (float, 2 * n);
-  t->f_kf = g_new (float, 2 * n);
+  t->f_kf = g_new (float, 2 * (n + RING));
   t->f_pred = g_new (float, 2 * VP_IBUG68_N_POINTS);
   t->f_all = g_new (float, 2 * n);
   t->ncc_ff = g_new (float, n);
@@ -109,6 +118,7 @@ alloc_points (VpTracker *t)
   t->dc = g_new (double, 2 * n);
   t->tmp = g_new (double, 2 * n);
   t->out = g_new (guint, t->n_out);
+  t->tri = g_new (guint, 9 * (n + RING));
   t->mean_out = g_new0 (double, 2 * t->n_out);
   t->res_norm = g_new0 (double, 2 * t->n_out);
   t->res_img = g_new0 (double, 2 * t->n_out);
@@ -156,7 +166,14 @@ vp_tracker_new (const VpTrackerConfig *c, GError **error)
   t->gray = vp_cv_gray_new ();
   t->prev = vp_cv_gray_new ();
   t->key = vp_cv_gray_new ();
-  t->flow = vp_cv_flow_new (NULL);
+  {
+    VpCvFlowParams fp;
+
+    vp_cv_flow_params_init (&fp);
+    fp.window = FLOW_WINDOW;
+    fp.levels = FLOW_LEVELS;
+    t->flow = vp_cv_flow_new (&fp);
+  }
   if (!t->gray || !t->prev || !t->key || !t->flow) {
     g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "out of memory");
     return NULL;
@@ -262,6 +279,7 @@ vp_tracker_free (VpTracker *t)
   vp_cv_gray_free (t->key);
   vp_springs_free (t->springs);
   g_free (t->mesh);
+  g_free (t->tri);
   g_free (t->init_points);
   g_free (t->model_ids);
   g_free (t->out);
@@ -374,6 +392,30 @@ predict (VpTracker *t, const VpCvFaceBox *box, double *d, GError **error)
   return TRUE;
 }
 
+/* The predictor's points averaged over the box and four boxes shifted by
+ * 2 % of its size: the cascade of trees is piecewise constant in the box,
+ * the average much less so — initialisations from slightly different
+ * detections agree (~0.15 px instead of ~0.6 px). */
+static gboolean
+predict_smooth (VpTracker *t, const VpCvFaceBox *box, double *d, GError **error)
+{
+  static const double shifts[5][2] = { { 0, 0 }, { 1, 0 }, { -1, 0 }, { 0, 1 }, { 0, -1 } };
+
+  memset (t->dc, 0, sizeof (double) * 2 * t->n);
+  for (guint k = 0; k < G_N_ELEMENTS (shifts); k++) {
+    VpCvFaceBox b = *box;
+
+    b.cx += 0.02 * box->size * shifts[k][0];
+    b.cy += 0.02 * box->size * shifts[k][1];
+    if (!predict (t, &b, d, error))
+      return FALSE;
+    for (guint i = 0; i < 2 * t->n; i++)
+      t->dc[i] += d[i] / G_N_ELEMENTS (shifts);
+  }
+  memcpy (d, t->dc, sizeof (double) * 2 * t->n);
+  return TRUE;
+}
+
 static void
 box_of_points (VpTracker *t, const double *x, VpCvFaceBox *box)
 {
@@ -395,6 +437,24 @@ set_keyframe (VpTracker *t, const double *calibrate, GError **error)
   memcpy (t->key_pts, t->x, sizeof (double) * 2 * t->n);
   if (!vp_shape_pose (t->x, t->mean_all, t->n, &t->key_pose, NULL))
     vp_pose_init (&t->key_pose);
+  /* the mesh for warping the keyframe: the points, and a ring round them
+   * that moves with the head (so the warp fades into the head motion) */
+  to_float (t->x, t->n, t->f_from);
+  for (guint k = 0; k < RING; k++) {
+    double a = 2 * G_PI * (k + 0.5) / RING;
+
+    t->key_ring[2 * k] = t->key_pose.tx + RING_RADIUS * t->key_pose.scale * cos (a);
+    t->key_ring[2 * k + 1] = t->key_pose.ty + RING_RADIUS * t->key_pose.scale * sin (a);
+    t->f_from[2 * (t->n + k)] = (float) t->key_ring[2 * k];
+    t->f_from[2 * (t->n + k) + 1] = (float) t->key_ring[2 * k + 1];
+  }
+  {
+    gint nt = vp_cv_triangulate (t->f_from, t->n + RING, t->tri, 3 * (t->n + RING), error);
+
+    if (nt < 0)
+      return FALSE;
+    t->n_tri = (guint) nt;
+  }
   if (calibrate) {
     VpPose p = t->key_pose;
 
@@ -433,14 +493,14 @@ init_from_box (VpTracker *t, const VpCvRect *r, GError **error)
     for (guint it = 0; it < BOX_ITERATIONS; it++) {
       VpCvFaceBox nb;
 
-      if (!predict (t, &box, t->d, error))
+      if (!predict_smooth (t, &box, t->d, error))
         return FALSE;
       box_of_points (t, t->d, &nb);
       if (!(nb.size >= 8.0))
         break;
       box = nb;
     }
-    if (!predict (t, &box, t->d, error))
+    if (!predict_smooth (t, &box, t->d, error))
       return FALSE;
     memcpy (t->x, t->d, sizeof (double) * 2 * t->n);
   } else {
@@ -619,25 +679,68 @@ track_step (VpTracker *t, GError **error)
       return 0.0;
   }
   to_float (t->key_pts, n, t->f_from);
-  memcpy (t->f_kf, t->f_ff, sizeof (float) * 2 * n);
-  if (!vp_cv_flow_track (t->flow, t->key, m_key, n, t->f_from, t->f_kf, t->st_kf, t->ncc_kf,
-          error))
-    return -1.0;
+  if (t->n_tri == 0) {
+    memcpy (t->f_kf, t->f_ff, sizeof (float) * 2 * n);
+    if (!vp_cv_flow_track (t->flow, t->key, m_key, n, t->f_from, t->f_kf, t->st_kf, t->ncc_kf,
+            error))
+      return -1.0;
+  } else {
+    /* the keyframe warped by the mesh through the current estimates — the
+     * previous-frame tracks held by the springs — tracked, and again
+     * through the refined estimates */
+    VpPose p0;
+    double ks, kr;
 
-  /* measurements: keyframe tracks, else previous-frame tracks, weighted by
-   * how well their patches correlate */
+    vp_similarity_decompose (m_key, &ks, &kr, NULL, NULL);
+    p0.scale = t->key_pose.scale * ks;
+    p0.rotation = t->key_pose.rotation + kr;
+    p0.tx = p0.ty = 0;
+    for (guint i = 0; i < n; i++) {
+      double wf = t->st_ff[i] ? ncc_weight (t->ncc_ff[i]) : 0.0;
+
+      if (wf > 0) {
+        t->z[2 * i] = t->f_ff[2 * i];
+        t->z[2 * i + 1] = t->f_ff[2 * i + 1];
+      } else {
+        vp_affine_apply (m_key, t->key_pts + 2 * i, 1, t->z + 2 * i);
+      }
+      t->w[i] = wf / (MEAS_SIGMA * MEAS_SIGMA);
+    }
+    if (!vp_springs_relax (t->springs, &p0, t->z, t->w, t->tmp))
+      vp_affine_apply (m_key, t->key_pts, n, t->tmp);
+    to_float (t->tmp, n, t->f_kf);
+    for (guint k = 0; k < RING; k++) {
+      double q[2];
+
+      t->f_from[2 * (n + k)] = (float) t->key_ring[2 * k];
+      t->f_from[2 * (n + k) + 1] = (float) t->key_ring[2 * k + 1];
+      vp_affine_apply (m_key, t->key_ring + 2 * k, 1, q);
+      t->f_kf[2 * (n + k)] = (float) q[0];
+      t->f_kf[2 * (n + k) + 1] = (float) q[1];
+    }
+    vp_cv_flow_set_window (t->flow, MESH_WINDOW, MESH_LEVELS);
+    for (guint it = 0; it < MESH_ITERS; it++) {
+      if (!vp_cv_flow_track_mesh (t->flow, t->key, m_key, n + RING, t->f_from, t->f_kf, t->tri,
+              t->n_tri, n, t->f_kf, t->st_kf, t->ncc_kf, error)) {
+        vp_cv_flow_set_window (t->flow, FLOW_WINDOW, FLOW_LEVELS);
+        return -1.0;
+      }
+    }
+    vp_cv_flow_set_window (t->flow, FLOW_WINDOW, FLOW_LEVELS);
+  }
+
+  /* measurements: the keyframe track and the previous-frame track, each
+   * weighted by how well its patches correlate (the previous-frame track
+   * less: it drifts, but it follows changes of appearance the keyframe
+   * does not know) */
   for (guint i = 0; i < n; i++) {
     double wk = t->st_kf[i] ? ncc_weight (t->ncc_kf[i]) : 0.0;
-    double wf = t->st_ff[i] ? 0.25 * ncc_weight (t->ncc_ff[i]) : 0.0;
+    double wf = t->st_ff[i] ? FF_WEIGHT * ncc_weight (t->ncc_ff[i]) : 0.0;
 
-    if (wk >= wf && wk > 0) {
-      t->z[2 * i] = t->f_kf[2 * i];
-      t->z[2 * i + 1] = t->f_kf[2 * i + 1];
-      t->w[i] = wk / (MEAS_SIGMA * MEAS_SIGMA);
-    } else if (wf > 0) {
-      t->z[2 * i] = t->f_ff[2 * i];
-      t->z[2 * i + 1] = t->f_ff[2 * i + 1];
-      t->w[i] = wf / (MEAS_SIGMA * MEAS_SIGMA);
+    if (wk + wf > 0) {
+      t->z[2 * i] = (wk * t->f_kf[2 * i] + wf * t->f_ff[2 * i]) / (wk + wf);
+      t->z[2 * i + 1] = (wk * t->f_kf[2 * i + 1] + wf * t->f_ff[2 * i + 1]) / (wk + wf);
+      t->w[i] = (wk + wf) / (MEAS_SIGMA * MEAS_SIGMA);
     } else {
       /* no evidence: the head motion's prediction, unweighted */
       vp_affine_apply (m_key, t->key_pts + 2 * i, 1, t->z + 2 * i);

@@ -4,6 +4,9 @@
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 guint
 vp_image_n_planes (const VpImage *image)
@@ -158,6 +161,120 @@ blend1 (guint p00, guint p01, guint p10, guint p11, guint fx, guint fy)
   return (guint8) (((p00 * gx + p01 * fx) * gy + (p10 * gx + p11 * fx) * fy + 32768) >> 16);
 }
 
+/* Pixels i of a span (u = u0 + i·du) for which lo ≤ u < hi: [*first, *end). */
+static void
+valid_range (int64_t u0, int64_t du, int64_t lo, int64_t hi, gint n, gint *first, gint *end)
+{
+  int64_t a = 0, b = n;     /* half-open candidate range */
+
+  if (du == 0) {
+    if (u0 < lo || u0 >= hi)
+      a = b = 0;
+  } else if (du > 0) {
+    /* u0 + i du ≥ lo ⇔ i ≥ ⌈(lo − u0) / du⌉;  u0 + i du < hi ⇔ i < ⌈(hi − u0) / du⌉ */
+    int64_t l = lo - u0, h = hi - u0;
+
+    a = l <= 0 ? 0 : (l + du - 1) / du;
+    b = h <= 0 ? 0 : (h + du - 1) / du;
+  } else {
+    int64_t d = -du, l = u0 - hi, h = u0 - lo;   /* u0 − i d < hi ⇔ i > (u0 − hi) / d */
+
+    a = l < 0 ? 0 : l / d + 1;
+    b = h < 0 ? 0 : h / d + 1;
+  }
+  a = CLAMP (a, 0, n);
+  b = CLAMP (b, 0, n);
+  *first = (gint) a;
+  *end = (gint) MAX (a, b);
+}
+
+/* Clamped samples (near the source's edges), pixels [i0, i1) of a span. */
+static void
+span_clamped (const WarpSpan *w, guint8 *out, int64_t u0, int64_t v0, int64_t du, int64_t dv,
+    gint i0, gint i1)
+{
+  const int64_t u_lim = (int64_t) (w->src_w - 1) << 16, v_lim = (int64_t) (w->src_h - 1) << 16;
+
+  for (gint i = i0; i < i1; i++) {
+    int64_t u = u0 + du * i, v = v0 + dv * i;
+    int64_t uc = CLAMP (u, 0, u_lim), vc = CLAMP (v, 0, v_lim);
+    gint ix = (gint) (uc >> 16), iy = (gint) (vc >> 16);
+    gint ix1 = MIN (ix + 1, w->src_w - 1), iy1 = MIN (iy + 1, w->src_h - 1);
+    guint fx = (guint) (uc >> 8) & 0xFF, fy = (guint) (vc >> 8) & 0xFF;
+    const guint8 *r0 = w->src + (gsize) iy * w->src_stride;
+    const guint8 *r1 = w->src + (gsize) iy1 * w->src_stride;
+
+    if (w->bpp == 4) {
+      guint32 p = blend4 (load32 (r0 + 4 * ix), load32 (r0 + 4 * ix1), load32 (r1 + 4 * ix),
+          load32 (r1 + 4 * ix1), fx, fy);
+
+      memcpy (out + 4 * i, &p, 4);
+    } else {
+      out[i] = blend1 (r0[ix], r0[ix1], r1[ix], r1[ix1], fx, fy);
+    }
+  }
+}
+
+/* Unclamped samples: every sample and its right and lower neighbours lie
+ * inside the source. */
+static void
+span_fast4 (const WarpSpan *w, guint8 *out, int32_t u, int32_t v, int32_t du, int32_t dv, gint n)
+{
+  const guint8 *src = w->src;
+  const gsize stride = (gsize) w->src_stride;
+#ifdef __SSE2__
+  const __m128i zero = _mm_setzero_si128 (), round = _mm_set1_epi16 (128);
+  const __m128i c256 = _mm_set1_epi16 (256);
+
+  for (gint i = 0; i < n; i++, u += du, v += dv) {
+    const guint8 *s = src + (gsize) (v >> 16) * stride + (gsize) (u >> 16) * 4;
+    const __m128i fy = _mm_set1_epi16 ((short) (((guint32) v >> 8) & 0xFF));
+    const short fx = (short) (((guint32) u >> 8) & 0xFF);
+    /* weights (256 − fx) for the left pixel's lanes, fx for the right's */
+    const __m128i wx = _mm_setr_epi16 (256 - fx, 256 - fx, 256 - fx, 256 - fx, fx, fx, fx, fx);
+    __m128i top = _mm_unpacklo_epi8 (_mm_loadl_epi64 ((const __m128i *) s), zero);
+    __m128i bot = _mm_unpacklo_epi8 (_mm_loadl_epi64 ((const __m128i *) (s + stride)), zero);
+    __m128i col, row;
+
+    /* vertical: top·(256 − fy) + bottom·fy, then horizontal on the halves */
+    col = _mm_add_epi16 (_mm_mullo_epi16 (top, _mm_sub_epi16 (c256, fy)), _mm_mullo_epi16 (bot, fy));
+    col = _mm_srli_epi16 (_mm_add_epi16 (col, round), 8);
+    row = _mm_mullo_epi16 (col, wx);
+    row = _mm_add_epi16 (row, _mm_srli_si128 (row, 8));
+    row = _mm_srli_epi16 (_mm_add_epi16 (row, round), 8);
+    {
+      guint32 p = (guint32) _mm_cvtsi128_si32 (_mm_packus_epi16 (row, zero));
+
+      memcpy (out + 4 * i, &p, 4);
+    }
+  }
+#else
+  for (gint i = 0; i < n; i++, u += du, v += dv) {
+    const guint8 *s = src + (gsize) (v >> 16) * stride + (gsize) (u >> 16) * 4;
+    guint32 p = blend4 (load32 (s), load32 (s + 4), load32 (s + stride), load32 (s + stride + 4),
+        ((guint32) u >> 8) & 0xFF, ((guint32) v >> 8) & 0xFF);
+
+    memcpy (out + 4 * i, &p, 4);
+  }
+#endif
+}
+
+static void
+span_fast1 (const WarpSpan *w, guint8 *out, int32_t u, int32_t v, int32_t du, int32_t dv, gint n)
+{
+  const guint8 *src = w->src;
+  const gsize stride = (gsize) w->src_stride;
+
+  for (gint i = 0; i < n; i++, u += du, v += dv) {
+    const guint8 *s = src + (gsize) (v >> 16) * stride + (gsize) (u >> 16);
+    const guint fx = ((guint) u >> 8) & 0xFF, fy = ((guint) v >> 8) & 0xFF;
+    guint c0 = (s[0] * (256 - fy) + s[stride] * fy + 128) >> 8;
+    guint c1 = (s[1] * (256 - fy) + s[stride + 1] * fy + 128) >> 8;
+
+    out[i] = (guint8) ((c0 * (256 - fx) + c1 * fx + 128) >> 8);
+  }
+}
+
 static void
 warp_span (gint y, gint x0, gint x1, gpointer data)
 {
@@ -167,59 +284,27 @@ warp_span (gint y, gint x0, gint x1, gpointer data)
   const int64_t u0 = llround ((w->a * xc + w->b * yc + w->c) * FIX);
   const int64_t v0 = llround ((w->d * xc + w->e * yc + w->f) * FIX);
   const int64_t du = llround (w->a * FIX), dv = llround (w->d * FIX);
-  const int64_t u_last = u0 + du * (n - 1), v_last = v0 + dv * (n - 1);
   const int64_t u_lim = (int64_t) (w->src_w - 1) << 16, v_lim = (int64_t) (w->src_h - 1) << 16;
   guint8 *out = w->dst + (gsize) y * w->dst_stride + (gsize) x0 * w->bpp;
+  gint a0, a1, b0, b1, f0, f1;
 
-  if (MIN (u0, u_last) >= 0 && MAX (u0, u_last) < u_lim && MIN (v0, v_last) >= 0
-      && MAX (v0, v_last) < v_lim) {
-    /* every sample and its right/lower neighbour inside: no clamping */
-    int32_t u = (int32_t) u0, v = (int32_t) v0;
-    const int32_t su = (int32_t) du, sv = (int32_t) dv;
-
-    if (w->bpp == 4) {
-      guint32 *o = (guint32 *) (gpointer) out;
-
-      for (gint i = 0; i < n; i++, u += su, v += sv) {
-        const guint8 *s = w->src + (gsize) (v >> 16) * w->src_stride + (gsize) (u >> 16) * 4;
-        guint32 p = blend4 (load32 (s), load32 (s + 4), load32 (s + w->src_stride),
-            load32 (s + w->src_stride + 4), ((guint32) u >> 8) & 0xFF, ((guint32) v >> 8) & 0xFF);
-
-        memcpy (o + i, &p, 4);
-      }
-    } else {
-      for (gint i = 0; i < n; i++, u += su, v += sv) {
-        const guint8 *s = w->src + (gsize) (v >> 16) * w->src_stride + (gsize) (u >> 16);
-
-        out[i] = blend1 (s[0], s[1], s[w->src_stride], s[w->src_stride + 1],
-            ((guint) u >> 8) & 0xFF, ((guint) v >> 8) & 0xFF);
-      }
-    }
+  /* the fast middle: pixels whose sample and its right/lower neighbours are inside */
+  valid_range (u0, du, 0, u_lim, n, &a0, &a1);
+  valid_range (v0, dv, 0, v_lim, n, &b0, &b1);
+  f0 = MAX (a0, b0);
+  f1 = MIN (a1, b1);
+  if (f1 <= f0 || llabs (du) >= (1 << 30) || llabs (dv) >= (1 << 30)) {
+    span_clamped (w, out, u0, v0, du, dv, 0, n);
     return;
   }
-
-  /* near the source's edges: clamp every sample */
-  {
-    int64_t u = u0, v = v0;
-
-    for (gint i = 0; i < n; i++, u += du, v += dv) {
-      int64_t uc = CLAMP (u, 0, u_lim), vc = CLAMP (v, 0, v_lim);
-      gint ix = (gint) (uc >> 16), iy = (gint) (vc >> 16);
-      gint ix1 = MIN (ix + 1, w->src_w - 1), iy1 = MIN (iy + 1, w->src_h - 1);
-      guint fx = (guint) (uc >> 8) & 0xFF, fy = (guint) (vc >> 8) & 0xFF;
-      const guint8 *r0 = w->src + (gsize) iy * w->src_stride;
-      const guint8 *r1 = w->src + (gsize) iy1 * w->src_stride;
-
-      if (w->bpp == 4) {
-        guint32 p = blend4 (load32 (r0 + 4 * ix), load32 (r0 + 4 * ix1), load32 (r1 + 4 * ix),
-            load32 (r1 + 4 * ix1), fx, fy);
-
-        memcpy (out + 4 * i, &p, 4);
-      } else {
-        out[i] = blend1 (r0[ix], r0[ix1], r1[ix], r1[ix1], fx, fy);
-      }
-    }
-  }
+  span_clamped (w, out, u0, v0, du, dv, 0, f0);
+  if (w->bpp == 4)
+    span_fast4 (w, out + 4 * f0, (int32_t) (u0 + du * f0), (int32_t) (v0 + dv * f0),
+        (int32_t) du, (int32_t) dv, f1 - f0);
+  else
+    span_fast1 (w, out + f0, (int32_t) (u0 + du * f0), (int32_t) (v0 + dv * f0), (int32_t) du,
+        (int32_t) dv, f1 - f0);
+  span_clamped (w, out, u0, v0, du, dv, f1, n);
 }
 
 /* Affine map from destination continuous coordinates to source index

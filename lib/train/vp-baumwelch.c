@@ -9,10 +9,19 @@
  *      log posterior (one forward pass over all data, emissions reused) does
  *      not drop: trimming of transitions and start probabilities with
  *      θ ≤ exp(−G/z), G = ξ/θ_old (§1.3), least supported first; deletion of
- *      extinct states (occupancy below min_occupancy), of unreachable states,
- *      and a trial "pinch" of the least occupied live state (z > 0, §1.4).
+ *      extinct states (occupancy below min_occupancy) and of unreachable
+ *      states (§1.4 a, b).
  *   3. E-step of the resulting model (scaled forward–backward over every
  *      sequence, §2.2); its log posterior is the epoch's history entry.
+ *
+ * After convergence (z > 0), extinction trials (§1.4 c): the least occupied
+ * state is deleted and EM re-converges from the smaller model (at most
+ * refit_iterations epochs); the smaller model is kept only if its exact log
+ * posterior beats the current one, else the next candidate is tried, until
+ * pinch_trials candidates in a row fail. Deleting a live state and scoring
+ * it without the re-fit (one forward pass) practically never wins — the
+ * neighbours have not yet absorbed its frames — although the re-converged
+ * smaller model often has the higher posterior.
  *
  * EM makes step 1 non-decreasing, step 2 is non-decreasing by construction,
  * so the history never decreases while z is fixed; a decrease beyond
@@ -28,6 +37,7 @@
 #include <math.h>
 #include <string.h>
 #include <cblas.h>
+#include <lapacke.h>
 
 #include "core/vp-error.h"
 #include "core/vp-linalg.h"
@@ -37,11 +47,16 @@
 #define RCOND_MIN 1e-6
 #define INIT_NOISE 0.1
 #define INIT_COV_FLOOR 1e-3
-/* Probabilities below 1e-300 (and emission ratios below e^-690) are flushed
- * to exact zeros: they change a log-likelihood by less than 1e-290 and
- * subnormal arithmetic is two orders of magnitude slower. */
+/* Transition and start probabilities below 1e-300 are flushed to exact
+ * zeros after the M-step: such a transition carries no evidence, and
+ * subnormal arithmetic in the recursions is two orders of magnitude slower.
+ * (Emission ratios are not flushed: the per-frame maximum is not the best
+ * path's, so a locally tiny emission can lie on the dominant path.) */
 #define FLUSH_PROB 1e-300
-#define FLUSH_LOG (-690.0)
+/* Frames whose posterior for a state is below this are left out of that
+ * state's scatter: their total weight is below 1e-8 frames for any data set
+ * under 10⁴ frames, far under the covariance floor. */
+#define GAMMA_EPS 1e-12
 
 /* ---- data ------------------------------------------------------------------ */
 
@@ -443,8 +458,7 @@ forward_seq (const VpHmm *hmm, const Emis *e, gsize t0, guint T, gboolean store,
     if (!(mx > -INFINITY) || !isfinite (mx))
       return -INFINITY;
     for (guint j = 0; j < K; j++) {
-      double l = al[j] > 0.0 ? emis (e, t0 + t, j) - mx : -INFINITY;
-      double bj = l > FLUSH_LOG ? exp (l) : 0.0;      /* no subnormals in the recursions */
+      double bj = al[j] > 0.0 ? exp (emis (e, t0 + t, j) - mx) : 0.0;
 
       bt[j] = bj;
       al[j] *= bj;
@@ -475,9 +489,14 @@ entropy_of (const double *p, guint n)
 }
 
 /* With entropy != NULL, also adds H(S | X) of the sequence: H(γ_1) +
- * Σ_t Σ_i α_t(i) Σ_j w_ij (−ln (w_ij / β_t(i))), w_ij = A_ij B_{t+1}(j)
+ * Σ_t Σ_i γ_t(i) Σ_j q_ij (−ln q_ij), q_ij = w_ij / β_t(i), w_ij = A_ij B_{t+1}(j)
  * β_{t+1}(j) / c_{t+1} (the posterior path is a Markov chain), and the
- * marginal entropies to *marginal. */
+ * marginal entropies to *marginal.
+ *
+ * β is renormalised every frame (to max 1): its scale cancels in γ, ξ and
+ * q, while an unnormalised β_t(i) can reach 1/α_t(i) and overflow for
+ * states the filter has all but ruled out (peaked emissions). γ_t and ξ_t
+ * are therefore normalised by z_t = Σ_i α_t(i) β_t(i). */
 static void
 backward_seq (const VpHmm *hmm, guint T, double *alpha, const double *b, const double *c,
               double *xi, double *scratch, double *entropy, double *marginal)
@@ -492,42 +511,60 @@ backward_seq (const VpHmm *hmm, guint T, double *alpha, const double *b, const d
     const double *bn = b + (gsize) t * K;
     const double *ap = alpha + (gsize) (t - 1) * K;
     double *gt = alpha + (gsize) t * K, *tmp;
+    double z = 0.0, zt = 0.0, bmax = 0.0;
 
     for (guint j = 0; j < K; j++)
       bb[j] = bn[j] * beta_next[j] / c[t];
     for (guint i = 0; i < K; i++) {
-      double s = 0.0, a = ap[i];
+      double sum = 0.0;
 
-      for (guint k = hmm->row_ptr[i]; k < hmm->row_ptr[i + 1]; k++) {
-        double w = hmm->val[k] * bb[hmm->col[k]];
+      for (guint k = hmm->row_ptr[i]; k < hmm->row_ptr[i + 1]; k++)
+        sum += hmm->val[k] * bb[hmm->col[k]];
+      beta[i] = sum;
+      z += ap[i] * sum;
+      bmax = MAX (bmax, sum);
+    }
+    for (guint i = 0; i < K; i++) {
+      double a = ap[i], sum = beta[i];
 
-        s += w;
-        if (a != 0.0)
-          xi[k] += a * w;
-      }
-      beta[i] = s;
-      if (entropy != NULL && a > 0.0 && s > 0.0) {
+      if (a == 0.0 || !(z > 0.0))
+        continue;
+      for (guint k = hmm->row_ptr[i]; k < hmm->row_ptr[i + 1]; k++)
+        xi[k] += a * (hmm->val[k] * bb[hmm->col[k]]) / z;
+      if (entropy != NULL && sum > 0.0) {
         double hr = 0.0;
 
         for (guint k = hmm->row_ptr[i]; k < hmm->row_ptr[i + 1]; k++) {
-          double w = hmm->val[k] * bb[hmm->col[k]], q = w / s;
+          double q = hmm->val[k] * bb[hmm->col[k]] / sum;
 
-          if (q > 0.0)           /* w/s may underflow: its term is then < 1e-300 */
-            hr -= w * log (q);
+          if (q > 0.0)           /* may underflow: its term is then < 1e-300 */
+            hr -= q * log (q);
         }
-        h += a * hr;
+        h += a * sum / z * hr;
       }
     }
+    /* γ_t = α_t ⊙ β_t / z_t */
     for (guint j = 0; j < K; j++)
-      gt[j] *= beta_next[j];
+      zt += gt[j] * beta_next[j];
+    for (guint j = 0; j < K; j++)
+      gt[j] = zt > 0.0 ? gt[j] * beta_next[j] / zt : 0.0;
     if (marginal != NULL)
       hm += entropy_of (gt, K);
+    if (bmax > 0.0)
+      for (guint i = 0; i < K; i++)
+        beta[i] /= bmax;
     tmp = beta_next;
     beta_next = beta;
     beta = tmp;
   }
-  for (guint j = 0; j < K; j++)
-    alpha[j] *= beta_next[j];
+  {
+    double z0 = 0.0;
+
+    for (guint j = 0; j < K; j++)
+      z0 += alpha[j] * beta_next[j];
+    for (guint j = 0; j < K; j++)
+      alpha[j] = z0 > 0.0 ? alpha[j] * beta_next[j] / z0 : 0.0;
+  }
   if (entropy != NULL)
     *entropy += h + entropy_of (alpha, K);
   if (marginal != NULL)
@@ -537,6 +574,14 @@ backward_seq (const VpHmm *hmm, guint T, double *alpha, const double *b, const d
 static void
 stats_alloc (VpBwStats *st, guint K, guint n)
 {
+  if (st->gamma != NULL && st->n_states == K && st->n_frames == n) {
+    /* same shape: reuse (γ is overwritten, the sums are zeroed) */
+    memset (st->xi, 0, sizeof (double) * MAX ((gsize) K * K, 1));
+    memset (st->start, 0, sizeof (double) * MAX (K, 1));
+    memset (st->occ, 0, sizeof (double) * MAX (K, 1));
+    st->loglik = 0.0;
+    return;
+  }
   vp_bw_stats_clear (st);
   st->n_states = K;
   st->n_frames = n;
@@ -601,12 +646,80 @@ estep_emis (const VpHmm *hmm, const VpBwData *data, const Emis *e, gboolean with
   return TRUE;
 }
 
-/* Emissions of every state for every frame: out n × K. */
+/* Emissions of every state for every frame: out n × K (frame-major).
+ * ln b_j(x) = c_j − ½‖L_j⁻¹(x − μ_j)‖² evaluated for all states at once as
+ * one GEMM per block of frames, Z = X̃ [L_1⁻¹ … L_K⁻¹]ᵀ, minus L_j⁻¹ μ̃_j,
+ * with frames and means centred on the data mean x̄ (no cancellation
+ * between large offsets). */
+#define EMIS_BLOCK 64
+
 static void
-compute_logb (const VpBwModel *m, const VpBwData *data, double *out)
+compute_logb (const VpBwModel *m, const VpBwData *data, const double *xbar, double *out)
 {
-  vp_gaussian_logpdf_frames (m->gauss, m->n_states, vp_bw_data_frames (data),
-      vp_bw_data_n_frames (data), out);
+  guint K = m->n_states, D = m->dim, KD = K * D, n = vp_bw_data_n_frames (data);
+  const double *x = vp_bw_data_frames (data);
+  g_autofree double *W = g_new (double, (gsize) KD * D);
+  g_autofree double *off = g_new (double, KD), *c = g_new (double, K);
+  g_autofree double *blk = g_new (double, (gsize) EMIS_BLOCK * D);
+  g_autofree double *Z = g_new (double, (gsize) EMIS_BLOCK * KD);
+
+  for (guint k = 0; k < K; k++) {
+    const VpGaussian *g = &m->gauss[k];
+    double *Wk = W + (gsize) k * D * D;
+
+    memcpy (Wk, g->chol, sizeof (double) * D * D);
+    LAPACKE_dtrtri (LAPACK_ROW_MAJOR, 'L', 'N', (lapack_int) D, Wk, (lapack_int) D);
+    for (guint i = 0; i < D; i++) {
+      double acc = 0.0;
+
+      for (guint j = 0; j < D; j++)
+        Wk[i * D + j] = j <= i ? Wk[i * D + j] : 0.0;
+      for (guint j = 0; j <= i; j++)
+        acc += Wk[i * D + j] * (g->mean[j] - xbar[j]);
+      off[k * D + i] = acc;
+    }
+    c[k] = g->log_norm;
+  }
+  for (guint t0 = 0; t0 < n; t0 += EMIS_BLOCK) {
+    guint B = MIN (EMIS_BLOCK, n - t0);
+
+    for (guint t = 0; t < B; t++)
+      for (guint i = 0; i < D; i++)
+        blk[t * D + i] = x[(gsize) (t0 + t) * D + i] - xbar[i];
+    cblas_dgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) B, (int) KD, (int) D, 1.0, blk,
+        (int) D, W, (int) D, 0.0, Z, (int) KD);
+    for (guint t = 0; t < B; t++) {
+      const double *zt = Z + (gsize) t * KD;
+      double *o = out + (gsize) (t0 + t) * K;
+
+      for (guint k = 0; k < K; k++) {
+        const double *zk = zt + (gsize) k * D, *ok = off + (gsize) k * D;
+        double q = 0.0;
+
+        for (guint i = 0; i < D; i++) {
+          double e = zk[i] - ok[i];
+
+          q += e * e;
+        }
+        o[k] = c[k] - 0.5 * q;
+      }
+    }
+  }
+}
+
+/* Mean of all frames (D). */
+static void
+data_mean (const VpBwData *data, double *mean)
+{
+  guint n = vp_bw_data_n_frames (data), D = data->dim;
+  const double *x = vp_bw_data_frames (data);
+
+  memset (mean, 0, sizeof (double) * D);
+  for (guint t = 0; t < n; t++)
+    for (guint i = 0; i < D; i++)
+      mean[i] += x[(gsize) t * D + i];
+  for (guint i = 0; i < D; i++)
+    mean[i] /= MAX (n, 1);
 }
 
 gboolean
@@ -614,6 +727,7 @@ vp_bw_estep (const VpBwModel *m, const VpBwData *data, VpBwStats *st, GError **e
 {
   guint n = vp_bw_data_n_frames (data), K = m->n_states;
   g_autofree double *logb = g_new (double, MAX ((gsize) n * K, 1));
+  g_autofree double *xbar = g_new (double, data->dim);
   VpHmm *hmm;
   Emis e = { logb, K, NULL };
   gboolean ok;
@@ -622,7 +736,8 @@ vp_bw_estep (const VpBwModel *m, const VpBwData *data, VpBwStats *st, GError **e
   hmm = vp_bw_model_to_hmm (m, error);
   if (hmm == NULL)
     return FALSE;
-  compute_logb (m, data, logb);
+  data_mean (data, xbar);
+  compute_logb (m, data, xbar, logb);
   ok = estep_emis (hmm, data, &e, TRUE, st, error);
   vp_hmm_free (hmm);
   return ok;
@@ -688,6 +803,7 @@ typedef struct {
   double            *scatter; /* d × d */
   double            *fw;      /* 3 K0 forward scratch */
   double            *mu;      /* d */
+  double            *xbar;    /* d: data mean (centre of the emission GEMMs) */
 } Ctx;
 
 /* Zeroes probabilities below FLUSH_PROB (keeping the largest) and renormalises. */
@@ -764,7 +880,7 @@ mstep (Ctx *ctx, VpBwModel *m, const VpBwStats *st, double z)
       const double *xt = x + (gsize) t * d;
       double *wr;
 
-      if (!(gt > 0.0))
+      if (!(gt > GAMMA_EPS))
         continue;
       sg = sqrt (gt);
       wr = ctx->w + (gsize) rows++ * d;
@@ -798,7 +914,7 @@ refresh_emissions (Ctx *ctx, const VpBwModel *m, double z)
 {
   g_autofree double *scratch = g_new (double, (gsize) ctx->d * ctx->d);
 
-  compute_logb (m, ctx->data, ctx->logb);
+  compute_logb (m, ctx->data, ctx->xbar, ctx->logb);
   ctx->stride = m->n_states;
   for (guint j = 0; j < m->n_states; j++) {
     ctx->cols[j] = j;
@@ -961,8 +1077,6 @@ try_delete (Ctx *ctx, VpBwModel **m, const guint *del, guint n, double z, gboole
     kk--;
   }
   p = eval_post (ctx, t, map, z);
-  if (g_getenv ("VP_BW_DEBUG"))
-    g_printerr ("delete %u states (first %u) K=%u: post %.3f -> %.3f\n", n, del[0], K, *post, p);
   if (strict ? p > *post : p >= *post) {
     vp_bw_model_free (*m);
     *m = t;
@@ -1251,6 +1365,8 @@ vp_bw_train (VpBwModel **model, const VpBwData *data, const VpBwConfig *cfg,
   ctx.scatter = g_new (double, (gsize) d * d);
   ctx.fw = g_new (double, 3 * (gsize) K0);
   ctx.mu = g_new (double, d);
+  ctx.xbar = g_new (double, d);
+  data_mean (data, ctx.xbar);
 
   z_prev = schedule_z (cfg, 0);
   refresh_emissions (&ctx, m, z_prev);
@@ -1367,5 +1483,6 @@ out:
   g_free (ctx.scatter);
   g_free (ctx.fw);
   g_free (ctx.mu);
+  g_free (ctx.xbar);
   return ok;
 }

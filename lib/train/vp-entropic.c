@@ -296,14 +296,32 @@ vp_condition_covariance (double *cov, guint d, double rcond_min)
   for (gsize i = 0; i < (gsize) d * d; i++)
     if (!isfinite (cov[i]))
       return FALSE;
+  /* cheap test first: Cholesky and LAPACK's 1-norm estimate of the
+   * reciprocal condition number (what MATLAB's rcond reports) */
+  {
+    double anorm = 0.0, rc = 0.0;
+
+    v = g_memdup2 (cov, sizeof (double) * d * d);
+    for (guint j = 0; j < d; j++) {
+      double col = 0.0;
+
+      for (guint i = 0; i < d; i++)
+        col += fabs (cov[i * d + j]);
+      anorm = MAX (anorm, col);
+    }
+    if (LAPACKE_dpotrf (LAPACK_ROW_MAJOR, 'L', (lapack_int) d, v, (lapack_int) d) == 0
+        && LAPACKE_dpocon (LAPACK_ROW_MAJOR, 'L', (lapack_int) d, v, (lapack_int) d, anorm,
+            &rc) == 0 && rc > rcond_min)
+      return FALSE;
+    memcpy (v, cov, sizeof (double) * d * d);
+  }
   w = g_new (double, d);
-  v = g_memdup2 (cov, sizeof (double) * d * d);
   info = LAPACKE_dsyev (LAPACK_ROW_MAJOR, 'V', 'L', (lapack_int) d, v, (lapack_int) d, w);
   if (info != 0)
     return FALSE;
   lmin = w[0];
   lmax = w[d - 1];
-  if (!(lmax > 0.0) || lmin > rcond_min * lmax)
+  if (!(lmax > 0.0) || lmin >= rcond_min * lmax)
     return FALSE;
   for (guint i = 0; i < d; i++) {
     logvol += log (MAX (w[i], DBL_MIN));
@@ -319,11 +337,11 @@ vp_condition_covariance (double *cov, guint d, double rcond_min)
       tmp[i * d + k] = v[i * d + k] * c * w[k];
   for (guint i = 0; i < d; i++)
     for (guint j = 0; j <= i; j++) {
-      double s = 0.0;
+      double sum = 0.0;
 
       for (guint k = 0; k < d; k++)
-        s += tmp[i * d + k] * v[j * d + k];
-      cov[i * d + j] = cov[j * d + i] = s;
+        sum += tmp[i * d + k] * v[j * d + k];
+      cov[i * d + j] = cov[j * d + i] = sum;
     }
   return TRUE;
 }

@@ -42,8 +42,9 @@ gboolean vp_entropic_gaussian_cov (const double *scatter, double n, double z, gu
                                    double prior_scale, const double *prior_diag, double *cov);
 
 /* Conditioning of ALGORITHMS §1.5 (after Brand's fix_covariances): when
- * the reciprocal condition number λ_min/λ_max of the symmetric matrix cov
- * (d × d, row-major) is ≤ rcond_min, every eigenvalue is floored at
+ * the reciprocal condition number of the symmetric matrix cov (d × d,
+ * row-major; LAPACK's 1-norm estimate, as MATLAB's rcond, and then
+ * λ_min/λ_max) is ≤ rcond_min, every eigenvalue is floored at
  * rcond_min·λ_max and all of them are rescaled by one factor that restores
  * the original log-volume Σ ln λ (floored at ln(4·DBL_MIN)). The result is
  * exactly symmetric. Returns TRUE if the matrix was changed, FALSE if it was

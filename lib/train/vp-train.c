@@ -312,7 +312,8 @@ train_part (VpTrain *tr, Part *p, guint index, ProgressFwd *fwd, GError **error)
       }
   }
   p->pca = vp_pca_fit (shapes, n_all, len, cfg->pca_components, cfg->pca_variance,
-      MIN (cfg->pca_max > 0 ? cfg->pca_max : len, MAX (n_all - 1, 1)));
+      MIN (cfg->pca_components == 0 && cfg->pca_max > 0 ? cfg->pca_max : len,
+          MAX (n_all - 1, 1)));
   if (p->pca == NULL || p->pca->n_comp == 0) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
         "the %s face never moves in the training data (no shape variation to model)", p->name);

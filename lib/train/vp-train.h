@@ -44,7 +44,7 @@ typedef struct {
   guint        max_iterations;  /* EM epochs per part (default 100) */
   guint        pca_components;  /* 0: choose by pca_variance */
   double       pca_variance;    /* fraction of shape variance to keep (default 0.97) */
-  guint        pca_max;         /* at most this many components (default 20) */
+  guint        pca_max;         /* choosing by variance: at most this many components (default 20) */
   gboolean     split;           /* separate 'upper' and 'lower' face parts */
   gboolean     pose;            /* model the head pose (tx, ty, ln scale, rotation) in the
                                    first part */

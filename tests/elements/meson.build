@@ -1,5 +1,6 @@
 # GstHarness / GstCheck tests of the elements, run against the build's plugin.
-vp_element_tests = ['vpviterbi', 'vpgeodesic', 'states', 'launch', 'vpfeatures']
+vp_element_tests = ['vpviterbi', 'vpgeodesic', 'states', 'launch', 'vpfeatures', 'facewarp', 'vptrain',
+  'facetrack']
 foreach t : vp_element_tests
   src = 'test-' + t + '.c'
   if fs.exists(src)

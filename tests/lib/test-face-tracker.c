@@ -12,6 +12,8 @@
 #include "face/vp-tracker.h"
 #include "vp-test-face.h"
 
+#define GST_ROUND_UP_4_(n) (((n) + 3) & ~3)
+
 /* The scene: the portrait at scale s0 centred in a W×H frame. */
 typedef struct {
   gint   width, height;
@@ -134,7 +136,7 @@ run_sequence (MotionFunc motion, guint T, double noise, SeqStats *st)
   g_autoptr (VpTracker) t = new_tracker (NULL);
   g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
   g_autoptr (GRand) rand = g_rand_new_with_seed (7);
-  double truth[136], disp[136], rot0 = 0, scale0 = 1, sum = 0;
+  double truth[136], disp[136], rot0 = 0, scale0 = 1, sum = 0, perpt[68] = { 0 };
   VpTestField field;
 
   memset (st, 0, sizeof (*st));
@@ -153,8 +155,6 @@ run_sequence (MotionFunc motion, guint T, double noise, SeqStats *st)
     mo.field = have_field ? &field : NULL;
     vp_test_motion_forward (&mo, scene.src68, disp, 68, truth);
     vp_test_render (astro, &mo, 1, im);
-    if (have_field)
-      vp_test_fill_mouth (im, truth);
     if (noise > 0)
       vp_test_add_noise (im, noise, rand);
     view_of (im, &v);
@@ -166,6 +166,8 @@ run_sequence (MotionFunc motion, guint T, double noise, SeqStats *st)
       continue;
     st->found++;
     err = vp_test_mean_error (res.image_points, truth, 68);
+    for (guint i = 0; i < 68; i++)
+      perpt[i] += hypot (res.image_points[2 * i] - truth[2 * i], res.image_points[2 * i + 1] - truth[2 * i + 1]);
     if (g_getenv ("VP_TEST_DEBUG")) {
       double worst = 0; guint wi = 0;
       for (guint i = 0; i < 68; i++) {
@@ -173,8 +175,38 @@ run_sequence (MotionFunc motion, guint T, double noise, SeqStats *st)
         if (e > worst) { worst = e; wi = i; }
       }
       g_printerr ("frame %u flags %x conf %.2f err %.3f worst %u %.2f\n", k, res.flags, res.confidence, err, wi, worst);
+      if (g_getenv ("T_DEBUG")) { guint pi = atoi (g_getenv ("T_DEBUG")); g_printerr ("  truth (%.2f %.2f)\n", truth[2*pi], truth[2*pi+1]); }
     }
     sum += err;
+    if (g_getenv ("VP_TEST_DUMP") && (k % 10 == 0)) {
+      const gint Z = 4, CW = 160, CH = 120;
+      cairo_surface_t *cs = cairo_image_surface_create (CAIRO_FORMAT_RGB24, CW * Z, CH * Z);
+      guint8 *px = cairo_image_surface_get_data (cs);
+      gint cst = cairo_image_surface_get_stride (cs);
+      gint ox = (gint) truth[2 * 30] - CW / 2, oy = (gint) truth[2 * 30 + 1] - CH / 2;
+      cairo_t *cr;
+      char name[256];
+      for (gint yy = 0; yy < CH * Z; yy++)
+        for (gint xx = 0; xx < CW * Z; xx++) {
+          gint sx = CLAMP (ox + xx / Z, 0, im->width - 1), sy = CLAMP (oy + yy / Z, 0, im->height - 1);
+          const guint8 *q = im->data + sy * im->stride + 3 * sx;
+          *(guint32 *) (px + yy * cst + 4 * xx) = (q[0] << 16) | (q[1] << 8) | q[2];
+        }
+      cairo_surface_mark_dirty (cs);
+      cr = cairo_create (cs);
+      for (guint i = 0; i < 68; i++) {
+        cairo_set_source_rgb (cr, 0, 1, 0);
+        cairo_arc (cr, Z * (truth[2*i] - ox + 0.5), Z * (truth[2*i+1] - oy + 0.5), 2.5, 0, 2 * G_PI);
+        cairo_fill (cr);
+        cairo_set_source_rgb (cr, 1, 0, 0);
+        cairo_arc (cr, Z * (res.image_points[2*i] - ox + 0.5), Z * (res.image_points[2*i+1] - oy + 0.5), 1.8, 0, 2 * G_PI);
+        cairo_fill (cr);
+      }
+      cairo_destroy (cr);
+      g_snprintf (name, sizeof name, "%s/f%03u.png", g_getenv ("VP_TEST_DUMP"), k);
+      cairo_surface_write_to_png (cs, name);
+      cairo_surface_destroy (cs);
+    }
     st->max_frame_err = MAX (st->max_frame_err, err);
     if (k == 0) {
       rot0 = res.pose.rotation;
@@ -188,6 +220,11 @@ run_sequence (MotionFunc motion, guint T, double noise, SeqStats *st)
     }
   }
   st->mean_err = st->found ? sum / st->found : INFINITY;
+  if (g_getenv ("VP_TEST_PERPOINT")) {
+    for (guint i = 0; i < 68; i++)
+      g_printerr ("%2u:%5.2f%s", i, perpt[i] / MAX (st->found, 1), i % 10 == 9 ? "\n" : " ");
+    g_printerr ("\n");
+  }
 }
 
 /* ---- motions ----------------------------------------------------------------- */
@@ -230,13 +267,6 @@ motion_expression (guint t, guint T, VpTestMotion *mo, double *disp, VpTestField
   n = vp_test_expression (scene.src68, open, raise, ctrl, cd);
   memcpy (disp, cd, sizeof (double) * 136);
   g_assert_true (vp_test_field_init (f, ctrl, cd, n, scene.face, 2.2 * iod_src, 3));
-}
-
-static void
-motion_static (guint t, guint T, VpTestMotion *mo, double *disp, VpTestField *f, double *rot,
-    double *scale)
-{
-  place (mo, 1, 0, 0, 0);
 }
 
 /* ---- tests ------------------------------------------------------------------- */
@@ -283,6 +313,506 @@ test_expression (void)
   g_assert_cmpfloat (st.mean_err / scene.iod, <, 0.02);
 }
 
+/* Runs one frame through t; returns the result (asserting success). */
+static void
+process (VpTracker *t, const VpTestImage *im, VpCvPixels pixels, VpTrackResult *res)
+{
+  VpCvView v;
+  GError *error = NULL;
+
+  view_of (im, &v);
+  v.pixels = pixels;
+  g_assert_true (vp_tracker_process (t, &v, res, &error));
+  g_assert_no_error (error);
+}
+
+static void
+test_static_jitter (void)
+{
+  g_autoptr (VpTracker) t = new_tracker (NULL);
+  g_autoptr (VpTestImage) clean = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (GRand) rand = g_rand_new_with_seed (11);
+  const guint T = vp_test_light () ? 16 : 40;
+  double s1[136] = { 0 }, s2[136] = { 0 }, jitter = 0, worst = 0;
+  VpTestMotion mo;
+
+  place (&mo, 1, 0, 0, 0);
+  vp_test_render (astro, &mo, 1, clean);
+  for (guint k = 0; k < T; k++) {
+    VpTrackResult res;
+
+    memcpy (im->data, clean->data, (gsize) im->stride * im->height);
+    /* camera noise: 2 grey levels */
+    vp_test_add_noise (im, 2.0, rand);
+    process (t, im, VP_CV_PIXELS_RGB, &res);
+    g_assert_true (res.flags & VP_TRACK_FOUND);
+    for (guint i = 0; i < 136; i++) {
+      s1[i] += res.image_points[i];
+      s2[i] += res.image_points[i] * res.image_points[i];
+    }
+  }
+  for (guint i = 0; i < 68; i++) {
+    double vx = s2[2 * i] / T - (s1[2 * i] / T) * (s1[2 * i] / T);
+    double vy = s2[2 * i + 1] / T - (s1[2 * i + 1] / T) * (s1[2 * i + 1] / T);
+    double sd = sqrt (MAX (0.5 * (vx + vy), 0));
+
+    jitter += sd * sd;
+    worst = MAX (worst, sd);
+  }
+  jitter = sqrt (jitter / 68);
+  g_test_message ("static face, noise σ = 2, %u frames: jitter %.3f px RMS standard deviation "
+      "(worst point %.3f px)", T, jitter, worst);
+  g_assert_cmpfloat (jitter, <, 0.2);
+}
+
+/* Frames with the face, then blank ones, then the face again elsewhere. */
+static void
+test_recovery (void)
+{
+  g_autoptr (VpTracker) t = new_tracker (NULL);
+  g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+  const guint before = vp_test_light () ? 5 : 10, blank = 10, after = vp_test_light () ? 6 : 10;
+  guint recovered_at = G_MAXUINT;
+  double err_after = 0;
+
+  for (guint k = 0; k < before + blank + after; k++) {
+    VpTestMotion mo;
+    VpTrackResult res;
+    double truth[136];
+    gboolean face = k < before || k >= before + blank;
+    double dx = k < before ? 0 : 0.08 * scene.width;
+
+    place (&mo, k < before ? 1.0 : 0.95, k < before ? 0 : 0.05, dx, 0.02 * scene.height);
+    if (face)
+      vp_test_render (astro, &mo, 1, im);
+    else
+      vp_test_image_fill (im, 100);
+    process (t, im, VP_CV_PIXELS_RGB, &res);
+    if (!face) {
+      g_assert_false (res.flags & VP_TRACK_FOUND);
+      g_assert_cmpfloat (res.confidence, ==, 0.0);
+      continue;
+    }
+    if (k >= before && recovered_at == G_MAXUINT && (res.flags & VP_TRACK_FOUND))
+      recovered_at = k - before - blank;
+    if (k < before || recovered_at == G_MAXUINT)
+      continue;
+    vp_test_motion_forward (&mo, scene.src68, NULL, 68, truth);
+    err_after = MAX (err_after, vp_test_mean_error (res.image_points, truth, 68));
+    if (k < before)
+      g_assert_true (res.flags & VP_TRACK_FOUND);
+  }
+  g_test_message ("after %u blank frames: face found again on frame %u of its return, then "
+      "error at most %.2f%% IOD", blank, recovered_at, 100 * err_after / scene.iod);
+  g_assert_cmpuint (recovered_at, <=, 2);
+  g_assert_cmpfloat (err_after / scene.iod, <, 0.05);
+}
+
+/* No face, one face, two faces in one frame. */
+static void
+test_face_count (void)
+{
+  g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (GRand) rand = g_rand_new_with_seed (3);
+  VpTestMotion two[2];
+  VpTrackResult res;
+  VpTrackerConfig cfg;
+  double truth[2][136];
+
+  /* zero: noise and a blank frame */
+  {
+    g_autoptr (VpTracker) t = new_tracker (NULL);
+
+    vp_test_image_fill (im, 128);
+    vp_test_add_noise (im, 30, rand);
+    for (guint k = 0; k < 3; k++) {
+      process (t, im, VP_CV_PIXELS_RGB, &res);
+      g_assert_false (res.flags & VP_TRACK_FOUND);
+      g_assert_cmpint (res.n_faces, ==, 0);
+    }
+  }
+  /* two: side by side, the left one larger */
+  vp_test_motion_init (&two[0]);
+  vp_test_motion_init (&two[1]);
+  vp_test_motion_similarity (&two[0], 0.6 * scene.s0, 0, scene.face[0], scene.face[1],
+      0.27 * scene.width, 0.5 * scene.height);
+  vp_test_motion_similarity (&two[1], 0.5 * scene.s0, 0, scene.face[0], scene.face[1],
+      0.73 * scene.width, 0.5 * scene.height);
+  /* each copy only inside its half */
+  vp_test_render (astro, two, 1, im);
+  {
+    g_autoptr (VpTestImage) right = vp_test_image_new (scene.width, scene.height, 0);
+
+    vp_test_render (astro, two + 1, 1, right);
+    for (gint y = 0; y < im->height; y++)
+      memcpy (im->data + (gsize) y * im->stride + 3 * (im->width / 2),
+          right->data + (gsize) y * right->stride + 3 * (right->width / 2),
+          3 * (gsize) (im->width - im->width / 2));
+  }
+  vp_test_motion_forward (&two[0], scene.src68, NULL, 68, truth[0]);
+  vp_test_motion_forward (&two[1], scene.src68, NULL, 68, truth[1]);
+  for (gint which = -1; which <= 2; which++) {
+    g_autoptr (VpTracker) t = NULL;
+    double e0, e1;
+
+    vp_tracker_config_init (&cfg);
+    cfg.cascade = VP_TEST_CASCADE;
+    cfg.predictor = VP_TEST_PREDICTOR;
+    cfg.face_index = which;
+    cfg.min_face_size = 20;
+    t = new_tracker (&cfg);
+    for (guint k = 0; k < 3; k++)
+      process (t, im, VP_CV_PIXELS_RGB, &res);
+    if (which == 2) {
+      /* there is no third face */
+      g_assert_false (res.flags & VP_TRACK_FOUND);
+      continue;
+    }
+    g_assert_true (res.flags & VP_TRACK_FOUND);
+    e0 = vp_test_mean_error (res.image_points, truth[0], 68);
+    e1 = vp_test_mean_error (res.image_points, truth[1], 68);
+    g_test_message ("two faces, face-index %d: errors to the left/right face %.1f / %.1f px",
+        which, e0, e1);
+    /* the largest (-1) and the first from the left (0) is the left one */
+    if (which <= 0)
+      g_assert_cmpfloat (e0, <, 0.1 * vp_test_iod (truth[0]));
+    else
+      g_assert_cmpfloat (e1, <, 0.1 * vp_test_iod (truth[1]));
+  }
+}
+
+/* Copies RGB into a frame of another layout with the given row stride. */
+static guint8 *
+convert (const VpTestImage *im, VpCvPixels pixels, gint stride)
+{
+  guint8 *out = g_malloc0 ((gsize) stride * im->height);
+
+  for (gint y = 0; y < im->height; y++) {
+    for (gint x = 0; x < im->width; x++) {
+      const guint8 *p = im->data + (gsize) y * im->stride + 3 * x;
+      guint8 *q = out + (gsize) y * stride;
+
+      switch (pixels) {
+        case VP_CV_PIXELS_GRAY8:
+          q[x] = (guint8) ((p[0] * 4899 + p[1] * 9617 + p[2] * 1868 + 8192) >> 14);
+          break;
+        case VP_CV_PIXELS_RGB:
+          memcpy (q + 3 * x, p, 3);
+          break;
+        case VP_CV_PIXELS_BGRX:
+          q[4 * x] = p[2];
+          q[4 * x + 1] = p[1];
+          q[4 * x + 2] = p[0];
+          q[4 * x + 3] = 255;
+          break;
+        case VP_CV_PIXELS_XRGB:
+          q[4 * x] = 255;
+          memcpy (q + 4 * x + 1, p, 3);
+          break;
+        default:
+          g_assert_not_reached ();
+      }
+    }
+  }
+  return out;
+}
+
+/* Odd widths (GStreamer pads the rows) track exactly like packed rows, and
+ * like an even width showing the same scene. */
+static void
+test_strides (void)
+{
+  const guint T = vp_test_light () ? 8 : 20;
+  const gint w_odd = scene.width - 1 + (scene.width % 2 == 0 ? 0 : 1);
+  VpTrackResult res;
+  double max_packed = 0, max_even = 0;
+  g_autofree double *prev = g_new (double, 136 * T);
+  VpTracker *ts[3];
+
+  for (guint k = 0; k < 3; k++)
+    ts[k] = new_tracker (NULL);
+  for (guint f = 0; f < T; f++) {
+    g_autoptr (VpTestImage) even = vp_test_image_new (w_odd + 1, scene.height, 0);
+    g_autoptr (VpTestImage) odd = vp_test_image_new (w_odd, scene.height, 0);
+    g_autoptr (VpTestImage) padded = vp_test_image_new (w_odd, scene.height,
+        GST_ROUND_UP_4_ (3 * w_odd));
+    VpTestMotion mo;
+    double pts[3][136];
+    VpTestImage *frames[3] = { odd, padded, even };
+
+    motion_rigid (f, T, &mo, NULL, NULL, &(double) { 0 }, &(double) { 0 });
+    vp_test_render (astro, &mo, 1, even);
+    for (gint y = 0; y < scene.height; y++) {
+      memcpy (odd->data + (gsize) y * odd->stride, even->data + (gsize) y * even->stride, 3 * w_odd);
+      memcpy (padded->data + (gsize) y * padded->stride, even->data + (gsize) y * even->stride,
+          3 * w_odd);
+      /* garbage in the padding must not matter */
+      memset (padded->data + (gsize) y * padded->stride + 3 * w_odd, 0xa5,
+          padded->stride - 3 * w_odd);
+    }
+    g_assert_cmpint (padded->stride, !=, 3 * w_odd);
+    for (guint k = 0; k < 3; k++) {
+      process (ts[k], frames[k], VP_CV_PIXELS_RGB, &res);
+      g_assert_true (res.flags & VP_TRACK_FOUND);
+      memcpy (pts[k], res.image_points, sizeof pts[k]);
+    }
+    for (guint i = 0; i < 136; i++) {
+      max_packed = MAX (max_packed, fabs (pts[1][i] - pts[0][i]));
+      max_even = MAX (max_even, fabs (pts[2][i] - pts[0][i]));
+    }
+  }
+  for (guint k = 0; k < 3; k++)
+    vp_tracker_free (ts[k]);
+  g_test_message ("width %d: padded rows (stride %d) vs packed: max difference %.2g px; "
+      "vs width %d: %.2g px", w_odd, GST_ROUND_UP_4_ (3 * w_odd), max_packed, w_odd + 1,
+      max_even);
+  g_assert_cmpfloat (max_packed, ==, 0.0);
+  g_assert_cmpfloat (max_even, <, 0.01);
+}
+
+/* Every pixel layout gives the same grey frame, hence the same points. */
+static void
+test_pixel_layouts (void)
+{
+  static const VpCvPixels layouts[] = { VP_CV_PIXELS_RGB, VP_CV_PIXELS_BGRX, VP_CV_PIXELS_XRGB,
+                                        VP_CV_PIXELS_GRAY8 };
+  g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+  double ref[136], worst = 0;
+  VpTestMotion mo;
+
+  place (&mo, 1, 0.05, 3, 2);
+  vp_test_render (astro, &mo, 1, im);
+  for (gsize l = 0; l < G_N_ELEMENTS (layouts); l++) {
+    g_autoptr (VpTracker) t = new_tracker (NULL);
+    gint bpp = layouts[l] == VP_CV_PIXELS_GRAY8 ? 1 : layouts[l] == VP_CV_PIXELS_RGB ? 3 : 4;
+    gint stride = GST_ROUND_UP_4_ (bpp * scene.width) + 4;
+    g_autofree guint8 *data = convert (im, layouts[l], stride);
+    VpCvView v = { data, scene.width, scene.height, stride, layouts[l] };
+    VpTrackResult res;
+    GError *error = NULL;
+
+    g_assert_true (vp_tracker_process (t, &v, &res, &error));
+    g_assert_no_error (error);
+    g_assert_true (res.flags & VP_TRACK_FOUND);
+    if (l == 0)
+      memcpy (ref, res.image_points, sizeof ref);
+    for (guint i = 0; i < 136; i++) {
+      double d = fabs (res.image_points[i] - ref[i]);
+
+      /* RGB and BGRx go through the same conversion: the same grey */
+      if (layouts[l] == VP_CV_PIXELS_BGRX)
+        g_assert_cmpfloat (d, ==, 0.0);
+      worst = MAX (worst, d);
+    }
+  }
+  /* xRGB and GRAY8 may round a grey level differently here and there */
+  g_test_message ("RGB, BGRx, xRGB, GRAY8: points differ by at most %.2g px", worst);
+  g_assert_cmpfloat (worst, <, 0.25);
+}
+
+/* A new frame size starts again. */
+static void
+test_resize (void)
+{
+  g_autoptr (VpTracker) t = new_tracker (NULL);
+  g_autoptr (VpTestImage) a = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (VpTestImage) b = vp_test_image_new (scene.width / 2 * 2 + 38, scene.height + 20, 0);
+  VpTestMotion mo;
+  VpTrackResult res;
+  double truth[136];
+
+  place (&mo, 1, 0, 0, 0);
+  vp_test_render (astro, &mo, 1, a);
+  process (t, a, VP_CV_PIXELS_RGB, &res);
+  process (t, a, VP_CV_PIXELS_RGB, &res);
+  g_assert_true (res.flags & VP_TRACK_TRACKED);
+  vp_test_motion_similarity (&mo, scene.s0 * 0.9, 0, scene.face[0], scene.face[1],
+      0.5 * b->width + 10, 0.5 * b->height);
+  vp_test_render (astro, &mo, 1, b);
+  process (t, b, VP_CV_PIXELS_RGB, &res);
+  g_assert_true (res.flags & VP_TRACK_FOUND);
+  g_assert_true (res.flags & VP_TRACK_DETECTED);
+  vp_test_motion_forward (&mo, scene.src68, NULL, 68, truth);
+  g_assert_cmpfloat (vp_test_mean_error (res.image_points, truth, 68), <, 0.05 * scene.iod);
+}
+
+/* Points for the first frame: all 68 from a file, or a creature's own. */
+static void
+test_init_points (void)
+{
+  g_autofree gchar *dir = g_dir_make_tmp ("vp-face-XXXXXX", NULL);
+  g_autofree gchar *path = g_build_filename (dir, "points.txt", NULL);
+  GString *text = g_string_new ("# x y, pixels\n");
+  double truth0[136], *pts;
+  guint n;
+  GError *error = NULL;
+  VpTestMotion mo;
+  SeqStats st = { 0 };
+  /* custom: 12 points on texture (eye corners, nostrils, brows, mouth corners, chin) */
+  static const guint custom_ids[] = { 36, 39, 42, 45, 31, 35, 19, 24, 48, 54, 8, 30 };
+
+  place (&mo, 1, 0, 0, 0);
+  vp_test_motion_forward (&mo, scene.src68, NULL, 68, truth0);
+  for (guint i = 0; i < 68; i++)
+    g_string_append_printf (text, "%.3f %.3f\n", truth0[2 * i], truth0[2 * i + 1]);
+  g_assert_true (g_file_set_contents (path, text->str, -1, NULL));
+  g_string_free (text, TRUE);
+  pts = vp_shape_load_points (path, &n, &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (n, ==, 68);
+  for (guint i = 0; i < 136; i++)
+    g_assert_cmpfloat (fabs (pts[i] - truth0[i]), <, 1e-3);
+
+  for (guint mode = 0; mode < 2; mode++) {
+    g_autoptr (VpTracker) t = NULL;
+    g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+    VpTrackerConfig cfg;
+    double cpts[2 * G_N_ELEMENTS (custom_ids)], sum = 0;
+    guint T = vp_test_light () ? 12 : 30, nc = G_N_ELEMENTS (custom_ids);
+
+    vp_tracker_config_init (&cfg);
+    cfg.cascade = VP_TEST_CASCADE;
+    if (mode == 0) {
+      cfg.predictor = VP_TEST_PREDICTOR;
+      cfg.init_points = pts;
+      cfg.n_init_points = n;
+    } else {
+      for (guint i = 0; i < nc; i++) {
+        cpts[2 * i] = truth0[2 * custom_ids[i]];
+        cpts[2 * i + 1] = truth0[2 * custom_ids[i] + 1];
+      }
+      cfg.init_points = cpts;
+      cfg.n_init_points = nc;
+      cfg.custom_points = TRUE;
+    }
+    t = new_tracker (&cfg);
+    g_assert_cmpuint (vp_tracker_n_points (t), ==, mode == 0 ? 68 : nc);
+    memset (&st, 0, sizeof st);
+    for (guint k = 0; k < T; k++) {
+      VpTrackResult res;
+      double truth[136], tc[2 * G_N_ELEMENTS (custom_ids)];
+
+      motion_rigid (k, T, &mo, NULL, NULL, &(double) { 0 }, &(double) { 0 });
+      vp_test_render (astro, &mo, 1, im);
+      process (t, im, VP_CV_PIXELS_RGB, &res);
+      g_assert_true (res.flags & VP_TRACK_FOUND);
+      vp_test_motion_forward (&mo, scene.src68, NULL, 68, truth);
+      if (k == 0)
+        g_assert_true (res.flags & VP_TRACK_DETECTED);
+      if (mode == 0) {
+        sum += vp_test_mean_error (res.image_points, truth, 68);
+      } else {
+        for (guint i = 0; i < nc; i++) {
+          tc[2 * i] = truth[2 * custom_ids[i]];
+          tc[2 * i + 1] = truth[2 * custom_ids[i] + 1];
+        }
+        sum += vp_test_mean_error (res.image_points, tc, nc);
+      }
+    }
+    g_test_message ("init-points (%s): mean error %.2f%% IOD over %u rigid frames",
+        mode == 0 ? "68 iBUG points" : "12 custom points, no predictor", 100 * sum / T / scene.iod, T);
+    g_assert_cmpfloat (sum / T / scene.iod, <, 0.02);
+  }
+  g_free (pts);
+  g_unlink (path);
+  g_rmdir (dir);
+}
+
+/* A layout subset: its points, its mean shape, a normalised frame. */
+static void
+test_layout (void)
+{
+  guint ids[68], n = vp_layout_subset ("paper26", ids);
+  g_autoptr (VpTracker) t = NULL;
+  g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+  VpTrackerConfig cfg;
+  VpTrackResult res, full;
+  VpTestMotion mo;
+  double cx = 0, cy = 0, r2 = 0;
+
+  vp_tracker_config_init (&cfg);
+  cfg.cascade = VP_TEST_CASCADE;
+  cfg.predictor = VP_TEST_PREDICTOR;
+  cfg.ids = ids;
+  cfg.n_ids = n;
+  t = new_tracker (&cfg);
+  g_assert_cmpuint (vp_tracker_n_points (t), ==, n);
+  place (&mo, 1, 0.1, 0, 0);
+  vp_test_render (astro, &mo, 1, im);
+  process (t, im, VP_CV_PIXELS_RGB, &res);
+  g_assert_true (res.flags & VP_TRACK_FOUND);
+  g_assert_cmpuint (res.n_points, ==, n);
+  for (guint i = 0; i < n; i++) {
+    cx += res.points[2 * i];
+    cy += res.points[2 * i + 1];
+    r2 += res.points[2 * i] * res.points[2 * i] + res.points[2 * i + 1] * res.points[2 * i + 1];
+  }
+  g_assert_cmpfloat (fabs (cx / n), <, 1e-9);
+  g_assert_cmpfloat (fabs (cy / n), <, 1e-9);
+  g_assert_cmpfloat (fabs (sqrt (r2 / n) - 1), <, 1e-9);
+  /* the same image points as the full layout's */
+  {
+    g_autoptr (VpTracker) tf = new_tracker (NULL);
+
+    process (tf, im, VP_CV_PIXELS_RGB, &full);
+    for (guint i = 0; i < n; i++) {
+      g_assert_cmpfloat (fabs (res.image_points[2 * i] - full.image_points[2 * ids[i]]), <, 1e-6);
+      g_assert_cmpfloat (fabs (res.image_points[2 * i + 1] - full.image_points[2 * ids[i] + 1]), <,
+          1e-6);
+    }
+  }
+  /* rotation: the portrait tilts a little; the placement adds 0.1 rad */
+  g_assert_cmpfloat (fabs (res.pose.rotation - full.pose.rotation), <, 0.05);
+}
+
+static void
+test_errors (void)
+{
+  VpTrackerConfig cfg;
+  GError *error = NULL;
+  guint ids[2] = { 3, 99 };
+
+  vp_tracker_config_init (&cfg);
+  cfg.cascade = "/nonexistent/cascade.xml";
+  cfg.predictor = VP_TEST_PREDICTOR;
+  g_assert_null (vp_tracker_new (&cfg, &error));
+  g_assert_nonnull (error);
+  g_assert_nonnull (strstr (error->message, "/nonexistent/cascade.xml"));
+  g_clear_error (&error);
+
+  cfg.cascade = VP_TEST_CASCADE;
+  cfg.predictor = VP_TEST_CASCADE;   /* not a predictor */
+  g_assert_null (vp_tracker_new (&cfg, &error));
+  g_assert_nonnull (error);
+  g_test_message ("wrong predictor file: %s", error->message);
+  g_clear_error (&error);
+
+  cfg.predictor = NULL;
+  g_assert_null (vp_tracker_new (&cfg, &error));
+  g_assert_nonnull (strstr (error->message, "init-points"));
+  g_clear_error (&error);
+
+  cfg.predictor = VP_TEST_PREDICTOR;
+  cfg.ids = ids;
+  cfg.n_ids = 2;
+  g_assert_null (vp_tracker_new (&cfg, &error));
+  g_assert_nonnull (error);
+  g_clear_error (&error);
+
+  /* a frame that is not one */
+  {
+    g_autoptr (VpTracker) t = new_tracker (NULL);
+    guint8 px[16] = { 0 };
+    VpCvView v = { px, 4, 4, 2, VP_CV_PIXELS_RGB };
+    VpTrackResult res;
+
+    g_assert_false (vp_tracker_process (t, &v, &res, &error));
+    g_assert_nonnull (error);
+    g_clear_error (&error);
+  }
+}
+
 int
 main (int argc, char **argv)
 {
@@ -293,7 +823,15 @@ main (int argc, char **argv)
   g_test_add_func ("/face/tracker/rigid", test_rigid);
   g_test_add_func ("/face/tracker/head-turn", test_head_turn);
   g_test_add_func ("/face/tracker/expression", test_expression);
-  (void) motion_static;
+  g_test_add_func ("/face/tracker/static-jitter", test_static_jitter);
+  g_test_add_func ("/face/tracker/recovery", test_recovery);
+  g_test_add_func ("/face/tracker/face-count", test_face_count);
+  g_test_add_func ("/face/tracker/strides", test_strides);
+  g_test_add_func ("/face/tracker/pixel-layouts", test_pixel_layouts);
+  g_test_add_func ("/face/tracker/resize", test_resize);
+  g_test_add_func ("/face/tracker/init-points", test_init_points);
+  g_test_add_func ("/face/tracker/layout", test_layout);
+  g_test_add_func ("/face/tracker/errors", test_errors);
   ret = g_test_run ();
   vp_cv_landmarker_free (keeper);
   vp_test_image_free (astro);

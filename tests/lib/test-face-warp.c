@@ -488,7 +488,7 @@ fill_pattern (VpImage *img)
     for (gint x = 0; x < img->width; x++) {
       guint8 r = (guint8) (128 + 100 * sin (x * 0.11) * cos (y * 0.07));
       guint8 g = (guint8) (128 + 90 * sin ((x + y) * 0.05));
-      guint8 b = (guint8) ((x * 3 + y * 5) & 0xFF);
+      guint8 b = (guint8) (128 + 110 * cos (x * 0.09 + y * 0.04));
 
       switch (img->format) {
         case VP_IMAGE_RGBA:{
@@ -608,6 +608,106 @@ test_warp_formats_strides (void)
   vp_mesh_free (mesh);
   free_image (&ref_src);
   free_image (&ref_dst);
+}
+
+/* Bilinear reference in double precision, edge-clamped, for one channel. */
+static double
+ref_sample (const VpImage *img, guint plane, gint bpp, gint c, gint w, gint h, double u, double v)
+{
+  double x = CLAMP (u - 0.5, 0, w - 1), y = CLAMP (v - 0.5, 0, h - 1);
+  gint x0 = (gint) floor (x), y0 = (gint) floor (y);
+  gint x1 = MIN (x0 + 1, w - 1), y1 = MIN (y0 + 1, h - 1);
+  double fx = x - x0, fy = y - y0;
+  const guint8 *d = img->data[plane];
+  gint st = img->stride[plane];
+#define P(xx, yy) ((double) d[(gsize) (yy) * st + (gsize) (xx) * bpp + c])
+
+  return (1 - fy) * ((1 - fx) * P (x0, y0) + fx * P (x1, y0)) + fy * ((1 - fx) * P (x0, y1) + fx * P (x1, y1));
+#undef P
+}
+
+/* Random triangles and maps (stretched, turned, partly outside the source
+ * and the frame): every warped pixel is the bilinear sample of the source
+ * within 2 levels, in every format; pixels outside the triangle untouched. */
+static void
+test_warp_reference (void)
+{
+  static const VpImageFormat formats[] = { VP_IMAGE_BGRX, VP_IMAGE_I420 };
+  GRand *rand = g_rand_new_with_seed (77);
+  guint trials = light () ? 6 : 40;
+  double worst = 0;
+
+  for (guint f = 0; f < G_N_ELEMENTS (formats); f++) {
+    const gint w = 97, h = 75;
+    VpImage src = alloc_image (formats[f], w, h, 5), dst = alloc_image (formats[f], w + 6, h - 8, 9);
+
+    fill_pattern (&src);
+    for (guint k = 0; k < trials; k++) {
+      static const guint tri[3] = { 0, 1, 2 };
+      double sxy[6], dxy[6];
+
+      for (guint j = 0; j < 6; j++) {
+        sxy[j] = g_rand_double_range (rand, -10, (j % 2 ? h : w) + 10);
+        dxy[j] = g_rand_double_range (rand, -10, (j % 2 ? dst.height : dst.width) + 10);
+      }
+      for (guint p = 0; p < vp_image_n_planes (&dst); p++) {
+        gint pw, ph, bpp;
+
+        vp_image_plane_size (&dst, p, &pw, &ph, &bpp);
+        memset (dst.data[p], 0x5A, (gsize) dst.stride[p] * ph);
+      }
+      vp_warp_triangles (&src, &dst, sxy, dxy, tri, 1, NULL);
+      for (guint p = 0; p < vp_image_n_planes (&dst); p++) {
+        gint pw, ph, bpp, sw, sh;
+        double ks = p == 0 ? 1.0 : 0.5, ex1, ey1, ex2, ey2, det;
+        guint8 *cover;
+        double pd[6];
+
+        vp_image_plane_size (&dst, p, &pw, &ph, &bpp);
+        vp_image_plane_size (&src, p, &sw, &sh, &bpp);
+        cover = g_new0 (guint8, (gsize) pw * ph);
+        for (guint j = 0; j < 6; j++)
+          pd[j] = ks * dxy[j];
+        vp_warp_coverage (pd, tri, 1, pw, ph, cover);
+        ex1 = pd[2] - pd[0];
+        ey1 = pd[3] - pd[1];
+        ex2 = pd[4] - pd[0];
+        ey2 = pd[5] - pd[1];
+        det = ex1 * ey2 - ex2 * ey1;
+        for (gint y = 0; y < ph; y++)
+          for (gint x = 0; x < pw; x++) {
+            const guint8 *o = dst.data[p] + (gsize) y * dst.stride[p] + (gsize) x * bpp;
+
+            if (!cover[(gsize) y * pw + x]) {
+              for (gint c = 0; c < bpp; c++)
+                g_assert_cmpuint (o[c], ==, 0x5A);
+              continue;
+            }
+            {
+              /* barycentric position of the pixel centre, mapped to the source */
+              double px = x + 0.5 - pd[0], py = y + 0.5 - pd[1];
+              double b1 = (px * ey2 - py * ex2) / det, b2 = (ex1 * py - ey1 * px) / det;
+              double u = ks * (sxy[0] + b1 * (sxy[2] - sxy[0]) + b2 * (sxy[4] - sxy[0]));
+              double v = ks * (sxy[1] + b1 * (sxy[3] - sxy[1]) + b2 * (sxy[5] - sxy[1]));
+
+              for (gint c = 0; c < MIN (bpp, 3); c++) {
+                double want = ref_sample (&src, p, bpp, c, sw, sh, u, v);
+
+                worst = MAX (worst, fabs (o[c] - want));
+                if (fabs (o[c] - want) > 2.0)
+                  g_error ("format %d plane %u trial %u pixel (%d, %d) channel %d: %u, want %.2f",
+                      formats[f], p, k, x, y, c, o[c], want);
+              }
+            }
+          }
+        g_free (cover);
+      }
+    }
+    free_image (&src);
+    free_image (&dst);
+  }
+  g_test_message ("warp against a double-precision bilinear reference: worst %.2f levels", worst);
+  g_rand_free (rand);
 }
 
 /* Sum of squared differences of a template (from a at tx0, ty0, tw × th) at
@@ -778,7 +878,8 @@ test_mouth_cavity (void)
   g_assert_cmpfloat (dark, <, 0.5 * plain);
   /* outside the mouth nothing changed */
   {
-    VpImage again = view_rgba (vp_rgba_image_new (512, 512));
+    g_autoptr (VpRgbaImage) again_img = vp_rgba_image_new (512, 512);
+    VpImage again = view_rgba (again_img);
 
     vp_warp_mesh (&src, &again, mesh->rest, d, mesh->triangles, mesh->n_triangles, NULL);
     g_assert_true (isinf (psnr_rgba_box (&again, &dst, 0, 0, 512, 130)));
@@ -808,7 +909,6 @@ test_mouth_cavity (void)
       g_test_message ("under the upper lip: %.1f with teeth, %.1f without", sum_t / nt, dark_top);
       g_assert_cmpfloat (sum_t / nt, >, dark_top + 60);
     }
-    g_free (again.data[0]);
   }
   g_free (d);
 }
@@ -840,7 +940,8 @@ test_mouth_eyelids (void)
   vp_warp_mesh (&src, &dst, mesh->rest, d, mesh->triangles, mesh->n_triangles, NULL);
   vp_mouth_config_init (&cfg);
   {
-    VpImage before = view_rgba (vp_rgba_image_new (512, 512));
+    g_autoptr (VpRgbaImage) before_img = vp_rgba_image_new (512, 512);
+    VpImage before = view_rgba (before_img);
 
     vp_image_copy (&dst, &before);
     vp_mouth_render (&dst, mesh->rest, d, &cfg);
@@ -849,7 +950,6 @@ test_mouth_eyelids (void)
     /* something was drawn round the eyes, nothing round the mouth */
     g_assert_false (isinf (psnr_rgba_box (&before, &dst, 190, 90, 262, 112)));
     g_assert_true (isinf (psnr_rgba_box (&before, &dst, 0, 120, 512, 512)));
-    g_free (before.data[0]);
   }
   g_free (d);
 }
@@ -869,6 +969,7 @@ main (int argc, char **argv)
   g_test_add_func ("/face-warp/mesh/unfold", test_mesh_unfold);
   g_test_add_func ("/face-warp/warp/identity", test_warp_identity);
   g_test_add_func ("/face-warp/warp/formats-strides", test_warp_formats_strides);
+  g_test_add_func ("/face-warp/warp/reference", test_warp_reference);
   g_test_add_func ("/face-warp/warp/known-motion", test_warp_known_motion);
   g_test_add_func ("/face-warp/mouth/cavity", test_mouth_cavity);
   g_test_add_func ("/face-warp/mouth/eyelids", test_mouth_eyelids);

@@ -53,7 +53,7 @@ vp_test_image_new (gint width, gint height, gint stride)
   im->width = width;
   im->height = height;
   im->stride = stride > 0 ? stride : 3 * width;
-  im->data = g_malloc0 ((gsize) im->stride * height);
+  im->data = (guint8 *) g_malloc0 ((gsize) im->stride * height);
   return im;
 }
 

@@ -9,11 +9,17 @@
 # until it is fixed and then as an unexpected pass (move it to 'general').
 vp_rel_tests = ['bad-puppets', 'streams', 'load', 'live', 'memory', 'train-faults', 'portraits']
 vp_rel_known_bugs = {
+  'train-faults' : ['bug-train-after-error'],
+}
+# Bugs found here and fixed since: their tcases now run as ordinary tests.
+vp_rel_fixed_bugs = {
   'bad-puppets' : ['bug-path-twice', 'bug-unset-puppet-message'],
   'streams' : ['bug-confidence-range', 'bug-discont-lost', 'bug-geodesic-grid'],
-  'train-faults' : ['bug-train-after-error'],
   'portraits' : ['bug-opencv-message'],
 }
+# Wall-clock checks (a live source against a clocked sink) are only meaningful
+# on an otherwise idle machine: suite 'slow', left out of tools/test.sh.
+vp_rel_timing = ['live']
 vp_rel_app_dep = dependency('gstreamer-app-1.0', version : gst_req)
 foreach t : vp_rel_tests
   src = 'test-' + t + '.c'
@@ -24,7 +30,8 @@ foreach t : vp_rel_tests
     env = vp_test_env
     env.set('GST_REGISTRY', meson.current_build_dir() / 'registry-' + t + '.bin')
     env.set('CK_RUN_CASE', 'general')
-    test(t, exe, env : env, suite : 'reliability', timeout : 300, depends : [gstvoicepuppet])
+    test(t, exe, env : env, suite : vp_rel_timing.contains(t) ? ['reliability', 'slow'] : 'reliability',
+      timeout : 300, depends : [gstvoicepuppet])
     foreach bug : vp_rel_known_bugs.get(t, [])
       benv = vp_test_env
       benv.set('GST_REGISTRY', meson.current_build_dir() / 'registry-' + t + '-' + bug + '.bin')

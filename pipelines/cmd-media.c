@@ -1,0 +1,766 @@
+/* voicepuppet CLI — the commands on video: `train`, `animate`, `dub`, `track`.
+ *
+ * They build pipelines from vptrain, facewarp and facetrack; a build without
+ * one of them says so ("this build has no facetrack element yet"). Options
+ * map to element properties; an option whose property the element does not
+ * have is a usage error naming it. */
+#include "config.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+#include <gst/app/gstappsrc.h>
+
+#include "export/vp-track.h"
+#include "face/vp-layout.h"
+#include "vp-caps.h"
+#include "vp-cli-synth.h"
+#include "vp-cmds.h"
+
+/* ---- helpers ------------------------------------------------------------- */
+
+/* A queue that never blocks: the branch waits for another that decodes whole utterances. */
+#define UNBOUNDED_QUEUE "queue max-size-buffers=0 max-size-bytes=0 max-size-time=0"
+
+/* TRUE when the factory's element has the property (loads the plugin). */
+static gboolean
+has_property (const char *factory, const char *prop)
+{
+  GstElementFactory *f = gst_element_factory_find (factory);
+  GstPluginFeature *loaded;
+  GObjectClass *klass;
+  gboolean ok;
+
+  if (f == NULL)
+    return FALSE;
+  loaded = gst_plugin_feature_load (GST_PLUGIN_FEATURE (f));
+  gst_object_unref (f);
+  if (loaded == NULL)
+    return FALSE;
+  klass = g_type_class_ref (gst_element_factory_get_element_type (GST_ELEMENT_FACTORY (loaded)));
+  ok = g_object_class_find_property (klass, prop) != NULL;
+  g_type_class_unref (klass);
+  gst_object_unref (loaded);
+  return ok;
+}
+
+/* Appends " prop=value" (quoted) when the element has it; FALSE (after a
+ * usage message) when it does not. */
+static gboolean
+add_prop (GString *s, const char *cmd, const char *factory, const char *prop, const char *value,
+          const char *option)
+{
+  g_autofree gchar *q = NULL;
+
+  if (!has_property (factory, prop)) {
+    vp_cli_usage_error (cmd, "%s: this build's %s has no '%s' property", option, factory, prop);
+    return FALSE;
+  }
+  q = vp_cli_quote (value);
+  g_string_append_printf (s, " %s=%s", prop, q);
+  return TRUE;
+}
+
+typedef struct {
+  const char *exts;          /* ",mp4,m4v," */
+  const char *video[4];      /* encoder candidates (first word is the factory) */
+  const char *audio[4];      /* NULL entries: no audio; "audioconvert" = raw audio */
+  const char *mux;
+  const char *parse;         /* optional parser between encoder and muxer */
+} Container;
+
+static const Container containers[] = {
+  { ",mp4,m4v,", { "x264enc speed-preset=veryfast", "openh264enc", "avenc_mpeg4", NULL },
+    { "avenc_aac", "voaacenc", "fdkaacenc", "lamemp3enc" }, "mp4mux", NULL },
+  { ",mov,", { "x264enc speed-preset=veryfast", "jpegenc", NULL },
+    { "avenc_aac", "voaacenc", "lamemp3enc", NULL }, "qtmux", NULL },
+  { ",mkv,", { "x264enc speed-preset=veryfast", "vp8enc deadline=1", NULL },
+    { "opusenc", "vorbisenc", "flacenc", NULL }, "matroskamux", NULL },
+  { ",webm,", { "vp8enc deadline=1", "vp9enc deadline=1", NULL },
+    { "opusenc", "vorbisenc", NULL }, "webmmux", NULL },
+  { ",ogv,ogg,", { "theoraenc", NULL }, { "vorbisenc", "opusenc", NULL }, "oggmux", NULL },
+  { ",avi,", { "jpegenc", NULL }, { "audioconvert ! audio/x-raw,format=S16LE", NULL }, "avimux", NULL },
+};
+
+static gboolean
+first_available (const char *const *cands, const char **out)
+{
+  for (guint i = 0; i < 4 && cands[i] != NULL; i++) {
+    g_autofree gchar *factory = g_strndup (cands[i], strcspn (cands[i], " "));
+
+    if (vp_cli_have_element (factory)) {
+      *out = cands[i];
+      return TRUE;
+    }
+  }
+  return FALSE;
+}
+
+/* The encoding tail of a video pipeline for the output file: sets *video
+ * ("videoconvert ! ENC ! queue ! mux.") and *audio ("audioconvert ! ENC ! queue ! mux." or
+ * NULL without audio) and *mux ("MUX name=mux ! filesink location=OUT"). */
+static int
+encoding_for (const char *cmd, const char *output, gboolean with_audio, gchar **video,
+              gchar **audio, gchar **mux)
+{
+  const char *ext = vp_cli_extension (output);
+  g_autofree gchar *key = g_strdup_printf (",%s,", ext);
+  g_autofree gchar *loc = vp_cli_quote (output);
+  const char *venc = NULL, *aenc = NULL;
+
+  *video = *audio = *mux = NULL;
+  if (strchr (output, '%') != NULL && g_str_equal (ext, "png")) {
+    /* an image sequence: frames/%05d.png */
+    if (!vp_cli_require (cmd, (const char *const[]) { "pngenc", "multifilesink", NULL }))
+      return VP_EXIT_FAILURE;
+    *video = g_strdup_printf ("videoconvert ! pngenc ! multifilesink location=%s", loc);
+    return VP_EXIT_OK;
+  }
+  if (g_str_equal (ext, "y4m")) {
+    *video = g_strdup_printf ("videoconvert ! y4menc ! filesink location=%s", loc);
+    return VP_EXIT_OK;
+  }
+  for (guint i = 0; i < G_N_ELEMENTS (containers); i++) {
+    const Container *c = &containers[i];
+    g_autofree gchar *mux_factory = NULL;
+
+    if (strstr (c->exts, key) == NULL)
+      continue;
+    if (!first_available (c->video, &venc)) {
+      g_autofree gchar *f = g_strndup (c->video[0], strcspn (c->video[0], " "));
+
+      vp_cli_require (cmd, (const char *const[]) { f, NULL });
+      return VP_EXIT_FAILURE;
+    }
+    if (with_audio && !first_available (c->audio, &aenc)) {
+      g_autofree gchar *f = g_strndup (c->audio[0], strcspn (c->audio[0], " "));
+
+      vp_cli_require (cmd, (const char *const[]) { f, NULL });
+      return VP_EXIT_FAILURE;
+    }
+    mux_factory = g_strdup (c->mux);
+    if (!vp_cli_require (cmd, (const char *const[]) { mux_factory, NULL }))
+      return VP_EXIT_FAILURE;
+    *video = g_strdup_printf ("videoconvert ! %s ! queue ! mux.", venc);
+    if (with_audio)
+      *audio = g_strdup_printf ("audioconvert ! %s ! queue ! mux.", aenc);
+    *mux = g_strdup_printf ("%s name=mux ! filesink location=%s", c->mux, loc);
+    return VP_EXIT_OK;
+  }
+  vp_cli_usage_error (cmd, "cannot tell the video format of '%s' from its extension "
+      "(.mp4, .mkv, .webm, .ogv, .avi, .mov, .y4m, or frames/%%05d.png)", output);
+  return VP_EXIT_USAGE;
+}
+
+/* FALSE (after a usage message) when encoding_for cannot know the format. */
+static gboolean
+video_output_known (const char *cmd, const char *output)
+{
+  const char *ext = vp_cli_extension (output);
+  g_autofree gchar *key = g_strdup_printf (",%s,", ext);
+
+  if (g_str_equal (ext, "y4m") || (g_str_equal (ext, "png") && strchr (output, '%')))
+    return TRUE;
+  for (guint i = 0; i < G_N_ELEMENTS (containers); i++)
+    if (strstr (containers[i].exts, key) != NULL)
+      return TRUE;
+  vp_cli_usage_error (cmd, "cannot tell the video format of '%s' from its extension "
+      "(.mp4, .mkv, .webm, .ogv, .avi, .mov, .y4m, or frames/%%05d.png)", output);
+  return FALSE;
+}
+
+static gchar *
+quoted_uri (const char *cmd, const char *input)
+{
+  g_autoptr (GError) error = NULL;
+  g_autofree gchar *uri = vp_cli_input_uri (input, &error);
+
+  if (uri == NULL) {
+    vp_cli_fail (cmd, "%s", error->message);
+    return NULL;
+  }
+  return vp_cli_quote (uri);
+}
+
+/* The synthesis chain of a voice for animate and dub: "vpfeatures … ! vpgeodesic … ! face caps". */
+static gchar *
+synthesis_chain (const char *cmd, const VpPuppet *puppet, const char *puppet_loc,
+                 double exaggeration, guint latency, const char *rate)
+{
+  g_autoptr (GError) error = NULL;
+  g_autofree gchar *props = NULL, *pq = vp_cli_quote (puppet_loc);
+
+  if (!vp_cli_features_props (puppet, &props, &error)) {
+    vp_cli_fail (cmd, "%s", error->message);
+    return NULL;
+  }
+  return g_strdup_printf ("vpfeatures name=features %s ! vpviterbi puppet=%s latency=%u ! "
+      "vpgeodesic puppet=%s exaggeration=%g latency=%u ! %s%s%s", props, pq, latency, pq,
+      exaggeration, latency, VP_FACE_MEDIA_TYPE, rate ? ",framerate=" : "", rate ? rate : "");
+}
+
+static int
+run_pipeline (const char *cmd, const VpCliCommon *common, const char *desc, const char *label,
+              const char *position_name)
+{
+  GstElement *pipeline = vp_cli_launch (cmd, common, desc), *pos = NULL;
+  VpCliRun run = { 0 };
+  int rc;
+
+  if (pipeline == NULL)
+    return VP_EXIT_FAILURE;
+  if (position_name)
+    pos = gst_bin_get_by_name (GST_BIN (pipeline), position_name);
+  run.cmd = cmd;
+  run.label = label;
+  run.common = common;
+  run.position_element = pos;
+  rc = vp_cli_run (&run, pipeline);
+  if (pos)
+    gst_object_unref (pos);
+  gst_object_unref (pipeline);
+  return rc;
+}
+
+/* ---- train --------------------------------------------------------------- */
+
+/* Pushes a landmark track into an appsrc as x-vp-face frames. */
+static void
+push_face_track (GstElement *src, const VpFaceTrack *t)
+{
+  VpFaceInfo fi;
+  GstCaps *caps;
+  gsize fsize;
+
+  vp_face_info_init (&fi);
+  fi.n_points = (gint) t->n_points;
+  fi.fps_n = t->fps_n;
+  fi.fps_d = t->fps_d;
+  fi.layout = g_strdup (t->layout);
+  caps = vp_face_info_to_caps (&fi);
+  gst_app_src_set_caps (GST_APP_SRC (src), caps);
+  gst_caps_unref (caps);
+  fsize = VP_FACE_INFO_FRAME_SIZE (&fi);
+  vp_face_info_clear (&fi);
+  for (guint i = 0; i < vp_face_track_n_frames (t); i++) {
+    const VpFaceTrackFrame *f = vp_face_track_frame (t, i);
+    GstBuffer *buf = gst_buffer_new_allocate (NULL, fsize, NULL);
+    VpFaceHeader hdr;
+    GstMapInfo map;
+
+    hdr.flags = f->flags;
+    hdr.confidence = f->confidence;
+    hdr.tx = f->pose[0];
+    hdr.ty = f->pose[1];
+    hdr.scale = f->pose[2];
+    hdr.rotation = f->pose[3];
+    gst_buffer_map (buf, &map, GST_MAP_WRITE);
+    memcpy (map.data, &hdr, sizeof hdr);
+    memcpy (map.data + sizeof hdr, vp_face_track_points (t, i), sizeof (float) * 2 * t->n_points);
+    gst_buffer_unmap (buf, &map);
+    GST_BUFFER_PTS (buf) = vp_frame_to_time (i, t->fps_n, t->fps_d);
+    GST_BUFFER_DURATION (buf) = vp_frame_duration (i, t->fps_n, t->fps_d);
+    GST_BUFFER_OFFSET (buf) = i;
+    GST_BUFFER_OFFSET_END (buf) = i + 1;
+    if (!(f->flags & VP_FACE_FLAG_FOUND))
+      GST_BUFFER_FLAG_SET (buf, GST_BUFFER_FLAG_GAP);
+    gst_app_src_push_buffer (GST_APP_SRC (src), buf);
+  }
+  gst_app_src_end_of_stream (GST_APP_SRC (src));
+}
+
+int
+cmd_train (int argc, char **argv)
+{
+  const char *cmd = "train";
+  g_autofree gchar *output = NULL, *prior = NULL, *kinds = NULL, *rate = NULL;
+  g_autofree gchar *landmarks = NULL, *layout = NULL;
+  gint states = -1, seed = -1, max_it = -1, pca = -1, lpc_order = 0;
+  gdouble pca_var = -1;
+  gboolean split = FALSE, pose = FALSE, anneal = FALSE;
+  VpCliCommon common = { 0 };
+  GOptionEntry entries[] = {
+    { "output", 'o', 0, G_OPTION_ARG_FILENAME, &output, "Puppet file to write", "FILE" },
+    { "states", 0, 0, G_OPTION_ARG_INT, &states, "Initial number of states per part (vptrain default 40; extinction prunes them)", "N" },
+    { "prior", 0, 0, G_OPTION_ARG_STRING, &prior, "entropic (the paper, default) or ml (conventional Baum-Welch)", "P" },
+    { "seed", 0, 0, G_OPTION_ARG_INT, &seed, "Random seed of the initialisation", "N" },
+    { "max-iterations", 0, 0, G_OPTION_ARG_INT, &max_it, "EM iterations per part", "N" },
+    { "pca-components", 0, 0, G_OPTION_ARG_INT, &pca, "Face components (default: by --pca-variance)", "N" },
+    { "pca-variance", 0, 0, G_OPTION_ARG_DOUBLE, &pca_var, "Fraction of the face shape variance to keep (default 0.97)", "F" },
+    { "split", 0, 0, G_OPTION_ARG_NONE, &split, "Separate upper- and lower-face models (the paper's better results)", NULL },
+    { "pose", 0, 0, G_OPTION_ARG_NONE, &pose, "Also learn head motion from the voice", NULL },
+    { "anneal", 0, 0, G_OPTION_ARG_NONE, &anneal, "Anneal the entropic prior", NULL },
+    { "framerate", 'r', 0, G_OPTION_ARG_STRING, &rate, "Training frame rate (default 30000/1001; videos are resampled to it)", "N/D" },
+    { "kinds", 'k', 0, G_OPTION_ARG_STRING, &kinds, "Voice feature groups (default: vpfeatures' default)", "LIST" },
+    { "lpc-order", 0, 0, G_OPTION_ARG_INT, &lpc_order, "LPC order of the voice features (default 18)", "N" },
+    { "layout", 0, 0, G_OPTION_ARG_STRING, &layout, "facetrack's point layout (default ibug68)", "NAME" },
+    { "landmarks", 0, 0, G_OPTION_ARG_FILENAME, &landmarks, "Train from a landmark CSV (voicepuppet track, or any tracker in that format) and one sound file instead of video", "CSV" },
+    { NULL }
+  };
+  g_autoptr (GOptionContext) ctx = g_option_context_new ("VIDEO… - learn a puppet from video of a person speaking");
+  g_autoptr (GError) error = NULL;
+  g_autofree gchar *props = NULL, *loc = NULL;
+  VpFeaturesConfig cfg;
+  GString *train;
+  GString *desc;
+  gint fn = 30000, fd = 1001;
+  int rc;
+
+  g_option_context_add_main_entries (ctx, entries, NULL);
+  vp_cli_add_common (ctx, &common);
+  g_option_context_set_description (ctx,
+      "Examples:\n"
+      "  voicepuppet train actor.mp4 -o actor.puppet\n"
+      "  voicepuppet train take1.mkv take2.mkv take3.mkv --split -o actor.puppet\n"
+      "  voicepuppet train --landmarks talk.csv talk.wav -o actor.puppet\n\n"
+      "Decodes every video (any container GStreamer reads), tracks the face with facetrack and\n"
+      "computes the voice features with vpfeatures, both at the training frame rate, and trains\n"
+      "the puppet with vptrain (entropic HMM, remapped to the voice). Several files are joined\n"
+      "with concat; each is a separate training sequence. About 3 minutes of varied speech with\n"
+      "a steady face make a good puppet (docs/guide.md).\n");
+  if (!vp_cli_parse (ctx, cmd, &argc, &argv))
+    return VP_EXIT_USAGE;
+  if (output == NULL)
+    return vp_cli_usage_error (cmd, "give the puppet file to write with -o FILE");
+  if (landmarks == NULL && argc < 2)
+    return vp_cli_usage_error (cmd, "give the video(s) to learn from");
+  if (landmarks != NULL && argc != 2)
+    return vp_cli_usage_error (cmd, "--landmarks takes exactly one sound file");
+  if (rate != NULL && !vp_cli_parse_fraction (rate, &fn, &fd))
+    return vp_cli_usage_error (cmd, "--framerate '%s' is not a frame rate like 30000/1001", rate);
+  if (prior != NULL && !g_str_equal (prior, "entropic") && !g_str_equal (prior, "ml"))
+    return vp_cli_usage_error (cmd, "--prior must be entropic or ml");
+  if (states == 0 || states > 1000 || max_it == 0 || pca == 0 || (pca_var != -1 && !(pca_var > 0 && pca_var <= 1)))
+    return vp_cli_usage_error (cmd, "--states, --max-iterations and --pca-components must be positive and --pca-variance in (0, 1]");
+  if (lpc_order < 0 || lpc_order > 64)
+    return vp_cli_usage_error (cmd, "--lpc-order must be between 0 and 64");
+  if (!vp_cli_features_config (kinds, (guint) lpc_order, &cfg, &props, &error))
+    return vp_cli_usage_error (cmd, "--kinds: %s", error->message);
+  if (!vp_cli_require (cmd, (const char *const[]) { "vptrain", "vpfeatures", NULL }))
+    return VP_EXIT_FAILURE;
+  if (landmarks == NULL && !vp_cli_require (cmd, (const char *const[]) { "facetrack", NULL }))
+    return VP_EXIT_FAILURE;
+
+  /* vptrain and its properties */
+  loc = vp_cli_quote (output);
+  train = g_string_new (NULL);
+  g_string_append_printf (train, "vptrain name=train location=%s", loc);
+#define TRAIN_PROP(cond, prop, fmt, val, opt) \
+  if (cond) { \
+    g_autofree gchar *v_ = g_strdup_printf (fmt, val); \
+    if (!add_prop (train, cmd, "vptrain", prop, v_, opt)) { \
+      g_string_free (train, TRUE); \
+      return VP_EXIT_USAGE; \
+    } \
+  }
+  TRAIN_PROP (states > 0, "states", "%d", states, "--states");
+  TRAIN_PROP (prior != NULL, "prior", "%s", prior, "--prior");
+  TRAIN_PROP (seed >= 0, "seed", "%d", seed, "--seed");
+  TRAIN_PROP (max_it > 0, "max-iterations", "%d", max_it, "--max-iterations");
+  TRAIN_PROP (pca > 0, "pca-components", "%d", pca, "--pca-components");
+  TRAIN_PROP (pca_var > 0, "pca-variance", "%g", pca_var, "--pca-variance");
+  TRAIN_PROP (split, "split", "%s", "true", "--split");
+  TRAIN_PROP (pose, "pose", "%s", "true", "--pose");
+  TRAIN_PROP (anneal, "anneal", "%s", "true", "--anneal");
+#undef TRAIN_PROP
+
+  desc = g_string_new (NULL);
+  if (landmarks != NULL) {
+    g_autofree gchar *text = NULL, *uri = NULL, *src = NULL;
+    g_autoptr (VpFaceTrack) track = NULL;
+    GstElement *pipeline, *asrc, *pos;
+    VpCliRun run = { 0 };
+
+    if (!g_file_get_contents (landmarks, &text, NULL, &error)) {
+      g_string_free (train, TRUE);
+      g_string_free (desc, TRUE);
+      return vp_cli_fail (cmd, "%s", error->message);
+    }
+    track = vp_face_track_read_csv (text, landmarks, rate ? fn : 0, fd, &error);
+    if (track == NULL) {
+      g_string_free (train, TRUE);
+      g_string_free (desc, TRUE);
+      return vp_cli_fail (cmd, "%s", error->message);
+    }
+    uri = vp_cli_input_uri (argv[1], &error);
+    if (uri == NULL) {
+      g_string_free (train, TRUE);
+      g_string_free (desc, TRUE);
+      return vp_cli_fail (cmd, "%s", error->message);
+    }
+    src = vp_cli_audio_source (uri);
+    g_string_append_printf (desc, "appsrc name=faces format=time ! queue ! train.face  "
+        "%s ! vpfeatures name=features %s ! %s,framerate=%d/%d ! queue ! train.voice  %s",
+        src, props, VP_FEATURES_MEDIA_TYPE, track->fps_n, track->fps_d, train->str);
+    pipeline = vp_cli_launch (cmd, &common, desc->str);
+    g_string_free (train, TRUE);
+    g_string_free (desc, TRUE);
+    if (pipeline == NULL)
+      return VP_EXIT_FAILURE;
+    asrc = gst_bin_get_by_name (GST_BIN (pipeline), "faces");
+    pos = gst_bin_get_by_name (GST_BIN (pipeline), "features");
+    gst_element_set_state (pipeline, GST_STATE_PAUSED);
+    push_face_track (asrc, track);
+    run.cmd = cmd;
+    run.label = "train";
+    run.common = &common;
+    run.position_element = pos;
+    rc = vp_cli_run (&run, pipeline);
+    gst_object_unref (asrc);
+    gst_object_unref (pos);
+    gst_object_unref (pipeline);
+  } else {
+    g_autofree gchar *layout_prop = NULL;
+
+    if (layout != NULL) {
+      GString *lp = g_string_new (NULL);
+
+      if (!add_prop (lp, cmd, "facetrack", "layout", layout, "--layout")) {
+        g_string_free (lp, TRUE);
+        g_string_free (train, TRUE);
+        g_string_free (desc, TRUE);
+        return VP_EXIT_USAGE;
+      }
+      layout_prop = g_string_free (lp, FALSE);
+    }
+    g_string_append_printf (desc,
+        "concat name=video ! queue ! videoconvert ! videorate ! video/x-raw,framerate=%d/%d ! "
+        "facetrack name=track%s ! fakesink sync=false  track.face ! queue ! train.face  "
+        "concat name=audio ! queue ! audioconvert ! audioresample ! "
+        "audio/x-raw,format=F32LE,layout=interleaved,channels=1 ! vpfeatures name=features %s ! "
+        "%s,framerate=%d/%d ! queue ! train.voice  %s", fn, fd, layout_prop ? layout_prop : "",
+        props, VP_FEATURES_MEDIA_TYPE, fn, fd, train->str);
+    g_string_free (train, TRUE);
+    for (int i = 1; i < argc; i++) {
+      g_autofree gchar *uq = quoted_uri (cmd, argv[i]);
+
+      if (uq == NULL) {
+        g_string_free (desc, TRUE);
+        return VP_EXIT_FAILURE;
+      }
+      g_string_append_printf (desc, "  uridecodebin uri=%s name=in%d in%d. ! queue ! video/x-raw "
+          "! video.  in%d. ! queue ! audio/x-raw ! audio.", uq, i, i, i);
+    }
+    rc = run_pipeline (cmd, &common, desc->str, "train", "features");
+    g_string_free (desc, TRUE);
+  }
+  if (rc == VP_EXIT_OK && !common.quiet)
+    fprintf (stderr, "voicepuppet train: wrote %s (see 'voicepuppet inspect %s')\n", output, output);
+  return rc;
+}
+
+/* ---- animate ------------------------------------------------------------- */
+
+int
+cmd_animate (int argc, char **argv)
+{
+  const char *cmd = "animate";
+  g_autofree gchar *output = NULL, *image = NULL, *points = NULL, *rate = NULL, *regions = NULL;
+  gdouble exaggeration = 1.0;
+  gint latency = 0;
+  gboolean mesh = FALSE, no_teeth = FALSE;
+  VpCliCommon common = { 0 };
+  GOptionEntry entries[] = {
+    { "output", 'o', 0, G_OPTION_ARG_FILENAME, &output, "Video to write (.mp4, .mkv, .webm, .ogv, .avi, .mov, .y4m or frames/%05d.png)", "FILE" },
+    { "image", 'i', 0, G_OPTION_ARG_FILENAME, &image, "The portrait to animate (PNG or JPEG)", "FILE" },
+    { "image-points", 0, 0, G_OPTION_ARG_FILENAME, &points, "The portrait's 68 landmarks (default: found automatically)", "FILE" },
+    { "framerate", 'r', 0, G_OPTION_ARG_STRING, &rate, "Video frame rate (default: the puppet's)", "N/D" },
+    { "exaggeration", 'x', 0, G_OPTION_ARG_DOUBLE, &exaggeration, "Scale the motion (default 1)", "X" },
+    { "regions", 0, 0, G_OPTION_ARG_STRING, &regions, "What follows the puppet: mouth, lower, face (default face)", "R" },
+    { "latency", 0, 0, G_OPTION_ARG_INT, &latency, "Fixed-lag decoding in ms (default 0: whole utterances)", "MS" },
+    { "show-mesh", 0, 0, G_OPTION_ARG_NONE, &mesh, "Draw the warp mesh", NULL },
+    { "no-teeth", 0, 0, G_OPTION_ARG_NONE, &no_teeth, "No teeth in the mouth interior", NULL },
+    { NULL }
+  };
+  g_autoptr (GOptionContext) ctx = g_option_context_new ("PUPPET AUDIO - animate a portrait with a voice");
+  g_autoptr (VpPuppet) puppet = NULL;
+  g_autofree gchar *chain = NULL, *venc = NULL, *aenc = NULL, *mux = NULL;
+  g_autofree gchar *src = NULL, *uri = NULL;
+  g_autoptr (GError) error = NULL;
+  GString *warp, *desc;
+  gint n, d;
+  int rc;
+
+  g_option_context_add_main_entries (ctx, entries, NULL);
+  vp_cli_add_common (ctx, &common);
+  g_option_context_set_description (ctx,
+      "Example:\n  voicepuppet animate actor.puppet speech.wav --image portrait.jpg -o out.mp4\n\n"
+      "Runs the voice through vpfeatures ! vpviterbi ! vpgeodesic and warps the portrait with\n"
+      "facewarp, one video frame per face frame, with the voice as the sound track.\n");
+  if (!vp_cli_parse (ctx, cmd, &argc, &argv))
+    return VP_EXIT_USAGE;
+  if (argc != 3)
+    return vp_cli_usage_error (cmd, argc < 3 ? "give the puppet and the sound file" : "too many arguments");
+  if (output == NULL)
+    return vp_cli_usage_error (cmd, "give the video to write with -o FILE");
+  if (image == NULL)
+    return vp_cli_usage_error (cmd, "give the portrait with --image FILE");
+  if (rate != NULL && !vp_cli_parse_fraction (rate, &n, &d))
+    return vp_cli_usage_error (cmd, "--framerate '%s' is not a frame rate like 25/1", rate);
+  if (!(exaggeration >= 0 && exaggeration <= 10))
+    return vp_cli_usage_error (cmd, "--exaggeration must be between 0 and 10");
+  if (latency < 0 || latency > 60000)
+    return vp_cli_usage_error (cmd, "--latency must be between 0 and 60000 ms");
+  if (!video_output_known (cmd, output))
+    return VP_EXIT_USAGE;
+  if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
+          "facewarp", NULL }))
+    return VP_EXIT_FAILURE;
+  if ((rc = encoding_for (cmd, output, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
+    return rc;
+  if (!g_file_test (image, G_FILE_TEST_IS_REGULAR))
+    return vp_cli_fail (cmd, "cannot read the portrait %s", image);
+  puppet = vp_cli_load_puppet (cmd, argv[1]);
+  if (puppet == NULL)
+    return VP_EXIT_FAILURE;
+  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, rate);
+  if (chain == NULL)
+    return VP_EXIT_FAILURE;
+  uri = vp_cli_input_uri (argv[2], &error);
+  if (uri == NULL)
+    return vp_cli_fail (cmd, "%s", error->message);
+  src = vp_cli_audio_source (uri);
+
+  warp = g_string_new ("facewarp name=warp");
+  {
+    gboolean ok = add_prop (warp, cmd, "facewarp", "image", image, "--image")
+        && add_prop (warp, cmd, "facewarp", "puppet", argv[1], "--image")
+        && (points == NULL || add_prop (warp, cmd, "facewarp", "image-points", points, "--image-points"))
+        && (regions == NULL || add_prop (warp, cmd, "facewarp", "regions", regions, "--regions"))
+        && (!mesh || add_prop (warp, cmd, "facewarp", "show-mesh", "true", "--show-mesh"))
+        && (!no_teeth || add_prop (warp, cmd, "facewarp", "teeth", "false", "--no-teeth"));
+
+    if (!ok) {
+      g_string_free (warp, TRUE);
+      return VP_EXIT_USAGE;
+    }
+  }
+  desc = g_string_new (NULL);
+  /* whole-utterance decoding holds the faces back until the voice ends: the
+   * sound track's queue must hold all of it meanwhile */
+  if (aenc != NULL)
+    g_string_append_printf (desc, "%s ! tee name=voice  voice. ! queue ! %s ! queue ! warp.face  "
+        "%s ! %s  voice. ! %s ! %s  %s", src, chain, warp->str, venc, UNBOUNDED_QUEUE, aenc, mux);
+  else   /* no sound track (frames, y4m) */
+    g_string_append_printf (desc, "%s ! %s ! queue ! warp.face  %s ! %s", src, chain, warp->str,
+        venc);
+  g_string_free (warp, TRUE);
+  rc = run_pipeline (cmd, &common, desc->str, "animate", "features");
+  g_string_free (desc, TRUE);
+  if (rc == VP_EXIT_OK && !common.quiet)
+    fprintf (stderr, "voicepuppet animate: wrote %s\n", output);
+  return rc;
+}
+
+/* ---- dub ----------------------------------------------------------------- */
+
+int
+cmd_dub (int argc, char **argv)
+{
+  const char *cmd = "dub";
+  g_autofree gchar *output = NULL, *regions = NULL;
+  gdouble exaggeration = 1.0;
+  gint latency = 0;
+  gboolean head = FALSE;
+  VpCliCommon common = { 0 };
+  GOptionEntry entries[] = {
+    { "output", 'o', 0, G_OPTION_ARG_FILENAME, &output, "Video to write (.mp4, .mkv, .webm, .ogv, .avi, .mov)", "FILE" },
+    { "regions", 0, 0, G_OPTION_ARG_STRING, &regions, "What follows the new voice: mouth, lower (default), face", "R" },
+    { "exaggeration", 'x', 0, G_OPTION_ARG_DOUBLE, &exaggeration, "Scale the motion (default 1)", "X" },
+    { "latency", 0, 0, G_OPTION_ARG_INT, &latency, "Fixed-lag decoding in ms (default 0: whole utterances)", "MS" },
+    { "head-motion", 0, 0, G_OPTION_ARG_NONE, &head, "Also move the head with the puppet's predicted pose", NULL },
+    { NULL }
+  };
+  g_autoptr (GOptionContext) ctx = g_option_context_new ("PUPPET FILM AUDIO - re-animate the face in a video to match new audio");
+  g_autoptr (VpPuppet) puppet = NULL;
+  g_autofree gchar *chain = NULL, *venc = NULL, *aenc = NULL, *mux = NULL, *film = NULL;
+  g_autofree gchar *src = NULL, *uri = NULL;
+  g_autoptr (GError) error = NULL;
+  GString *warp, *desc;
+  int rc;
+
+  g_option_context_add_main_entries (ctx, entries, NULL);
+  vp_cli_add_common (ctx, &common);
+  g_option_context_set_description (ctx,
+      "Example:\n  voicepuppet dub actor.puppet film.mp4 dubbed.wav -o dubbed.mp4\n\n"
+      "Tracks the face in the film with facetrack, synthesises the new voice's face motion with\n"
+      "vpfeatures ! vpviterbi ! vpgeodesic, and facewarp moves the chosen regions of the actor's\n"
+      "face to it; the new audio replaces the film's sound track.\n");
+  if (!vp_cli_parse (ctx, cmd, &argc, &argv))
+    return VP_EXIT_USAGE;
+  if (argc != 4)
+    return vp_cli_usage_error (cmd, argc < 4 ? "give the puppet, the video and the new audio" : "too many arguments");
+  if (output == NULL)
+    return vp_cli_usage_error (cmd, "give the video to write with -o FILE");
+  if (!(exaggeration >= 0 && exaggeration <= 10))
+    return vp_cli_usage_error (cmd, "--exaggeration must be between 0 and 10");
+  if (latency < 0 || latency > 60000)
+    return vp_cli_usage_error (cmd, "--latency must be between 0 and 60000 ms");
+  if (!video_output_known (cmd, output))
+    return VP_EXIT_USAGE;
+  if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
+          "facetrack", "facewarp", NULL }))
+    return VP_EXIT_FAILURE;
+  if ((rc = encoding_for (cmd, output, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
+    return rc;
+  puppet = vp_cli_load_puppet (cmd, argv[1]);
+  if (puppet == NULL)
+    return VP_EXIT_FAILURE;
+  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, NULL);
+  if (chain == NULL)
+    return VP_EXIT_FAILURE;
+  film = quoted_uri (cmd, argv[2]);
+  if (film == NULL)
+    return VP_EXIT_FAILURE;
+  uri = vp_cli_input_uri (argv[3], &error);
+  if (uri == NULL)
+    return vp_cli_fail (cmd, "%s", error->message);
+  src = vp_cli_audio_source (uri);
+
+  warp = g_string_new ("facewarp name=warp");
+  if (!add_prop (warp, cmd, "facewarp", "puppet", argv[1], "PUPPET")
+      || !add_prop (warp, cmd, "facewarp", "regions", regions ? regions : "lower", "--regions")
+      || (head && !add_prop (warp, cmd, "facewarp", "head-motion", "true", "--head-motion"))) {
+    g_string_free (warp, TRUE);
+    return VP_EXIT_USAGE;
+  }
+  desc = g_string_new (NULL);
+  g_string_append_printf (desc, "uridecodebin uri=%s caps=video/x-raw ! %s ! videoconvert ! "
+      "facetrack name=track ! queue ! warp.video  ", film, UNBOUNDED_QUEUE);
+  if (aenc != NULL)
+    g_string_append_printf (desc, "%s ! tee name=voice  voice. ! queue ! %s ! queue ! warp.face  "
+        "%s ! %s  voice. ! %s ! %s  %s", src, chain, warp->str, venc, UNBOUNDED_QUEUE, aenc, mux);
+  else
+    g_string_append_printf (desc, "%s ! %s ! queue ! warp.face  %s ! %s", src, chain, warp->str,
+        venc);
+  g_string_free (warp, TRUE);
+  rc = run_pipeline (cmd, &common, desc->str, "dub", "track");
+  g_string_free (desc, TRUE);
+  if (rc == VP_EXIT_OK && !common.quiet)
+    fprintf (stderr, "voicepuppet dub: wrote %s\n", output);
+  return rc;
+}
+
+/* ---- track --------------------------------------------------------------- */
+
+int
+cmd_track (int argc, char **argv)
+{
+  const char *cmd = "track";
+  g_auto (GStrv) outputs = NULL;
+  g_autofree gchar *coords = NULL, *layout = NULL, *init_points = NULL, *draw = NULL;
+  VpCliCommon common = { 0 };
+  GOptionEntry entries[] = {
+    { "output", 'o', 0, G_OPTION_ARG_FILENAME_ARRAY, &outputs, "Landmarks to write, repeatable: .csv or .json", "FILE" },
+    { "coords", 0, 0, G_OPTION_ARG_STRING, &coords, "normalised (default: head pose removed) or image (pixels)", "C" },
+    { "layout", 0, 0, G_OPTION_ARG_STRING, &layout, "Point layout (default ibug68)", "NAME" },
+    { "init-points", 0, 0, G_OPTION_ARG_FILENAME, &init_points, "Landmarks of the first frame (for faces the detector does not know)", "FILE" },
+    { "draw", 0, 0, G_OPTION_ARG_FILENAME, &draw, "Also write the video with the landmarks drawn on it", "VIDEO" },
+    { NULL }
+  };
+  g_autoptr (GOptionContext) ctx = g_option_context_new ("VIDEO - facial landmarks and head pose of a video");
+  g_autoptr (GError) error = NULL;
+  g_autofree gchar *uq = NULL, *venc = NULL, *aenc = NULL, *mux = NULL;
+  VpTrackWriteOptions wopts;
+  VpCliFaceSink fs;
+  VpCliRun run = { 0 };
+  GstElement *pipeline, *sink, *trk;
+  GString *desc, *track;
+  guint n_out;
+  int rc;
+
+  g_option_context_add_main_entries (ctx, entries, NULL);
+  vp_cli_add_common (ctx, &common);
+  g_option_context_set_description (ctx,
+      "Example:\n  voicepuppet track film.mp4 -o landmarks.csv\n\n"
+      "Decodes the video, tracks the face with facetrack and writes one row per frame: frame,\n"
+      "time, found, confidence, head pose (tx, ty, scale, rotation) and x,y of every landmark\n"
+      "(docs/exports.md). Frames without a face have found = 0.\n");
+  if (!vp_cli_parse (ctx, cmd, &argc, &argv))
+    return VP_EXIT_USAGE;
+  if (argc != 2)
+    return vp_cli_usage_error (cmd, argc < 2 ? "give the video to track" : "too many arguments");
+  n_out = outputs ? g_strv_length (outputs) : 0;
+  if (n_out == 0 && draw == NULL)
+    return vp_cli_usage_error (cmd, "give the file to write with -o FILE");
+  for (guint i = 0; i < n_out; i++) {
+    const char *ext = vp_cli_extension (outputs[i]);
+
+    if (!g_str_equal (ext, "csv") && !g_str_equal (ext, "json"))
+      return vp_cli_usage_error (cmd, "cannot tell the format of '%s': use .csv or .json", outputs[i]);
+  }
+  vp_track_write_options_init (&wopts);
+  if (coords != NULL) {
+    if (g_str_equal (coords, "image"))
+      wopts.coords = VP_COORDS_IMAGE;
+    else if (!g_str_equal (coords, "normalised") && !g_str_equal (coords, "normalized"))
+      return vp_cli_usage_error (cmd, "--coords must be normalised or image");
+  }
+  if (draw != NULL && !video_output_known (cmd, draw))
+    return VP_EXIT_USAGE;
+  if (!vp_cli_require (cmd, (const char *const[]) { "facetrack", NULL }))
+    return VP_EXIT_FAILURE;
+  if (draw != NULL && (rc = encoding_for (cmd, draw, FALSE, &venc, &aenc, &mux)) != VP_EXIT_OK)
+    return rc;
+  uq = quoted_uri (cmd, argv[1]);
+  if (uq == NULL)
+    return VP_EXIT_FAILURE;
+  track = g_string_new ("facetrack name=track");
+  if ((layout && !add_prop (track, cmd, "facetrack", "layout", layout, "--layout"))
+      || (init_points && !add_prop (track, cmd, "facetrack", "init-points", init_points, "--init-points"))
+      || (draw && !add_prop (track, cmd, "facetrack", "draw", "true", "--draw"))) {
+    g_string_free (track, TRUE);
+    return VP_EXIT_USAGE;
+  }
+  desc = g_string_new (NULL);
+  g_string_append_printf (desc, "uridecodebin uri=%s caps=video/x-raw ! queue ! videoconvert ! %s ! ",
+      uq, track->str);
+  if (draw != NULL)
+    g_string_append_printf (desc, "%s%s%s", venc, mux ? "  " : "", mux ? mux : "");
+  else
+    g_string_append (desc, "fakesink sync=false");
+  g_string_append_printf (desc, "  track.face ! queue ! appsink name=face sync=false");
+  g_string_free (track, TRUE);
+  pipeline = vp_cli_launch (cmd, &common, desc->str);
+  g_string_free (desc, TRUE);
+  if (pipeline == NULL)
+    return VP_EXIT_FAILURE;
+  sink = gst_bin_get_by_name (GST_BIN (pipeline), "face");
+  trk = gst_bin_get_by_name (GST_BIN (pipeline), "track");
+  vp_cli_face_sink_attach (&fs, sink, NULL);
+  run.cmd = cmd;
+  run.label = "track";
+  run.common = &common;
+  run.position_element = trk;
+  rc = vp_cli_run (&run, pipeline);
+  gst_object_unref (sink);
+  gst_object_unref (trk);
+  gst_object_unref (pipeline);
+  if (rc == VP_EXIT_OK && fs.track == NULL)
+    rc = vp_cli_fail (cmd, "%s gave no video frames", argv[1]);
+  for (guint i = 0; i < n_out && rc == VP_EXIT_OK; i++) {
+    FILE *out = vp_cli_open_output (cmd, outputs[i]);
+    gboolean ok;
+
+    if (out == NULL) {
+      rc = VP_EXIT_FAILURE;
+      break;
+    }
+    ok = g_str_equal (vp_cli_extension (outputs[i]), "json")
+        ? vp_face_track_write_json (fs.track, out, &wopts, &error)
+        : vp_face_track_write_csv (fs.track, out, &wopts, &error);
+    if (!vp_cli_close_output (cmd, outputs[i], out) || !ok)
+      rc = VP_EXIT_FAILURE;
+  }
+  if (rc == VP_EXIT_OK && !common.quiet) {
+    guint found = 0;
+
+    for (guint i = 0; i < vp_face_track_n_frames (fs.track); i++)
+      found += (vp_face_track_frame (fs.track, i)->flags & VP_FACE_FLAG_FOUND) != 0;
+    fprintf (stderr, "voicepuppet track: %u frames, a face in %u\n",
+        vp_face_track_n_frames (fs.track), found);
+  }
+  g_clear_pointer (&fs.track, vp_face_track_free);
+  g_mutex_clear (&fs.lock);
+  return rc;
+}

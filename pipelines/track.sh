@@ -1,0 +1,11 @@
+#!/bin/sh
+# Facial landmarks and head pose of a video, as raw application/x-vp-face
+# frames (docs/caps.md); `voicepuppet track` writes CSV or JSON.
+#   pipelines/track.sh film.mp4 landmarks.f32
+set -eu
+. "$(dirname "$0")/vp-common.sh"
+[ $# -eq 2 ] || vp_usage "VIDEO OUT.f32"
+vp_require facetrack
+uri=$(vp_uri "$1")
+vp_run uridecodebin uri="$uri" caps=video/x-raw ! videoconvert ! facetrack name=t ! fakesink sync=false \
+  t.face ! queue ! filesink location="$2"

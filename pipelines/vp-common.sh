@@ -1,0 +1,48 @@
+# Shared by the ready pipelines (sourced, not run): running a gst-launch-1.0
+# line, checking elements, making URIs.
+#   VP_PRINT=1      print the pipeline instead of running it
+#   GST_LAUNCH=...  the launcher (default gst-launch-1.0)
+
+: "${GST_LAUNCH:=gst-launch-1.0}"
+
+vp_usage () {
+  echo "usage: $(basename "$0") $1" >&2
+  exit 2
+}
+
+# vp_require ELEMENT…: exit 1 with a clear message when one is missing.
+vp_require () {
+  for e in "$@"; do
+    if ! gst-inspect-1.0 --exists --atleast-version=0.0.0 "$e" 2>/dev/null; then
+      case "$e" in
+        vpfeatures|vpviterbi|vpgeodesic|vptrain|facetrack|facewarp)
+          echo "$(basename "$0"): this build has no $e element yet" >&2 ;;
+        *)
+          echo "$(basename "$0"): GStreamer element '$e' is missing (gst-inspect-1.0 $e)" >&2 ;;
+      esac
+      exit 1
+    fi
+  done
+}
+
+# vp_uri FILE: a file:// URI (files must exist); URIs pass through.
+vp_uri () {
+  case "$1" in
+    *://*) printf '%s' "$1" ;;
+    *)
+      [ -r "$1" ] || { echo "$(basename "$0"): cannot read $1" >&2; exit 1; }
+      case "$1" in
+        /*) p="$1" ;;
+        *) p="$(pwd)/$1" ;;
+      esac
+      printf 'file://%s' "$(printf '%s' "$p" | sed 's/%/%25/g; s/ /%20/g; s/"/%22/g')" ;;
+  esac
+}
+
+# vp_run ARGS…: print the line, then run it (or only print with VP_PRINT=1).
+vp_run () {
+  echo "$GST_LAUNCH $*" >&2
+  [ "${VP_PRINT:-0}" = 1 ] && exit 0
+  # shellcheck disable=SC2068
+  exec $GST_LAUNCH -q -e "$@"
+}

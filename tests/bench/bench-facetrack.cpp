@@ -1,0 +1,414 @@
+/* voicepuppet — benchmark of facetrack (not a test), side by side in one run:
+ *
+ *  - facetrack (this project; the element, through a GstHarness),
+ *  - GStreamer's OpenCV `facedetect` (gst-plugins-bad, Debian
+ *    gstreamer1.0-opencv; boxes only, display=false),
+ *  - per-frame dlib: frontal face detector (HOG) + the 68-point shape
+ *    predictor on every frame, the usual way to get landmarks from video,
+ *
+ * on the same video: the astronaut portrait (scikit-image) rendered with
+ * known head motion (±6 % translation, ±6° rotation, ±8 % scale) and mouth
+ * and brow motion, camera noise σ = 1, at 640×480 and 1280×720. Reports
+ * frames per second (wall clock, all frames, detection included), landmark
+ * error against the exact truth (% of the inter-ocular distance) and
+ * jitter on a static face with noise σ = 2 (px standard deviation).
+ *
+ * Usage: bench-facetrack [--frames N] [--static N] [--sizes 640x480,1280x720]
+ *                        [--runs R] [--no-facedetect] [--no-dlib]
+ * Needs the build's plugin (found through VP_PLUGIN_DIR) and, for the
+ * facedetect row, gstreamer1.0-opencv. */
+#include <ctime>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <dlib/image_processing.h>
+#include <dlib/image_processing/frontal_face_detector.h>
+#include <gst/check/gstharness.h>
+#include <gst/gst.h>
+#include <gst/video/video.h>
+
+#include "face/vp-shape.h"
+#include "face/vp-tracker.h"
+#include "vp-face-meta.h"
+#include "../lib/vp-test-face.h"
+
+static gint opt_frames = 120, opt_static = 40, opt_runs = 3;
+static gchar *opt_sizes = NULL;
+static gboolean opt_no_facedetect = FALSE, opt_no_dlib = FALSE;
+
+static GOptionEntry entries[] = {
+  { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the moving sequence", "N" },
+  { "static", 0, 0, G_OPTION_ARG_INT, &opt_static, "frames of the static (jitter) sequence", "N" },
+  { "runs", 0, 0, G_OPTION_ARG_INT, &opt_runs, "timed runs (best is reported)", "R" },
+  { "sizes", 0, 0, G_OPTION_ARG_STRING, &opt_sizes, "frame sizes, e.g. 640x480,1280x720", "LIST" },
+  { "no-facedetect", 0, 0, G_OPTION_ARG_NONE, &opt_no_facedetect, "skip facedetect", NULL },
+  { "no-dlib", 0, 0, G_OPTION_ARG_NONE, &opt_no_dlib, "skip per-frame dlib", NULL },
+  { NULL, 0, 0, G_OPTION_ARG_NONE, NULL, NULL, NULL },
+};
+
+struct Sequence {
+  gint width, height;
+  std::vector<GstBuffer *> frames;        /* RGB, GStreamer strides */
+  std::vector<std::vector<double>> truth; /* 136 per frame */
+  double iod;
+};
+
+static VpTestImage *astro;
+static double src68[136];
+
+static void
+place (VpTestMotion *mo, gint w, gint h, double s, double rot, double dx, double dy)
+{
+  vp_test_motion_init (mo);
+  vp_test_motion_similarity (mo, s, rot, 224, 140, 0.5 * w + dx, 0.5 * h + dy);
+}
+
+/* The portrait's landmarks, once, with the tracker's own detector and predictor. */
+static void
+find_landmarks (void)
+{
+  VpTrackerConfig cfg;
+  VpTracker *t;
+  VpTestImage *im = vp_test_image_new (640, 480, 0);
+  VpTestMotion mo;
+  VpTrackResult res;
+  double inv[6];
+
+  vp_tracker_config_init (&cfg);
+  cfg.cascade = VP_TEST_CASCADE;
+  cfg.predictor = VP_TEST_PREDICTOR;
+  t = vp_tracker_new (&cfg, NULL);
+  g_assert (t != NULL);
+  place (&mo, 640, 480, 1, 0, 0, 0);
+  vp_test_render (astro, &mo, 1, im);
+  VpCvView v = { im->data, im->width, im->height, im->stride, VP_CV_PIXELS_RGB };
+  g_assert (vp_tracker_process (t, &v, &res, NULL) && (res.flags & VP_TRACK_FOUND));
+  g_assert (vp_affine_invert (mo.m, inv));
+  vp_affine_apply (inv, res.image_points, 68, src68);
+  vp_tracker_free (t);
+  vp_test_image_free (im);
+}
+
+static GstBuffer *
+to_buffer (const VpTestImage *im, guint k)
+{
+  GstVideoInfo info;
+  GstVideoFrame f;
+  GstBuffer *b;
+
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_RGB, im->width, im->height);
+  b = gst_buffer_new_allocate (NULL, info.size, NULL);
+  gst_video_frame_map (&f, &info, b, GST_MAP_WRITE);
+  for (gint y = 0; y < im->height; y++)
+    memcpy ((guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0) + y * GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0),
+        im->data + (gsize) y * im->stride, 3 * (gsize) im->width);
+  gst_video_frame_unmap (&f);
+  GST_BUFFER_PTS (b) = gst_util_uint64_scale (k, GST_SECOND, 30);
+  GST_BUFFER_DURATION (b) = gst_util_uint64_scale (k + 1, GST_SECOND, 30) - GST_BUFFER_PTS (b);
+  return b;
+}
+
+/* moving: rigid + expression; static: the reference placement with noise */
+static Sequence
+render_sequence (gint w, gint h, guint T, gboolean moving)
+{
+  Sequence seq;
+  VpTestImage *im = vp_test_image_new (w, h, 0);
+  GRand *rand = g_rand_new_with_seed (moving ? 1 : 2);
+  double s0 = h / 480.0, ctrl[2 * VP_TEST_MAX_CTRL], cd[2 * VP_TEST_MAX_CTRL];
+  const double face_centre[2] = { 224, 140 };
+
+  seq.width = w;
+  seq.height = h;
+  for (guint k = 0; k < T; k++) {
+    VpTestMotion mo;
+    VpTestField field;
+    std::vector<double> truth (136);
+    double ph = (double) k / MAX (T - 1, 1u), disp[136] = { 0 };
+
+    memset (&field, 0, sizeof field);
+    if (moving) {
+      double open = 0.5 - 0.5 * cos (4 * G_PI * ph), raise = 0.5 - 0.5 * cos (6 * G_PI * ph);
+      guint n = vp_test_expression (src68, open, raise, ctrl, cd);
+
+      place (&mo, w, h, s0 * (1 + 0.08 * sin (2 * G_PI * ph)), 6 * G_PI / 180 * sin (4 * G_PI * ph),
+          0.06 * w * sin (2 * G_PI * ph), 0.03 * h * sin (6 * G_PI * ph));
+      memcpy (disp, cd, sizeof disp);
+      vp_test_field_init (&field, ctrl, cd, n, face_centre, 2.2 * vp_test_iod (src68), 3);
+      mo.field = &field;
+    } else {
+      place (&mo, w, h, s0, 0, 0, 0);
+    }
+    vp_test_motion_forward (&mo, src68, disp, 68, truth.data ());
+    vp_test_render (astro, &mo, 1, im);
+    vp_test_add_noise (im, moving ? 1.0 : 2.0, rand);
+    vp_test_field_clear (&field);
+    seq.frames.push_back (to_buffer (im, k));
+    seq.truth.push_back (truth);
+  }
+  seq.iod = vp_test_iod (seq.truth[0].data ());
+  g_rand_free (rand);
+  vp_test_image_free (im);
+  return seq;
+}
+
+/* CPU seconds of the whole process (all threads): a machine shared with
+ * other work inflates wall-clock time, not this. */
+static double
+cpu_seconds (void)
+{
+  struct timespec ts;
+
+  clock_gettime (CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+struct Result {
+  double fps = 0, cpu_fps = 0, err = NAN, jitter = NAN;
+  guint found = 0;
+};
+
+static double
+mean_error (const std::vector<std::vector<double>> &pts, const Sequence &seq, guint *found)
+{
+  double sum = 0;
+
+  *found = 0;
+  for (size_t k = 0; k < pts.size (); k++) {
+    if (pts[k].empty ())
+      continue;
+    sum += vp_test_mean_error (pts[k].data (), seq.truth[k].data (), 68);
+    (*found)++;
+  }
+  return *found ? 100 * sum / *found / seq.iod : NAN;
+}
+
+static double
+jitter_of (const std::vector<std::vector<double>> &pts)
+{
+  double s1[136] = { 0 }, s2[136] = { 0 }, j = 0;
+  guint n = 0;
+
+  for (const auto &p : pts) {
+    if (p.empty ())
+      continue;
+    for (guint i = 0; i < 136; i++) {
+      s1[i] += p[i];
+      s2[i] += p[i] * p[i];
+    }
+    n++;
+  }
+  if (n < 2)
+    return NAN;
+  for (guint i = 0; i < 68; i++) {
+    double vx = s2[2 * i] / n - (s1[2 * i] / n) * (s1[2 * i] / n);
+    double vy = s2[2 * i + 1] / n - (s1[2 * i + 1] / n) * (s1[2 * i + 1] / n);
+
+    j += 0.5 * (std::max (vx, 0.0) + std::max (vy, 0.0));
+  }
+  return std::sqrt (j / 68);
+}
+
+/* An element through a harness: best wall-clock fps over the runs; the
+ * landmarks of the last run when it is facetrack. */
+static double
+run_element (const char *name, const Sequence &seq, std::vector<std::vector<double>> *pts,
+    double *cpu_fps)
+{
+  double best = 0, best_cpu = 0;
+  gchar *caps = g_strdup_printf ("video/x-raw,format=RGB,width=%d,height=%d,framerate=30/1",
+      seq.width, seq.height);
+
+  for (gint r = 0; r < opt_runs; r++) {
+    GstElement *e = gst_element_factory_make (name, NULL);
+    GstHarness *h;
+    gint64 t0, t1;
+    double c0, c1;
+
+    if (e == NULL) {
+      g_free (caps);
+      return NAN;
+    }
+    if (g_object_class_find_property (G_OBJECT_GET_CLASS (e), "display"))
+      g_object_set (e, "display", FALSE, NULL);
+    h = gst_harness_new_with_element (e, "sink", "src");
+    gst_object_unref (e);
+    gst_harness_set_src_caps_str (h, caps);
+    if (pts)
+      pts->clear ();
+    t0 = g_get_monotonic_time ();
+    c0 = cpu_seconds ();
+    for (GstBuffer *b : seq.frames) {
+      GstBuffer *out;
+      VpFaceMetaInfo info;
+
+      gst_harness_push (h, gst_buffer_ref (b));
+      out = gst_harness_pull (h);
+      if (pts) {
+        std::vector<double> p;
+
+        if (vp_face_meta_get (out, &info) && (info.header.flags & VP_FACE_FLAG_FOUND))
+          p.assign (info.image_points, info.image_points + 136);
+        pts->push_back (p);
+      }
+      gst_buffer_unref (out);
+    }
+    t1 = g_get_monotonic_time ();
+    c1 = cpu_seconds ();
+    best = std::max (best, seq.frames.size () * 1e6 / (t1 - t0));
+    best_cpu = std::max (best_cpu, seq.frames.size () / (c1 - c0));
+    gst_harness_teardown (h);
+  }
+  g_free (caps);
+  if (cpu_fps)
+    *cpu_fps = best_cpu;
+  return best;
+}
+
+/* Per-frame dlib: HOG detector + shape predictor on every frame. */
+static double
+run_dlib (const Sequence &seq, std::vector<std::vector<double>> *pts, double *cpu_fps)
+{
+  static dlib::frontal_face_detector detector = dlib::get_frontal_face_detector ();
+  static dlib::shape_predictor sp;
+  static bool loaded = false;
+  double best = 0, best_cpu = 0;
+
+  if (!loaded) {
+    dlib::deserialize (VP_TEST_PREDICTOR) >> sp;
+    loaded = true;
+  }
+  for (gint r = 0; r < opt_runs; r++) {
+    gint64 t0 = g_get_monotonic_time (), t1;
+    double c0 = cpu_seconds (), c1;
+
+    pts->clear ();
+    for (GstBuffer *b : seq.frames) {
+      GstVideoInfo info;
+      GstVideoFrame f;
+      dlib::array2d<unsigned char> gray (seq.height, seq.width);
+      std::vector<double> p;
+
+      gst_video_info_set_format (&info, GST_VIDEO_FORMAT_RGB, seq.width, seq.height);
+      gst_video_frame_map (&f, &info, b, GST_MAP_READ);
+      for (gint y = 0; y < seq.height; y++) {
+        const guint8 *row = (const guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0)
+            + y * GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0);
+
+        for (gint x = 0; x < seq.width; x++)
+          gray[y][x] = (unsigned char) ((row[3 * x] * 4899 + row[3 * x + 1] * 9617
+                  + row[3 * x + 2] * 1868 + 8192) >> 14);
+      }
+      gst_video_frame_unmap (&f);
+      std::vector<dlib::rectangle> faces = detector (gray);
+      if (!faces.empty ()) {
+        auto largest = *std::max_element (faces.begin (), faces.end (),
+            [] (const dlib::rectangle &a, const dlib::rectangle &c) { return a.area () < c.area (); });
+        dlib::full_object_detection d = sp (gray, largest);
+
+        for (unsigned long i = 0; i < d.num_parts (); i++) {
+          p.push_back (d.part (i).x ());
+          p.push_back (d.part (i).y ());
+        }
+      }
+      pts->push_back (p);
+    }
+    t1 = g_get_monotonic_time ();
+    c1 = cpu_seconds ();
+    best = std::max (best, seq.frames.size () * 1e6 / (t1 - t0));
+    best_cpu = std::max (best_cpu, seq.frames.size () / (c1 - c0));
+  }
+  if (cpu_fps)
+    *cpu_fps = best_cpu;
+  return best;
+}
+
+static void
+free_sequence (Sequence &seq)
+{
+  for (GstBuffer *b : seq.frames)
+    gst_buffer_unref (b);
+  seq.frames.clear ();
+}
+
+int
+main (int argc, char **argv)
+{
+  GOptionContext *ctx = g_option_context_new ("- facetrack against facedetect and per-frame dlib");
+  GError *error = NULL;
+  gchar **sizes;
+  gchar *reg = g_build_filename (g_get_tmp_dir (), "vp-bench-facetrack-registry.bin", NULL);
+
+  g_option_context_add_main_entries (ctx, entries, NULL);
+  if (!g_option_context_parse (ctx, &argc, &argv, &error)) {
+    g_printerr ("%s\n", error->message);
+    return 2;
+  }
+  g_option_context_free (ctx);
+#ifdef VP_PLUGIN_DIR
+  if (g_getenv ("GST_PLUGIN_PATH_1_0") == NULL && g_file_test (VP_PLUGIN_DIR, G_FILE_TEST_IS_DIR)) {
+    g_setenv ("GST_PLUGIN_PATH_1_0", VP_PLUGIN_DIR, TRUE);
+    g_setenv ("GST_REGISTRY", reg, TRUE);
+  }
+#endif
+  gst_init (&argc, &argv);
+  astro = vp_test_image_load_png (VP_TEST_ASTRONAUT);
+  if (astro == NULL) {
+    g_printerr ("cannot read %s (Debian package python3-skimage)\n", VP_TEST_ASTRONAUT);
+    return 1;
+  }
+  find_landmarks ();
+  sizes = g_strsplit (opt_sizes ? opt_sizes : "640x480,1280x720", ",", -1);
+  g_print ("# facetrack benchmark: %d moving frames (rigid + mouth/brows, noise 1), %d static "
+      "frames (noise 2), best of %d runs, %u CPU threads\n\n", opt_frames, opt_static, opt_runs,
+      g_get_num_processors ());
+  g_print ("| size | method | fps (wall) | fps (per CPU second) | landmark error (%% IOD) | "
+      "static jitter (px) | frames with a face |\n");
+  g_print ("|---|---|---:|---:|---:|---:|---:|\n");
+  for (gchar **sz = sizes; *sz; sz++) {
+    gint w = 0, h = 0;
+    Sequence mov, sta;
+    std::vector<std::vector<double>> pts;
+    Result ft, fd, dl;
+
+    if (sscanf (*sz, "%dx%d", &w, &h) != 2 || w < 64 || h < 64)
+      continue;
+    mov = render_sequence (w, h, opt_frames, TRUE);
+    sta = render_sequence (w, h, opt_static, FALSE);
+
+    ft.fps = run_element ("facetrack", mov, &pts, &ft.cpu_fps);
+    ft.err = mean_error (pts, mov, &ft.found);
+    run_element ("facetrack", sta, &pts, NULL);
+    ft.jitter = jitter_of (pts);
+    g_print ("| %dx%d | facetrack (this project) | %.0f | %.0f | %.2f | %.3f | %u/%d |\n", w, h,
+        ft.fps, ft.cpu_fps, ft.err, ft.jitter, ft.found, opt_frames);
+    if (!opt_no_facedetect) {
+      fd.fps = run_element ("facedetect", mov, NULL, &fd.cpu_fps);
+      if (std::isnan (fd.fps))
+        g_print ("| %dx%d | facedetect (gst-plugins-bad OpenCV) | not installed | | | | |\n", w, h);
+      else
+        g_print ("| %dx%d | facedetect (gst-plugins-bad OpenCV; boxes only) | %.1f | %.1f | – | – | – |\n",
+            w, h, fd.fps, fd.cpu_fps);
+    }
+    if (!opt_no_dlib) {
+      dl.fps = run_dlib (mov, &pts, &dl.cpu_fps);
+      dl.err = mean_error (pts, mov, &dl.found);
+      run_dlib (sta, &pts, NULL);
+      dl.jitter = jitter_of (pts);
+      g_print ("| %dx%d | per-frame dlib (HOG detector + shape predictor) | %.1f | %.1f | %.2f | "
+          "%.3f | %u/%d |\n", w, h, dl.fps, dl.cpu_fps, dl.err, dl.jitter, dl.found, opt_frames);
+    }
+    if (!opt_no_facedetect && !std::isnan (fd.fps) && fd.fps > 0)
+      g_print ("| %dx%d | facetrack ÷ facedetect | %.1f× | %.1f× | | | |\n", w, h,
+          ft.fps / fd.fps, ft.cpu_fps / fd.cpu_fps);
+    free_sequence (mov);
+    free_sequence (sta);
+  }
+  g_strfreev (sizes);
+  vp_test_image_free (astro);
+  g_free (reg);
+  return 0;
+}

@@ -1,0 +1,119 @@
+#!/bin/sh
+# The video commands of the CLI on small generated data: animate a portrait
+# (video file and PNG frames), track the result, dub it with another voice,
+# train a puppet from it; and the clear message of a build without the
+# elements.
+#   test-cli-video.sh VOICEPUPPET VP-PNG-INFO SOURCE_ROOT
+set -eu
+vp="$1"
+pnginfo="$2"
+src="$3"
+PY=/usr/bin/python3
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+export GST_REGISTRY="$dir/registry.bin"
+cd "$dir"
+
+fail () { echo "FAIL: $*" >&2; exit 1; }
+expect_status () {
+  want=$1; shift
+  set +e
+  "$@" > out.txt 2> err.txt
+  got=$?
+  set -e
+  [ "$got" -eq "$want" ] || { cat out.txt err.txt >&2; fail "'$*' exited $got, expected $want"; }
+}
+have () { gst-inspect-1.0 --exists --atleast-version=0.0.0 "$1"; }
+
+echo "# a build without the elements says so"
+(
+  export GST_PLUGIN_PATH_1_0= GST_REGISTRY="$dir/registry-none.bin"
+  espeak-ng -w x.wav "x"
+  for c in "track x.wav -o x.csv" "animate builtin x.wav --image x.wav -o x.mkv" \
+           "dub builtin x.wav x.wav -o x.mkv" "train x.wav -o x.puppet"; do
+    # shellcheck disable=SC2086
+    expect_status 1 "$vp" $c
+    grep -q "this build has no [a-z]* element yet" err.txt || { cat err.txt; fail "$c: no clear message"; }
+  done
+)
+
+espeak-ng -w a.wav "The birch canoe slid on the smooth planks."
+espeak-ng -w b.wav "Help the woman get back to her feet."
+"$vp" make-puppet --voice-from a.wav -o talk.puppet > /dev/null
+
+# the portrait: scikit-image's astronaut (with its landmarks in tests/data), at 256x256
+astro=/usr/lib/python3/dist-packages/skimage/data/astronaut.png
+if [ ! -r "$astro" ] || ! have facewarp; then
+  echo "SKIP: no facewarp or no astronaut portrait (python3-skimage)"
+  echo ok
+  exit 0
+fi
+gst-launch-1.0 -q filesrc location="$astro" ! pngdec ! videoconvert ! videoscale ! \
+  video/x-raw,width=256,height=256 ! videoconvert ! pngenc ! filesink location=portrait.png 2> /dev/null
+awk '/^#/ { next } NF == 2 { printf "%.3f %.3f\n", $1 / 2, $2 / 2 }' \
+  "$src/tests/data/astronaut.points" > portrait.points
+[ "$(wc -l < portrait.points)" -eq 68 ] || fail "portrait.points"
+
+echo "# animate"
+"$vp" animate talk.puppet a.wav --image portrait.png --image-points portrait.points -o film.mkv \
+  --print-pipeline > log.txt 2> err.txt || { cat err.txt; fail "animate"; }
+grep -q "facewarp name=warp image=portrait.png" log.txt
+[ -s film.mkv ] || fail "film.mkv is empty"
+mkdir frames
+"$vp" animate talk.puppet a.wav --image portrait.png --image-points portrait.points \
+  -o 'frames/%05d.png' -x 1.5 -q
+n=$(ls frames | wc -l)
+want=$($PY -c "import wave, math; w = wave.open('a.wav'); print(math.ceil(w.getnframes() * 30000 / (w.getframerate() * 1001)))")
+[ "$n" -eq "$want" ] || fail "animate wrote $n frames, expected $want"
+[ "$("$pnginfo" frames/00010.png)" = "256 256" ] || fail "frame size $("$pnginfo" frames/00010.png)"
+if have x264enc && have avenc_aac; then
+  "$vp" animate talk.puppet b.wav --image portrait.png --image-points portrait.points -o anim.mp4 -q
+  gst-launch-1.0 -q uridecodebin uri="file://$dir/anim.mp4" caps=video/x-raw ! fakesink || fail "anim.mp4 does not decode"
+fi
+
+if ! have facetrack; then
+  echo "SKIP: no facetrack element: track, dub and train from video untested"
+  echo ok
+  exit 0
+fi
+
+echo "# track"
+"$vp" track film.mkv -o lm.csv -o lm.json --coords image -q
+$PY - "$dir" "$want" <<'EOF'
+import csv, json, sys
+d, want = sys.argv[1], int(sys.argv[2])
+rows = list(csv.reader(open(d + "/lm.csv")))
+head, data = rows[0], rows[1:]
+assert head[:8] == ["frame", "time", "found", "confidence", "tx", "ty", "scale", "rotation"], head
+assert len(head) == 8 + 136
+assert len(data) == want, (len(data), want)
+found = [r for r in data if r[2] == "1"]
+assert len(found) >= 0.9 * want, (len(found), want)
+# pixel coordinates inside the 256x256 frame, the mouth below the eyes
+for r in found:
+    v = [float(x) for x in r[8:]]
+    assert all(0 <= x <= 256 for x in v)
+    assert v[2 * 62 + 1] > v[2 * 37 + 1]
+j = json.load(open(d + "/lm.json"))
+assert j["coordinates"] == "image" and len(j["frames"]) == want
+assert j["frames"][5]["tracked"] is True
+EOF
+"$vp" track film.mkv -o lmn.csv -q
+"$vp" export talk.puppet a.wav -e lmn.csv:5 -o withexpr.csv -q
+
+echo "# dub"
+"$vp" dub talk.puppet film.mkv b.wav -o dubbed.mkv --print-pipeline > log.txt 2> err.txt \
+  || { cat err.txt; fail "dub"; }
+grep -q "facetrack name=track" log.txt
+grep -q "regions=lower" log.txt
+"$vp" track dubbed.mkv -o dubbed.csv -q
+[ $(($(wc -l < dubbed.csv) - 1)) -ge $((want / 2)) ] || fail "dubbed.mkv has too few frames"
+
+echo "# train from video"
+"$vp" train film.mkv film.mkv -o film.puppet --states 6 --max-iterations 8 --print-pipeline \
+  > log.txt 2> err.txt || { cat err.txt; fail "train"; }
+grep -q "concat name=video" log.txt
+grep -q "uridecodebin uri=file://.*name=in2" log.txt
+"$vp" inspect film.puppet > summary.txt
+grep -q "source vptrain" summary.txt
+echo ok

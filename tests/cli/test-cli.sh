@@ -1,0 +1,289 @@
+#!/bin/sh
+# The voicepuppet CLI on small generated data: help and usage errors, features,
+# make-puppet --voice-from, export in every format (parsed back and checked),
+# the animator controls (exaggeration, expressions, editing the state track and
+# re-synthesising), inspect (summary, JSON, PNG sizes), train from landmarks,
+# the progress bar on a terminal and its absence elsewhere.
+#   test-cli.sh VOICEPUPPET VP-PNG-INFO SOURCE_ROOT
+set -eu
+vp="$1"
+pnginfo="$2"
+PY=/usr/bin/python3
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+export GST_REGISTRY="$dir/registry.bin"
+cd "$dir"
+
+fail () { echo "FAIL: $*" >&2; exit 1; }
+# expect_status N CMD…: runs CMD, checks the exit status, keeps stderr in err.txt
+expect_status () {
+  want=$1; shift
+  set +e
+  "$@" > out.txt 2> err.txt
+  got=$?
+  set -e
+  [ "$got" -eq "$want" ] || { cat out.txt err.txt >&2; fail "'$*' exited $got, expected $want"; }
+}
+png_size () { "$pnginfo" "$1" || fail "$1 is not a valid PNG"; }
+
+command -v espeak-ng > /dev/null || fail "espeak-ng is needed (tools/setup-debian.sh)"
+espeak-ng -w a.wav "The birch canoe slid on the smooth planks. Glue the sheet to the dark blue background."
+espeak-ng -w b.wav "A pot of tea helps to pass the evening."
+
+echo "# help and usage errors"
+expect_status 0 "$vp" --help
+grep -q "Examples:" out.txt
+for c in train animate dub export inspect track features demo make-puppet; do
+  expect_status 0 "$vp" "$c" --help
+  grep -q "Example" out.txt || fail "$c --help has no example"
+  grep -q "voicepuppet $c" out.txt || fail "$c --help example does not show the command"
+done
+expect_status 2 "$vp"
+expect_status 2 "$vp" frobnicate
+grep -q "unknown command 'frobnicate'" err.txt
+expect_status 2 "$vp" export
+expect_status 2 "$vp" export builtin a.wav
+grep -q -- "-o FILE" err.txt
+expect_status 2 "$vp" export builtin a.wav -o x.csv --framerate banana
+grep -q "framerate" err.txt
+expect_status 2 "$vp" export builtin a.wav -o x.unknown
+expect_status 2 "$vp" export builtin a.wav -o x.csv --no-such-option
+expect_status 2 "$vp" export builtin a.wav b.wav -o x.csv
+expect_status 2 "$vp" features
+expect_status 2 "$vp" features a.wav
+expect_status 2 "$vp" features a.wav -o f.csv --kinds nonsense
+expect_status 2 "$vp" inspect
+expect_status 2 "$vp" inspect builtin --cell 5
+expect_status 2 "$vp" inspect builtin --plot p.png
+expect_status 2 "$vp" train a.wav
+expect_status 2 "$vp" train -o x.puppet --prior magic a.wav
+expect_status 2 "$vp" animate builtin a.wav -o x.mp4
+expect_status 2 "$vp" animate builtin a.wav --image x.png -o x.wmv
+expect_status 2 "$vp" dub builtin a.wav -o x.mp4
+expect_status 2 "$vp" track -o x.csv
+expect_status 2 "$vp" track a.wav -o x.txt
+expect_status 2 "$vp" make-puppet --kinds bands -o x.puppet
+# runtime errors: exit 1 with a message naming the cause
+expect_status 1 "$vp" export /nonexistent.puppet a.wav -o x.csv
+grep -q "nonexistent.puppet" err.txt
+expect_status 1 "$vp" export builtin a.wav -o x.csv
+grep -q "does not come from vpfeatures" err.txt
+expect_status 1 "$vp" features missing.wav -o f.csv
+grep -q "missing.wav" err.txt
+echo "not a sound" > junk.wav
+expect_status 1 "$vp" features junk.wav -o f.csv
+grep -q "error" err.txt
+
+echo "# features"
+"$vp" features a.wav -o f.csv --print-pipeline > log.txt 2> err.txt
+grep -q "gst-launch-1.0 uridecodebin" log.txt
+grep -q "vpfeatures" log.txt
+$PY - "$dir" <<'EOF'
+import csv, struct, sys, wave
+d = sys.argv[1]
+w = wave.open(d + "/a.wav")
+n, rate = w.getnframes(), w.getframerate()
+rows = list(csv.reader(open(d + "/f.csv")))
+head, data = rows[0], rows[1:]
+assert head[:2] == ["frame", "time"], head[:2]
+assert len(head) == 2 + 42, len(head)
+assert "bands.voicing" in head and "formants.F1" in head, head
+# every frame whose time lies inside the stream: ceil(N * fps / rate)
+import math
+want = math.ceil(n * 30000 / (rate * 1001))
+assert len(data) == want, (len(data), want)
+assert all(len(r) == 44 for r in data)
+assert [int(r[0]) for r in data] == list(range(want))
+float(data[-1][-1])
+EOF
+"$vp" features a.wav -o f.f32 --kinds rasta-plp,bands -q
+frames=$(($(wc -l < f.csv) - 1))
+[ "$(wc -c < f.f32)" -eq $((frames * 17 * 4)) ] || fail "f32 size $(wc -c < f.f32) for $frames frames of 17"
+
+echo "# make-puppet --voice-from: a puppet that audio can drive"
+"$vp" make-puppet --voice-from a.wav -o talk.puppet > out.txt
+grep -q "wrote talk.puppet" out.txt
+"$vp" make-puppet --split --voice-from a.wav -o split.puppet > /dev/null
+"$vp" make-puppet -o builtin.puppet > /dev/null
+
+echo "# export: every format"
+"$vp" export talk.puppet b.wav -o m.csv -o m.json -o cues.tsv -o cues.cues.json --states st.tsv \
+  --print-pipeline > log.txt 2> err.txt
+grep -q "vpviterbi" log.txt
+grep -q "wrote m.csv, m.json, cues.tsv, cues.cues.json, st.tsv" err.txt
+$PY - "$dir" <<'EOF'
+import csv, json, sys
+d = sys.argv[1]
+rows = list(csv.reader(open(d + "/m.csv")))
+head, data = rows[0], rows[1:]
+assert head[:9] == ["frame", "time", "found", "confidence", "tx", "ty", "scale", "rotation", "state"], head[:9]
+assert len(head) == 9 + 136 and head[9] == "x0" and head[-1] == "y67"
+assert len(data) > 30 and all(len(r) == len(head) for r in data)
+assert all(0 <= int(r[8]) < 8 for r in data)
+T = len(data)
+j = json.load(open(d + "/m.json"))
+assert j["format"] == "voicepuppet-trajectory" and j["version"] == 1
+assert j["framerate"] == [30000, 1001] and j["layout"] == "ibug68" and j["coordinates"] == "normalised"
+assert j["point_ids"] == list(range(68))
+assert len(j["frames"]) == T
+f = j["frames"][5]
+for k in ("frame", "time", "found", "tracked", "predicted", "confidence", "pose", "states", "points"):
+    assert k in f, k
+assert f["predicted"] is True and f["tracked"] is False
+assert set(f["pose"]) == {"tx", "ty", "scale", "rotation"}
+assert len(f["points"]) == 68 and len(f["points"][0]) == 2
+assert abs(f["points"][0][0] - float(data[5][9])) < 1e-5
+# Rhubarb TSV: "start<TAB>shape", times ascending, shapes A-H/X, closing X at the end
+lines = [l.rstrip("\n").split("\t") for l in open(d + "/cues.tsv")]
+assert all(len(l) == 2 for l in lines), lines
+times = [float(l[0]) for l in lines]
+assert times == sorted(times) and times[0] == 0.0
+assert all(l[1] in "ABCDEFGHX" and len(l[1]) == 1 for l in lines)
+assert lines[-1][1] == "X"
+assert abs(times[-1] - T * 1001 / 30000) < 0.011, (times[-1], T)
+assert len({l[1] for l in lines}) >= 3, "the cues never change shape"
+# Rhubarb JSON
+c = json.load(open(d + "/cues.cues.json"))
+assert c["metadata"]["soundFile"].endswith("b.wav")
+cues = c["mouthCues"]
+assert [q["value"] for q in cues] == [l[1] for l in lines[:-1]]
+assert all(q["start"] < q["end"] for q in cues)
+assert all(abs(a["end"] - b["start"]) < 1e-9 for a, b in zip(cues, cues[1:]))
+assert abs(c["metadata"]["duration"] - cues[-1]["end"]) < 1e-9
+# the state track: per frame, with posteriors summing to 1, a silence flag
+rows = [l.rstrip("\n").split("\t") for l in open(d + "/st.tsv") if not l.startswith("#")]
+head, data = rows[0], rows[1:]
+assert head[:5] == ["frame", "time", "state", "label", "silent"], head
+assert head[5:] == ["p%d" % k for k in range(8)]
+assert len(data) == T
+for r in data:
+    p = [float(x) for x in r[5:]]
+    assert abs(sum(p) - 1) < 2e-3, sum(p)
+    assert r[4] in ("0", "1")
+assert any(r[4] == "1" for r in data) and any(r[4] == "0" for r in data)
+EOF
+
+echo "# re-synthesis from the state track gives the same motion"
+"$vp" export talk.puppet --from-states st.tsv -o again.csv -q
+cmp m.csv again.csv || fail "re-synthesis from the unedited state track differs"
+
+echo "# editing the state track: every voiced frame 'open'"
+awk -F'\t' 'BEGIN { OFS = "\t" } /^#/ { print; next } $1 == "frame" { print; next }
+  { if ($5 == "0") { $3 = "open"; } print }' st.tsv > edited.tsv
+expect_status 2 "$vp" export talk.puppet --from-states edited.tsv -o e1.csv -o e2.csv --format csv
+"$vp" export talk.puppet --from-states edited.tsv -o edited.csv -o edited-cues.tsv -q
+$PY - "$dir" <<'EOF'
+import csv, sys
+d = sys.argv[1]
+def opening(path):
+    rows = list(csv.reader(open(path)))
+    h = rows[0]
+    i62, i66 = h.index("y62"), h.index("y66")
+    return [float(r[i66]) - float(r[i62]) for r in rows[1:]]
+a, b = opening(d + "/m.csv"), opening(d + "/edited.csv")
+assert len(a) == len(b)
+assert sum(b) / len(b) > sum(a) / len(a) + 0.005, (sum(a) / len(a), sum(b) / len(b))
+shapes = {l.split("\t")[1].strip() for l in open(d + "/edited-cues.tsv")}
+assert shapes <= {"C", "X"}, shapes
+EOF
+# a run table works too, by label
+printf 'start\tend\tstate\n0\t0.5\tclosed\n0.5\t1\topen\n' > runs.tsv
+"$vp" export builtin --from-states runs.tsv -o runs.csv -q
+[ $(($(wc -l < runs.csv) - 1)) -eq 30 ] || fail "run table: expected 30 frames"
+printf 'frame\tstate\n0\tnosuch\n' > bad.tsv
+expect_status 1 "$vp" export builtin --from-states bad.tsv -o x.csv
+grep -q "bad.tsv:2" err.txt
+
+echo "# animator controls: exaggeration and expressions"
+"$vp" export talk.puppet b.wav -x 0 -o still.csv -q
+"$vp" export talk.puppet b.wav -x 0 -e state:wide -o smile.csv -q
+"$vp" export talk.puppet b.wav -x 0 -e m.csv:10 --expression-weight 2 -o twice.csv -q
+"$vp" export talk.puppet b.wav -r 60/1 -o m60.csv --coords image --image-size 320x240 -q
+expect_status 1 "$vp" export talk.puppet b.wav -e state:nosuch -o x.csv
+$PY - "$dir" <<'EOF'
+import csv, sys
+d = sys.argv[1]
+def load(p):
+    rows = list(csv.reader(open(d + "/" + p)))
+    return rows[0], [[float(x) for x in r[9:]] for r in rows[1:]]
+h, still = load("still.csv")
+# exaggeration 0: every frame is the mean face
+assert all(max(abs(a - b) for a, b in zip(f, still[0])) < 1e-6 for f in still)
+_, smile = load("smile.csv")
+# the 'wide' state widens the mouth: corners 48 and 54 apart
+i48, i54 = h.index("x48") - 9, h.index("x54") - 9
+assert smile[0][i54] - smile[0][i48] > still[0][i54] - still[0][i48] + 0.05
+_, orig = load("m.csv")
+_, twice = load("twice.csv")
+# frame 10 of the motion, projected on the face space and added twice to the still face
+dx = [(o - s) for o, s in zip(orig[10], still[0])]
+got = [(t - s) for t, s in zip(twice[0], still[0])]
+err = max(abs(g - 2 * x) for g, x in zip(got, dx))
+assert err < 1e-3, err
+_, m60 = load("m60.csv")
+assert abs(len(m60) - 2 * len(orig) * 1.001) < 3, (len(m60), len(orig))
+xs = [v for f in m60 for v in f[0::2]]
+ys = [v for f in m60 for v in f[1::2]]
+assert 60 < min(xs) and max(xs) < 260 and 20 < min(ys) and max(ys) < 220, (min(xs), max(xs), min(ys), max(ys))
+EOF
+
+echo "# inspect: summary, JSON, pictures of the expected size"
+"$vp" inspect talk.puppet b.wav -d pics > summary.txt 2> err.txt
+grep -q "perplexity 2.230" summary.txt
+grep -q "context 2.59 frames" summary.txt
+grep -q "8 states" summary.txt
+grep -q "voice: 42 features, kinds lpc-cepstra,rasta-plp,formants,bands" summary.txt
+[ "$(png_size pics/states.png)" = "900 600" ] || fail "states.png is $(png_size pics/states.png)"
+[ "$(png_size pics/faces.png)" = "480 480" ] || fail "faces.png is $(png_size pics/faces.png)"
+[ "$(png_size pics/mouth.png)" = "1000 360" ] || fail "mouth.png is $(png_size pics/mouth.png)"
+expect_status 1 "$vp" inspect split.puppet --from-states st.tsv --plot p.png
+grep -q "its state columns: 'state.upper', 'state.lower'" err.txt
+"$vp" inspect split.puppet --json --faces split-faces.png --cell 100 --graph g.png --graph-size 640x480 > s.json
+[ "$(png_size split-faces.png)" = "400 400" ] || fail "split faces: $(png_size split-faces.png)"
+[ "$(png_size g.png)" = "640 480" ] || fail "g.png: $(png_size g.png)"
+"$vp" inspect builtin --from-states runs.tsv --plot p.png --plot-size 800x300 -q > /dev/null
+[ "$(png_size p.png)" = "800 300" ] || fail "p.png: $(png_size p.png)"
+"$vp" inspect builtin --graph g.dot -q > /dev/null
+grep -q "digraph" g.dot
+grep -q "penwidth" g.dot
+$PY - "$dir" <<'EOF'
+import json, sys
+j = json.load(open(sys.argv[1] + "/s.json"))
+assert j["states"] == 16 and len(j["parts"]) == 2
+assert [p["name"] for p in j["parts"]] == ["upper", "lower"]
+assert abs(j["parts"][1]["perplexity"] - 2.23) < 0.01
+lower = j["parts"][1]["state-list"]
+assert lower[0]["label"] == "closed" and lower[0]["cue"] == "A"
+assert "cue" not in j["parts"][0]["state-list"][0]
+assert j["voice"]["dims"] == 42
+EOF
+
+echo "# train from landmarks (vptrain)"
+if "$vp" train --help > /dev/null && gst-inspect-1.0 --exists --atleast-version=0.0.0 vptrain; then
+  "$vp" export talk.puppet a.wav -o face.csv -q
+  "$vp" train --landmarks face.csv a.wav -o learned.puppet --states 10 --max-iterations 15 \
+    --print-pipeline > log.txt 2> err.txt || { cat err.txt; fail "train --landmarks"; }
+  grep -q "vptrain name=train" log.txt
+  grep -q "wrote learned.puppet" err.txt
+  "$vp" inspect learned.puppet > summary.txt
+  grep -q "source vptrain" summary.txt
+  "$vp" export learned.puppet b.wav -o learned.tsv -q
+  tail -1 learned.tsv | grep -q "	X$"
+  expect_status 2 "$vp" train --landmarks face.csv -o x.puppet
+else
+  expect_status 1 "$vp" train --landmarks m.csv a.wav -o x.puppet
+  grep -q "this build has no vptrain element yet" err.txt
+fi
+
+echo "# the progress bar: on a terminal only"
+"$vp" export talk.puppet a.wav -o q.csv 2> err.txt
+if grep -q "ETA" err.txt; then fail "progress bar when stderr is not a terminal"; fi
+if command -v script > /dev/null; then
+  VP_CMD="$vp export builtin --from-states runs.tsv -o tty.csv" \
+    script -qec 'sh -c "$VP_CMD"' /dev/null > tty.txt 2>&1 || true
+  grep -q "ETA" tty.txt || { cat tty.txt; fail "no progress bar on a terminal"; }
+  grep -q "export  *[0-9]*% \[" tty.txt || { cat tty.txt; fail "no percentage on the bar"; }
+  "$vp" export talk.puppet a.wav -o tty.csv -q 2> err.txt
+  [ ! -s err.txt ] || fail "--quiet printed something"
+fi
+echo ok

@@ -1,0 +1,519 @@
+/* Unit tests of lib/export: mouth measures and Rhubarb cues, the state-track
+ * TSV (write, read back, edit forms, errors), trajectory CSV round trips and
+ * image coordinates, expression vectors, the loudness-ranked voice fit. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <glib.h>
+
+#include "export/vp-controls.h"
+#include "export/vp-cues.h"
+#include "export/vp-track.h"
+#include "export/vp-voice-fit.h"
+#include "model/vp-puppet.h"
+
+static gchar *
+to_string (gboolean (*write) (gconstpointer, FILE *, gpointer), gconstpointer obj, gpointer data)
+{
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream (&buf, &len);
+  gchar *out;
+
+  g_assert_true (write (obj, f, data));
+  fclose (f);
+  out = g_strdup (buf);
+  free (buf);
+  return out;
+}
+
+static gboolean
+write_states (gconstpointer t, FILE *f, gpointer puppet)
+{
+  return vp_state_track_write_tsv (t, puppet, f, NULL);
+}
+
+static gboolean
+write_csv (gconstpointer t, FILE *f, gpointer opts)
+{
+  return vp_face_track_write_csv (t, f, opts, NULL);
+}
+
+static gboolean
+write_json (gconstpointer t, FILE *f, gpointer opts)
+{
+  return vp_face_track_write_json (t, f, opts, NULL);
+}
+
+static gboolean
+write_cues_tsv (gconstpointer c, FILE *f, gpointer unused)
+{
+  return vp_mouth_cues_write_tsv (c, f, NULL);
+}
+
+static gboolean
+write_cues_json (gconstpointer c, FILE *f, gpointer unused)
+{
+  return vp_mouth_cues_write_json (c, "a \"quoted\" name.wav", f, NULL);
+}
+
+/* ---- shapes and cues ----------------------------------------------------- */
+
+static void
+test_classify (void)
+{
+  VpCueRules r;
+  struct { VpMouthMeasure m; char shape; } cases[] = {
+    { { 0.00, 0.00, 0.00, 0.00 }, 'A' },
+    { { 0.01, 0.00, 0.00, 0.10 }, 'G' },   /* lips together, jaw dropped */
+    { { 0.08, 0.05, 0.00, 0.08 }, 'B' },
+    { { 0.20, 0.05, 0.00, 0.20 }, 'C' },
+    { { 0.40, 0.05, 0.00, 0.40 }, 'D' },
+    { { 0.10, -0.05, 0.15, 0.10 }, 'E' },
+    { { 0.08, -0.20, 0.40, 0.08 }, 'F' },
+    { { 0.20, -0.05, 0.00, 0.02 }, 'H' },  /* lips apart, jaw barely moved, narrow */
+  };
+
+  vp_cue_rules_init (&r);
+  for (guint i = 0; i < G_N_ELEMENTS (cases); i++)
+    g_assert_cmpint (vp_mouth_shape_classify (&cases[i].m, &r), ==, cases[i].shape);
+  /* without the extended shapes Rhubarb falls back: G→B, H→C, X→A */
+  r.shapes = "";
+  g_assert_cmpint (vp_mouth_shape_classify (&cases[1].m, &r), ==, 'B');
+  g_assert_cmpint (vp_mouth_shape_classify (&cases[7].m, &r), ==, 'C');
+  g_assert_cmpint (vp_mouth_shape_allowed ('X', &r), ==, 'A');
+  r.shapes = "X";
+  g_assert_cmpint (vp_mouth_shape_allowed ('X', &r), ==, 'X');
+}
+
+static void
+test_builtin_shapes (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  g_autoptr (VpPuppet) split = vp_puppet_new_builtin (2);
+  VpMouthShape s[16];
+  VpMouthMeasure m[16];
+
+  g_assert_true (vp_puppet_state_shapes (p, NULL, m, s));
+  /* closed → A; open → the most open (C); round → rounded (E or F); wide: widest */
+  g_assert_cmpint (s[0], ==, 'A');
+  g_assert_cmpint (s[2], ==, 'C');
+  g_assert_true (s[4] == 'E' || s[4] == 'F');
+  g_assert_cmpfloat (m[0].opening, ==, 0.0);
+  g_assert_cmpfloat (m[2].opening, >, m[1].opening);
+  g_assert_cmpfloat (m[3].width, >, 0.2);
+  g_assert_cmpfloat (m[4].rounding, >, 0.3);
+  for (guint j = 0; j < 8; j++)
+    g_assert_nonnull (strchr ("ABCDEFGH", s[j]));
+
+  /* split: the upper part has no mouth; the lower part has the same shapes */
+  g_assert_cmpint (vp_puppet_mouth_part (split), ==, 1);
+  g_assert_true (vp_puppet_state_shapes (split, NULL, NULL, s));
+  for (guint j = 0; j < 8; j++)
+    g_assert_cmpint (s[j], ==, '\0');
+  g_assert_cmpint (s[8], ==, 'A');
+  g_assert_cmpint (s[10], ==, 'C');
+}
+
+static void
+test_cue_map (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  g_autoptr (GError) error = NULL;
+  VpMouthShape s[8] = { 0 };
+
+  g_assert_true (vp_cue_map_parse (p, "3=D, closed=X", s, &error));
+  g_assert_cmpint (s[3], ==, 'D');
+  g_assert_cmpint (s[0], ==, 'X');
+  g_assert_false (vp_cue_map_parse (p, "3=Q", s, &error));
+  g_assert_nonnull (strstr (error->message, "mouth shape"));
+  g_clear_error (&error);
+  g_assert_false (vp_cue_map_parse (p, "99=A", s, &error));
+  g_clear_error (&error);
+  g_assert_false (vp_cue_map_parse (p, "nolabel=A", s, &error));
+  g_clear_error (&error);
+  g_assert_false (vp_cue_map_parse (p, "3", s, &error));
+}
+
+static void
+test_cues (void)
+{
+  /* 10 fps: AAA B CCCC X X X, min duration 0.15 s → the single B merges into A */
+  const VpMouthShape shapes[] = { 'A', 'A', 'A', 'B', 'C', 'C', 'C', 'C', 'X', 'X', 'X' };
+  g_autoptr (GArray) cues = vp_mouth_cues_from_shapes (shapes, G_N_ELEMENTS (shapes), 10, 1, 0.15);
+  g_autoptr (GArray) all = vp_mouth_cues_from_shapes (shapes, G_N_ELEMENTS (shapes), 10, 1, 0);
+  g_autofree gchar *tsv = NULL, *json = NULL;
+
+  g_assert_cmpuint (all->len, ==, 4);
+  g_assert_cmpuint (cues->len, ==, 3);
+  g_assert_cmpint (g_array_index (cues, VpMouthCue, 0).shape, ==, 'A');
+  g_assert_cmpfloat_with_epsilon (g_array_index (cues, VpMouthCue, 0).end, 0.4, 1e-9);
+  g_assert_cmpint (g_array_index (cues, VpMouthCue, 1).shape, ==, 'C');
+  g_assert_cmpfloat_with_epsilon (g_array_index (cues, VpMouthCue, 2).end, 1.1, 1e-9);
+  for (guint i = 1; i < cues->len; i++)
+    g_assert_cmpfloat (g_array_index (cues, VpMouthCue, i).start, ==,
+        g_array_index (cues, VpMouthCue, i - 1).end);
+
+  tsv = to_string (write_cues_tsv, cues, NULL);
+  g_assert_cmpstr (tsv, ==, "0.00\tA\n0.40\tC\n0.80\tX\n1.10\tX\n");
+  json = to_string (write_cues_json, cues, NULL);
+  g_assert_nonnull (strstr (json, "\"soundFile\": \"a \\\"quoted\\\" name.wav\""));
+  g_assert_nonnull (strstr (json, "\"duration\": 1.10"));
+  g_assert_nonnull (strstr (json, "{ \"start\": 0.40, \"end\": 0.80, \"value\": \"C\" },"));
+
+  /* a too-short first cue joins the next */
+  {
+    const VpMouthShape s2[] = { 'B', 'C', 'C', 'C' };
+    g_autoptr (GArray) c2 = vp_mouth_cues_from_shapes (s2, 4, 10, 1, 0.15);
+
+    g_assert_cmpuint (c2->len, ==, 1);
+    g_assert_cmpint (g_array_index (c2, VpMouthCue, 0).shape, ==, 'C');
+    g_assert_cmpfloat (g_array_index (c2, VpMouthCue, 0).start, ==, 0.0);
+  }
+}
+
+static void
+test_cues_from_states (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  g_autoptr (VpStateTrack) t = vp_state_track_new (30000, 1001, 1, 8, FALSE);
+  g_autoptr (GArray) cues = NULL;
+  VpMouthShape s[8];
+
+  vp_puppet_state_shapes (p, NULL, NULL, s);
+  for (guint i = 0; i < 30; i++) {
+    guint32 st = i < 10 ? 0 : 2;
+
+    vp_state_track_append (t, &st, NULL, i >= 20 ? 1 : 0);   /* last third silent */
+  }
+  cues = vp_mouth_cues_from_states (t, p, s, 0);
+  g_assert_cmpuint (cues->len, ==, 3);
+  g_assert_cmpint (g_array_index (cues, VpMouthCue, 0).shape, ==, 'A');
+  g_assert_cmpint (g_array_index (cues, VpMouthCue, 1).shape, ==, 'C');
+  g_assert_cmpint (g_array_index (cues, VpMouthCue, 2).shape, ==, 'X');
+}
+
+/* ---- state tracks -------------------------------------------------------- */
+
+static void
+test_state_tsv_roundtrip (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (2);
+  g_autoptr (VpStateTrack) t = vp_state_track_new (30000, 1001, 2, 16, TRUE);
+  g_autoptr (VpStateTrack) back = NULL;
+  g_autoptr (GError) error = NULL;
+  g_autofree gchar *tsv = NULL, *tsv2 = NULL;
+  float post[16];
+
+  for (guint i = 0; i < 40; i++) {
+    guint32 st[2] = { i % 8, 8 + (i / 5) % 8 };
+
+    for (guint k = 0; k < 16; k++)
+      post[k] = (k == st[0] || k == st[1]) ? 1.0f : 0.0f;
+    vp_state_track_append (t, st, post, i % 3 == 0);
+  }
+  tsv = to_string (write_states, t, p);
+  g_assert_nonnull (strstr (tsv, "frame\ttime\tstate.upper\tstate.lower\tlabel.upper\tlabel.lower\tsilent\tp0"));
+  back = vp_state_track_read_tsv (tsv, p, "t.tsv", &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (vp_state_track_n_frames (back), ==, 40);
+  g_assert_false (back->has_posteriors);
+  for (guint i = 0; i < 40; i++) {
+    g_assert_cmpuint (vp_state_track_states (back, i)[0], ==, vp_state_track_states (t, i)[0]);
+    g_assert_cmpuint (vp_state_track_states (back, i)[1], ==, vp_state_track_states (t, i)[1]);
+    g_assert_cmpuint (g_array_index (back->silent, guint8, i), ==, i % 3 == 0);
+  }
+  /* written again without posteriors, it reads back the same */
+  tsv2 = to_string (write_states, back, p);
+  g_clear_pointer (&back, vp_state_track_free);
+  back = vp_state_track_read_tsv (tsv2, p, "t2.tsv", &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (vp_state_track_n_frames (back), ==, 40);
+}
+
+static void
+test_state_tsv_edits (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  g_autoptr (VpStateTrack) t = NULL;
+  g_autoptr (GError) error = NULL;
+
+  /* labels, gaps filled with the previous state, unsorted rows */
+  t = vp_state_track_read_tsv ("# comment\nframe\tstate\n4\topen\n0\tclosed\n2\t3\n", p, "e.tsv",
+      &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (vp_state_track_n_frames (t), ==, 5);
+  g_assert_cmpuint (vp_state_track_states (t, 0)[0], ==, 0);
+  g_assert_cmpuint (vp_state_track_states (t, 1)[0], ==, 0);
+  g_assert_cmpuint (vp_state_track_states (t, 2)[0], ==, 3);
+  g_assert_cmpuint (vp_state_track_states (t, 3)[0], ==, 3);
+  g_assert_cmpuint (vp_state_track_states (t, 4)[0], ==, 2);
+  g_clear_pointer (&t, vp_state_track_free);
+
+  /* the run form: 1 s at 30000/1001 fps = 30 frames */
+  t = vp_state_track_read_tsv ("start\tend\tstate\n0\t0.5\tclosed\n0.5\t1.0\tface:2\n", p,
+      "runs.tsv", &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (vp_state_track_n_frames (t), ==, 30);
+  g_assert_cmpuint (vp_state_track_states (t, 14)[0], ==, 0);
+  g_assert_cmpuint (vp_state_track_states (t, 15)[0], ==, 2);
+  g_assert_cmpuint (vp_state_track_states (t, 29)[0], ==, 2);
+  g_clear_pointer (&t, vp_state_track_free);
+
+  /* errors name the file and line */
+  t = vp_state_track_read_tsv ("frame\tstate\n0\t1\n1\tnosuchstate\n", p, "bad.tsv", &error);
+  g_assert_null (t);
+  g_assert_nonnull (strstr (error->message, "bad.tsv:3"));
+  g_clear_error (&error);
+  t = vp_state_track_read_tsv ("frame\tstate\n0\t99\n", p, "bad.tsv", &error);
+  g_assert_null (t);
+  g_assert_nonnull (strstr (error->message, "outside"));
+  g_clear_error (&error);
+  t = vp_state_track_read_tsv ("frame\tlabel\n0\topen\n", p, "bad.tsv", &error);
+  g_assert_null (t);
+  g_assert_nonnull (strstr (error->message, "'state'"));
+  g_clear_error (&error);
+  t = vp_state_track_read_tsv ("start\tend\tstate\n1\t0.5\t0\n", p, "bad.tsv", &error);
+  g_assert_null (t);
+  g_clear_error (&error);
+  t = vp_state_track_read_tsv ("", p, "empty.tsv", &error);
+  g_assert_null (t);
+  g_assert_nonnull (strstr (error->message, "empty.tsv"));
+}
+
+/* ---- trajectories -------------------------------------------------------- */
+
+static VpFaceTrack *
+make_track (const VpPuppet *p, guint n)
+{
+  VpFaceTrack *t = vp_face_track_new (30000, 1001, "ibug68", p->n_points, p->point_ids);
+  g_autofree float *pts = g_new (float, 2 * p->n_points);
+
+  for (guint i = 0; i < n; i++) {
+    VpFaceTrackFrame f = { .index = i, .time = i * 1001.0 / 30000, .flags = i == 3 ? 0 : 3,
+                           .confidence = 0.5f, .pose = { 100.0f + i, 50.0f, 40.0f, 0.1f } };
+
+    for (guint k = 0; k < 2 * p->n_points; k++)
+      pts[k] = (float) (p->mean_face[k] + 0.01 * sin (i + k));
+    vp_face_track_append (t, &f, pts);
+  }
+  return t;
+}
+
+static void
+test_csv_roundtrip (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  g_autoptr (VpFaceTrack) t = make_track (p, 10);
+  g_autoptr (VpFaceTrack) back = NULL;
+  g_autoptr (GError) error = NULL;
+  g_autofree gchar *csv = to_string (write_csv, t, NULL);
+
+  g_assert_true (g_str_has_prefix (csv, "frame,time,found,confidence,tx,ty,scale,rotation,x0,y0,x1,y1"));
+  back = vp_face_track_read_csv (csv, "t.csv", 0, 1, &error);
+  g_assert_no_error (error);
+  g_assert_cmpstr (back->layout, ==, "ibug68");
+  g_assert_cmpint (back->fps_n, ==, 30000);
+  g_assert_cmpint (back->fps_d, ==, 1001);
+  g_assert_cmpuint (vp_face_track_n_frames (back), ==, 10);
+  for (guint i = 0; i < 10; i++) {
+    const VpFaceTrackFrame *a = vp_face_track_frame (t, i), *b = vp_face_track_frame (back, i);
+
+    g_assert_cmpuint (b->flags & 1, ==, a->flags & 1);
+    for (guint k = 0; k < 4; k++)
+      g_assert_cmpfloat_with_epsilon (b->pose[k], a->pose[k], 1e-5);
+    for (guint k = 0; k < 2 * p->n_points; k++)
+      g_assert_cmpfloat_with_epsilon (vp_face_track_points (back, i)[k],
+          vp_face_track_points (t, i)[k], 2e-6);
+  }
+  /* the expression reader takes a frame of it */
+  {
+    g_autofree float *pts = g_new (float, 2 * p->n_points);
+
+    g_assert_true (vp_trajectory_csv_read_frame (csv, "t.csv", 7, p, pts, &error));
+    g_assert_cmpfloat_with_epsilon (pts[5], vp_face_track_points (t, 7)[5], 2e-6);
+    g_assert_false (vp_trajectory_csv_read_frame (csv, "t.csv", 70, p, pts, &error));
+    g_assert_nonnull (strstr (error->message, "no frame 70"));
+    g_clear_error (&error);
+  }
+  /* a subset layout is recognised */
+  {
+    g_autoptr (VpFaceTrack) m = vp_face_track_read_csv ("x48,y48,x49,y49,x50,y50,x51,y51,x52,y52,"
+        "x53,y53,x54,y54,x55,y55,x56,y56,x57,y57,x58,y58,x59,y59,x60,y60,x61,y61,x62,y62,x63,y63,"
+        "x64,y64,x65,y65,x66,y66,x67,y67\n" "1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,"
+        "1,1,1,1,1,1,1,1,1,1,1,1\n", "m.csv", 25, 1, &error);
+
+    g_assert_no_error (error);
+    g_assert_cmpstr (m->layout, ==, "mouth");
+    g_assert_cmpuint (m->n_points, ==, 20);
+  }
+  g_assert_null (vp_face_track_read_csv ("frame,time\n0,0\n", "n.csv", 0, 1, &error));
+  g_assert_nonnull (strstr (error->message, "no landmark columns"));
+}
+
+static void
+test_image_coords (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  g_autoptr (VpFaceTrack) t = make_track (p, 2);
+  VpTrackWriteOptions o;
+  float xy[136];
+  const float *n = vp_face_track_points (t, 1);
+  double c = cos (0.1), s = sin (0.1);
+
+  vp_track_write_options_init (&o);
+  o.coords = VP_COORDS_IMAGE;
+  vp_face_track_get_coords (t, 1, &o, xy);
+  g_assert_cmpfloat_with_epsilon (xy[0], 101 + 40 * (c * n[0] - s * n[1]), 1e-3);
+  g_assert_cmpfloat_with_epsilon (xy[1], 50 + 40 * (s * n[0] + c * n[1]), 1e-3);
+  /* identity pose: placed */
+  {
+    VpFaceTrackFrame *f = &g_array_index (t->frames, VpFaceTrackFrame, 0);
+
+    f->pose[0] = f->pose[1] = f->pose[3] = 0;
+    f->pose[2] = 1;
+    o.place_x = 320;
+    o.place_y = 240;
+    o.place_scale = 96;
+    vp_face_track_get_coords (t, 0, &o, xy);
+    g_assert_cmpfloat_with_epsilon (xy[2], 320 + 96 * vp_face_track_points (t, 0)[2], 1e-3);
+  }
+  {
+    g_autofree gchar *json = to_string (write_json, t, &o);
+
+    g_assert_nonnull (strstr (json, "\"coordinates\": \"image\""));
+    g_assert_nonnull (strstr (json, "\"format\": \"voicepuppet-trajectory\""));
+  }
+}
+
+/* ---- expressions --------------------------------------------------------- */
+
+static void
+test_expression (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  g_autoptr (VpFaceTrack) t = vp_face_track_new (30, 1, "ibug68", 68, NULL);
+  g_autofree float *delta = g_new (float, 136), *proj = g_new (float, 136), *pts = g_new (float, 136);
+  const double *coeffs[1] = { p->parts[0].face[3].mean };
+  VpFaceTrackFrame f = { 0 };
+  double off = 0;
+
+  g_assert_true (vp_expression_from_state (p, 3, delta));
+  g_assert_false (vp_expression_from_state (p, 8, delta));
+  vp_puppet_points (p, coeffs, 1.0, pts);
+  for (guint k = 0; k < 136; k++)
+    g_assert_cmpfloat_with_epsilon (delta[k], pts[k] - p->mean_face[k], 1e-6);
+  /* a state's expression lies in the face space: projecting keeps it */
+  vp_expression_from_points (p, pts, TRUE, proj);
+  for (guint k = 0; k < 136; k++)
+    g_assert_cmpfloat_with_epsilon (proj[k], delta[k], 1e-5);
+  /* a nose moved sideways is outside it (no mode moves the nose): projection drops it */
+  for (guint k = 0; k < 136; k++)
+    pts[k] = (float) p->mean_face[k];
+  pts[2 * 30] += 0.2f;
+  vp_expression_from_points (p, pts, TRUE, proj);
+  for (guint k = 0; k < 136; k++)
+    off = MAX (off, fabs (proj[k]));
+  g_assert_cmpfloat (off, <, 1e-6);
+  vp_expression_from_points (p, pts, FALSE, proj);
+  g_assert_cmpfloat_with_epsilon (proj[60], 0.2, 1e-6);
+
+  /* added with a weight to every frame */
+  for (guint k = 0; k < 136; k++)
+    pts[k] = (float) p->mean_face[k];
+  vp_face_track_append (t, &f, pts);
+  vp_face_track_append (t, &f, pts);
+  vp_face_track_add_expression (t, delta, 0.5);
+  for (guint k = 0; k < 136; k++)
+    g_assert_cmpfloat_with_epsilon (vp_face_track_points (t, 1)[k], p->mean_face[k] + 0.5 * delta[k], 1e-6);
+}
+
+/* ---- voice fit ----------------------------------------------------------- */
+
+static void
+test_voice_fit (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  g_autoptr (GError) error = NULL;
+  const guint T = 400, V = 5, E = 3;
+  g_autofree float *x = g_new (float, T * V);
+  VpMouthMeasure m[8];
+  VpMouthShape s[8];
+  guint most_open = 0, least_open = 0;
+  gint32 idx = -1;
+  double thr = 0;
+  GRand *r = g_rand_new_with_seed (7);
+
+  for (guint t = 0; t < T; t++)
+    for (guint d = 0; d < V; d++)
+      x[t * V + d] = (float) (d == E ? (t % 4 == 0 ? -10 : g_rand_double_range (r, -3, 0))
+          : g_rand_double_range (r, -1, 1) + d);
+  g_rand_free (r);
+  g_assert_true (vp_puppet_fit_voice_by_energy (p, x, T, V, "bands", E, &error));
+  g_assert_no_error (error);
+  g_assert_cmpuint (p->voice_dims, ==, V);
+  g_assert_cmpstr (p->voice_kinds, ==, "bands");
+  g_assert_true (g_variant_lookup (p->voice_config, "energy-index", "i", &idx));
+  g_assert_cmpint (idx, ==, E);
+  g_assert_true (g_variant_lookup (p->voice_config, "silence-threshold", "d", &thr));
+  vp_puppet_state_shapes (p, NULL, m, s);
+  for (guint j = 0; j < 8; j++) {
+    if (m[j].opening + 0.5 * MAX (m[j].jaw, 0) > m[most_open].opening + 0.5 * MAX (m[most_open].jaw, 0))
+      most_open = j;
+    if (m[j].opening < m[least_open].opening)
+      least_open = j;
+  }
+  /* the loudest frames train the most open state, the quietest the closed one */
+  g_assert_cmpfloat (p->parts[0].voice[most_open].mean[E], >, p->parts[0].voice[least_open].mean[E]);
+  g_assert_cmpfloat (p->parts[0].voice[least_open].mean[E], <, 0);
+  /* silence from the same rule as vpviterbi's */
+  {
+    float quiet[5] = { 0, 1, 2, -10, 4 }, loud[5] = { 0, 1, 2, 0, 4 };
+
+    g_assert_cmpuint (vp_puppet_frame_silent (p, quiet), ==, 1);
+    g_assert_cmpuint (vp_puppet_frame_silent (p, loud), ==, 0);
+  }
+  /* too few frames */
+  g_assert_false (vp_puppet_fit_voice_by_energy (p, x, 10, V, "bands", E, &error));
+  g_assert_nonnull (strstr (error->message, "too few"));
+  g_clear_error (&error);
+  g_assert_false (vp_puppet_fit_voice_by_energy (p, x, T, V, "bands", V, &error));
+  {
+    g_autoptr (VpPuppet) b = vp_puppet_new_builtin (1);
+    float f[8] = { 0 };
+
+    g_assert_cmpuint (vp_puppet_frame_silent (b, f), ==, 2);
+  }
+}
+
+static void
+test_labels (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (2);
+
+  g_assert_cmpstr (vp_puppet_state_label (p, 0), ==, "neutral");
+  g_assert_cmpstr (vp_puppet_state_label (p, 8), ==, "closed");
+  g_assert_null (vp_puppet_state_label (p, 16));
+  g_assert_cmpint (vp_puppet_state_part (p, 9), ==, 1);
+  g_assert_cmpint (vp_puppet_state_part (p, 16), ==, -1);
+}
+
+int
+main (int argc, char **argv)
+{
+  g_test_init (&argc, &argv, NULL);
+  g_test_add_func ("/export/cues/classify", test_classify);
+  g_test_add_func ("/export/cues/builtin", test_builtin_shapes);
+  g_test_add_func ("/export/cues/map", test_cue_map);
+  g_test_add_func ("/export/cues/runs", test_cues);
+  g_test_add_func ("/export/cues/states", test_cues_from_states);
+  g_test_add_func ("/export/states/roundtrip", test_state_tsv_roundtrip);
+  g_test_add_func ("/export/states/edits", test_state_tsv_edits);
+  g_test_add_func ("/export/trajectory/csv", test_csv_roundtrip);
+  g_test_add_func ("/export/trajectory/image", test_image_coords);
+  g_test_add_func ("/export/controls/expression", test_expression);
+  g_test_add_func ("/export/controls/voice-fit", test_voice_fit);
+  g_test_add_func ("/export/labels", test_labels);
+  return g_test_run ();
+}

@@ -1,0 +1,275 @@
+/* Tests of lib/face/vp-shape (similarity alignment, head-pose separation,
+ * points files) and lib/face/vp-springs (the spring mesh). */
+#include <math.h>
+#include <string.h>
+#include <glib.h>
+#include <glib/gstdio.h>
+
+#include "face/vp-layout.h"
+#include "face/vp-shape.h"
+#include "face/vp-springs.h"
+
+#define N VP_IBUG68_N_POINTS
+
+static double
+max_diff (const double *a, const double *b, guint n)
+{
+  double m = 0;
+
+  for (guint i = 0; i < n; i++)
+    m = MAX (m, fabs (a[i] - b[i]));
+  return m;
+}
+
+static void
+test_pose_roundtrip (void)
+{
+  const double *mean = vp_layout_ibug68_mean ();
+  VpPose pose = { 312.5, 201.25, 47.0, 0.3 }, est;
+  double img[2 * N], norm[2 * N], back[2 * N], m[6], inv[6], id[6];
+
+  vp_pose_apply (&pose, mean, N, img);
+  g_assert_true (vp_shape_pose (img, mean, N, &est, norm));
+  g_assert_cmpfloat_with_epsilon (est.tx, pose.tx, 1e-9);
+  g_assert_cmpfloat_with_epsilon (est.ty, pose.ty, 1e-9);
+  g_assert_cmpfloat_with_epsilon (est.scale, pose.scale, 1e-9);
+  g_assert_cmpfloat_with_epsilon (est.rotation, pose.rotation, 1e-12);
+  /* the normalised shape of a posed mean is the mean */
+  g_assert_cmpfloat (max_diff (norm, mean, 2 * N), <, 1e-12);
+  vp_pose_remove (&est, img, N, back);
+  g_assert_cmpfloat (max_diff (back, mean, 2 * N), <, 1e-12);
+  /* affine forms agree and invert */
+  vp_pose_to_affine (&pose, m);
+  vp_affine_apply (m, mean, N, back);
+  g_assert_cmpfloat (max_diff (back, img, 2 * N), <, 1e-9);
+  g_assert_true (vp_affine_invert (m, inv));
+  vp_affine_compose (m, inv, id);
+  g_assert_cmpfloat (fabs (id[0] - 1) + fabs (id[1]) + fabs (id[2]) + fabs (id[3])
+      + fabs (id[4] - 1) + fabs (id[5]), <, 1e-9);
+}
+
+/* Pose of a deformed shape: normalised frame exactly (centroid 0, RMS 1),
+ * rotation unchanged by a symmetric deformation. */
+static void
+test_pose_nonrigid (void)
+{
+  const double *mean = vp_layout_ibug68_mean ();
+  VpPose pose = { 100, 80, 30, -0.2 }, est;
+  double shape[2 * N], img[2 * N], norm[2 * N], cx = 0, cy = 0, r2 = 0;
+
+  memcpy (shape, mean, sizeof shape);
+  /* open the mouth symmetrically: lower lip and chin down */
+  for (guint i = 55; i <= 59; i++)
+    shape[2 * i + 1] += 0.1;
+  for (guint i = 65; i <= 67; i++)
+    shape[2 * i + 1] += 0.1;
+  for (guint i = 6; i <= 10; i++)
+    shape[2 * i + 1] += 0.08;
+  vp_pose_apply (&pose, shape, N, img);
+  g_assert_true (vp_shape_pose (img, mean, N, &est, norm));
+  for (guint i = 0; i < N; i++) {
+    cx += norm[2 * i];
+    cy += norm[2 * i + 1];
+    r2 += norm[2 * i] * norm[2 * i] + norm[2 * i + 1] * norm[2 * i + 1];
+  }
+  g_assert_cmpfloat (fabs (cx / N), <, 1e-12);
+  g_assert_cmpfloat (fabs (cy / N), <, 1e-12);
+  g_assert_cmpfloat (fabs (sqrt (r2 / N) - 1), <, 1e-12);
+  g_assert_cmpfloat (fabs (est.rotation - pose.rotation), <, 1e-9);
+}
+
+static void
+test_similarity_fit (void)
+{
+  const double *mean = vp_layout_ibug68_mean ();
+  double m[6] = { 0 }, dst[2 * N], w[N], est[6], s, r, tx, ty;
+  double c = 1.7 * cos (0.4), sn = 1.7 * sin (0.4);
+
+  m[0] = c;
+  m[1] = -sn;
+  m[2] = 5;
+  m[3] = sn;
+  m[4] = c;
+  m[5] = -3;
+  vp_affine_apply (m, mean, N, dst);
+  g_assert_true (vp_similarity_fit (mean, dst, NULL, N, est));
+  g_assert_cmpfloat (max_diff (est, m, 6), <, 1e-12);
+  vp_similarity_decompose (est, &s, &r, &tx, &ty);
+  g_assert_cmpfloat_with_epsilon (s, 1.7, 1e-12);
+  g_assert_cmpfloat_with_epsilon (r, 0.4, 1e-12);
+  g_assert_cmpfloat_with_epsilon (tx, 5, 1e-12);
+  g_assert_cmpfloat_with_epsilon (ty, -3, 1e-12);
+  /* weights: a wild outlier with weight 0 changes nothing */
+  for (guint i = 0; i < N; i++)
+    w[i] = 1;
+  dst[2 * 30] += 100;
+  w[30] = 0;
+  g_assert_true (vp_similarity_fit (mean, dst, w, N, est));
+  g_assert_cmpfloat (max_diff (est, m, 6), <, 1e-12);
+  /* degenerate input */
+  memset (w, 0, sizeof w);
+  g_assert_false (vp_similarity_fit (mean, dst, w, N, est));
+  {
+    double same[6] = { 1, 1, 1, 1, 1, 1 };
+    VpPose p;
+
+    g_assert_false (vp_similarity_fit (same, same, NULL, 3, est));
+    g_assert_false (vp_shape_pose (same, mean, 3, &p, NULL));
+    g_assert_false (vp_shape_normalise (same, 3, same));
+  }
+}
+
+static void
+test_points_file (void)
+{
+  g_autofree gchar *dir = g_dir_make_tmp ("vp-shape-XXXXXX", NULL);
+  g_autofree gchar *path = g_build_filename (dir, "p.txt", NULL);
+  GError *error = NULL;
+  double *pts;
+  guint n;
+
+  g_assert_true (g_file_set_contents (path, "# comment\n1 2\n\n 3.5\t4.25 \r\n5,6\n", -1, NULL));
+  pts = vp_shape_load_points (path, &n, &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (n, ==, 3);
+  g_assert_cmpfloat (pts[2], ==, 3.5);
+  g_assert_cmpfloat (pts[3], ==, 4.25);
+  g_assert_cmpfloat (pts[5], ==, 6);
+  g_free (pts);
+  g_assert_true (g_file_set_contents (path, "1 2\n3 x\n", -1, NULL));
+  g_assert_null (vp_shape_load_points (path, &n, &error));
+  g_assert_error (error, g_quark_from_static_string ("vp-error-quark"), 1);
+  g_assert_nonnull (strstr (error->message, "line 2"));
+  g_clear_error (&error);
+  g_assert_true (g_file_set_contents (path, "1 2\n3 4\n", -1, NULL));
+  g_assert_null (vp_shape_load_points (path, &n, &error));
+  g_assert_nonnull (strstr (error->message, "at least 3"));
+  g_clear_error (&error);
+  g_unlink (path);
+  g_assert_null (vp_shape_load_points (path, &n, &error));
+  g_assert_error (error, G_FILE_ERROR, G_FILE_ERROR_NOENT);
+  g_clear_error (&error);
+  g_rmdir (dir);
+}
+
+/* Springs: a point whose tracker slipped (no weight) is put back where its
+ * neighbours hold it; well-measured points stay put. */
+static void
+test_springs_pull_back (void)
+{
+  const double *mean = vp_layout_ibug68_mean ();
+  VpPose pose = { 320, 240, 50, 0.1 };
+  VpSprings *s = vp_springs_new (mean, N, 4, 0.05, 0.005);
+  double img[2 * N], z[2 * N], w[N], x[2 * N], e;
+
+  g_assert_cmpuint (vp_springs_n_points (s), ==, N);
+  g_assert_cmpuint (vp_springs_n_edges (s), >=, N * 2);
+  for (guint e2 = 0; e2 < vp_springs_n_edges (s); e2++) {
+    guint i, j;
+
+    vp_springs_edge (s, e2, &i, &j);
+    g_assert_cmpuint (i, <, j);
+    g_assert_cmpuint (j, <, N);
+    g_assert_cmpfloat (vp_springs_rest_length (s, e2), >, 0);
+  }
+  vp_pose_apply (&pose, mean, N, img);
+  /* exact measurements are a fixed point */
+  for (guint i = 0; i < N; i++)
+    w[i] = 4;
+  g_assert_true (vp_springs_relax (s, &pose, img, w, x));
+  g_assert_cmpfloat (max_diff (x, img, 2 * N), <, 1e-9);
+  /* point 48 (mouth corner) slips 8 px and loses its weight */
+  memcpy (z, img, sizeof z);
+  z[2 * 48] += 8;
+  w[48] = 0;
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  e = hypot (x[2 * 48] - img[2 * 48], x[2 * 48 + 1] - img[2 * 48 + 1]);
+  g_assert_cmpfloat (e, <, 1e-6);
+  /* with a little weight left it is pulled most of the way back */
+  w[48] = 0.05;
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  e = hypot (x[2 * 48] - img[2 * 48], x[2 * 48 + 1] - img[2 * 48 + 1]);
+  g_assert_cmpfloat (e, <, 4);
+  /* no measurement at all: nothing to solve */
+  memset (w, 0, sizeof w);
+  g_assert_false (vp_springs_relax (s, &pose, z, w, x));
+  vp_springs_free (s);
+}
+
+static gboolean
+moves (guint i)
+{
+  return (i >= 56 && i <= 58) || (i >= 65 && i <= 67);
+}
+
+/* Statistics: rest vectors and stiffnesses from a sequence — edges that
+ * never change get stiff, edges that stretch get soft, rest = the mean. */
+static void
+test_springs_estimate (void)
+{
+  const double *mean = vp_layout_ibug68_mean ();
+  g_autoptr (GRand) rand = g_rand_new_with_seed (9);
+  VpSprings *s = vp_springs_new (mean, N, 4, 0.05, 0.002);
+  double shape[2 * N], sig_fixed = 0, sig_stretch = 0, worst_rest = 0;
+  guint n_fixed = 0, n_stretch = 0;
+
+  for (guint f = 0; f < 400; f++) {
+    /* the lower lip opens and closes: mean offset 0.05 */
+    double open = 0.1 * (0.5 + 0.5 * sin (f * 0.3));
+
+    memcpy (shape, mean, sizeof shape);
+    for (guint i = 0; i < N; i++)
+      if (moves (i))
+        shape[2 * i + 1] += open;
+    for (guint i = 0; i < 2 * N; i++)
+      shape[i] += g_rand_double_range (rand, -1e-4, 1e-4);
+    vp_springs_observe (s, shape, 1000);
+    if (vp_springs_n_observed (s) % 30 == 0)
+      vp_springs_reestimate (s, 3);
+  }
+  vp_springs_reestimate (s, 3);
+  g_assert_cmpuint (vp_springs_n_observed (s), ==, 400);
+  for (guint e = 0; e < vp_springs_n_edges (s); e++) {
+    guint i, j;
+    double dy, expect;
+
+    vp_springs_edge (s, e, &i, &j);
+    if (moves (i) == moves (j)) {
+      sig_fixed += vp_springs_sigma (s, e);
+      n_fixed++;
+      continue;
+    }
+    sig_stretch += vp_springs_sigma (s, e);
+    n_stretch++;
+    /* rest vector: the mean edge, with the lip's mean offset 0.05 */
+    dy = mean[2 * j + 1] - mean[2 * i + 1] + (moves (j) ? 0.05 : -0.05);
+    expect = hypot (mean[2 * j] - mean[2 * i], dy);
+    worst_rest = MAX (worst_rest, fabs (vp_springs_rest_length (s, e) - expect));
+  }
+  g_assert_cmpuint (n_fixed, >, 0);
+  g_assert_cmpuint (n_stretch, >, 0);
+  sig_fixed /= n_fixed;
+  sig_stretch /= n_stretch;
+  g_test_message ("edge σ: rigid %.4f, stretching %.4f (normalised units); rest lengths within "
+      "%.4f of the mean", sig_fixed, sig_stretch, worst_rest);
+  g_assert_cmpfloat (sig_stretch, >, 3 * sig_fixed);
+  g_assert_cmpfloat (worst_rest, <, 0.01);
+  /* restart forgets */
+  vp_springs_restart (s, mean);
+  g_assert_cmpuint (vp_springs_n_observed (s), ==, 0);
+  g_assert_cmpfloat_with_epsilon (vp_springs_sigma (s, 0), 0.05, 1e-12);
+  vp_springs_free (s);
+}
+
+int
+main (int argc, char **argv)
+{
+  g_test_init (&argc, &argv, NULL);
+  g_test_add_func ("/face/shape/pose-roundtrip", test_pose_roundtrip);
+  g_test_add_func ("/face/shape/pose-nonrigid", test_pose_nonrigid);
+  g_test_add_func ("/face/shape/similarity-fit", test_similarity_fit);
+  g_test_add_func ("/face/shape/points-file", test_points_file);
+  g_test_add_func ("/face/springs/pull-back", test_springs_pull_back);
+  g_test_add_func ("/face/springs/estimate", test_springs_estimate);
+  return g_test_run ();
+}

@@ -1,0 +1,1058 @@
+/* Tests of the training library (lib/train/vp-baumwelch.c, vp-remap.c,
+ * vp-train.c): the E-step and one M-step against brute-force enumeration,
+ * the log posterior never decreasing, bit-identical results for a seed, the
+ * paper's figure-eight experiment (Brand 1999 §4.2.1, fig. 4) with the
+ * entropic-vs-ML contrasts, and whole puppets trained on data drawn from the
+ * built-in puppet.
+ *
+ * VP_TEST_LIGHT=1 (automatic under valgrind) shrinks the data sets. */
+#include <math.h>
+#include <string.h>
+
+#include <glib.h>
+#include <glib/gstdio.h>
+
+#if defined(__has_include)
+#if __has_include(<valgrind/valgrind.h>)
+#include <valgrind/valgrind.h>
+#define VP_HAVE_VALGRIND_H 1
+#endif
+#endif
+
+#include "core/vp-error.h"
+#include "model/vp-geodesic.h"
+#include "model/vp-hmm.h"
+#include "model/vp-puppet.h"
+#include "model/vp-sample.h"
+#include "train/vp-baumwelch.h"
+#include "train/vp-entropic.h"
+#include "train/vp-remap.h"
+#include "train/vp-train.h"
+
+static gboolean
+light (void)
+{
+#ifdef VP_HAVE_VALGRIND_H
+  if (RUNNING_ON_VALGRIND)
+    return TRUE;
+#endif
+  return g_getenv ("VP_TEST_LIGHT") != NULL && g_strcmp0 (g_getenv ("VP_TEST_LIGHT"), "0") != 0;
+}
+
+static double
+randn (GRand *r)
+{
+  double u1 = 1.0 - g_rand_double (r), u2 = g_rand_double (r);
+
+  return sqrt (-2.0 * log (u1)) * cos (2.0 * G_PI * u2);
+}
+
+static double
+last (const GArray *a)
+{
+  return g_array_index (a, double, a->len - 1);
+}
+
+/* ---- brute force on a tiny model ------------------------------------------------ */
+
+#define BK 3
+#define BD 2
+
+static VpBwModel *
+tiny_model_scaled (GRand *r, gboolean sparse, double cov_scale)
+{
+  VpBwModel *m = vp_bw_model_new (BK, BD);
+
+  for (guint i = 0; i < BK; i++) {
+    double s = 0.0;
+
+    m->pi[i] = g_rand_double_range (r, 0.1, 1.0);
+    for (guint j = 0; j < BK; j++) {
+      m->a[i * BK + j] = g_rand_double_range (r, 0.1, 1.0);
+      if (sparse && (i + 1) % BK == j && i != 1)
+        m->a[i * BK + j] = 0.0;       /* some exact zeros */
+      s += m->a[i * BK + j];
+    }
+    for (guint j = 0; j < BK; j++)
+      m->a[i * BK + j] /= s;
+    m->gauss[i].mean[0] = 2.0 * i + 0.3 * randn (r);
+    m->gauss[i].mean[1] = 1.0 - i + 0.3 * randn (r);
+    m->gauss[i].cov[0] = 1.0 + 0.5 * g_rand_double (r);
+    m->gauss[i].cov[3] = 0.7 + 0.5 * g_rand_double (r);
+    m->gauss[i].cov[1] = m->gauss[i].cov[2] = 0.2 * (g_rand_double (r) - 0.5);
+    for (guint k = 0; k < 4; k++)
+      m->gauss[i].cov[k] *= cov_scale;
+  }
+  {
+    double s = 0.0;
+
+    for (guint i = 0; i < BK; i++)
+      s += m->pi[i];
+    for (guint i = 0; i < BK; i++)
+      m->pi[i] /= s;
+  }
+  g_assert_true (vp_bw_model_prepare (m, NULL));
+  return m;
+}
+
+static VpBwModel *
+tiny_model (GRand *r, gboolean sparse)
+{
+  return tiny_model_scaled (r, sparse, 1.0);
+}
+
+typedef struct {
+  double loglik, entropy;
+  double gamma[16 * BK];      /* n_frames ≤ 16 */
+  double xi[BK * BK], start[BK], occ[BK];
+} Brute;
+
+static void
+brute_force (const VpBwModel *m, const VpBwData *d, Brute *b)
+{
+  guint n = vp_bw_data_n_frames (d);
+  const double *x = vp_bw_data_frames (d);
+  double scratch[BD];
+
+  memset (b, 0, sizeof (*b));
+  for (guint s = 0; s < vp_bw_data_n_sequences (d); s++) {
+    guint t0 = vp_bw_data_seq_start (d, s), T = vp_bw_data_seq_length (d, s), np = 1;
+    g_autofree double *lp = NULL;
+    double mx = -INFINITY, z = 0.0;
+
+    for (guint t = 0; t < T; t++)
+      np *= BK;
+    lp = g_new (double, np);
+    for (guint p = 0; p < np; p++) {
+      guint path[16] = { 0 }, q = p;
+      double l;
+
+      for (guint t = T; t-- > 0;) {
+        path[t] = q % BK;
+        q /= BK;
+      }
+      l = log (m->pi[path[0]]);
+      for (guint t = 0; t < T; t++) {
+        if (t > 0)
+          l += log (m->a[path[t - 1] * BK + path[t]]);
+        l += vp_gaussian_logpdf (&m->gauss[path[t]], x + (t0 + t) * BD, scratch);
+      }
+      lp[p] = l;
+      mx = MAX (mx, l);
+    }
+    for (guint p = 0; p < np; p++)
+      z += exp (lp[p] - mx);
+    b->loglik += mx + log (z);
+    for (guint p = 0; p < np; p++) {
+      guint path[16] = { 0 }, q = p;
+      double w = exp (lp[p] - mx) / z;
+
+      if (w == 0.0)
+        continue;
+      for (guint t = T; t-- > 0;) {
+        path[t] = q % BK;
+        q /= BK;
+      }
+      b->entropy -= w * log (w);
+      b->start[path[0]] += w;
+      for (guint t = 0; t < T; t++) {
+        b->gamma[(t0 + t) * BK + path[t]] += w;
+        b->occ[path[t]] += w;
+        if (t > 0)
+          b->xi[path[t - 1] * BK + path[t]] += w;
+      }
+    }
+  }
+  g_assert_cmpuint (n, <=, 16);
+}
+
+static VpBwData *
+tiny_data (GRand *r)
+{
+  VpBwData *d = vp_bw_data_new (BD);
+  const guint lens[3] = { 6, 4, 1 };
+
+  for (guint s = 0; s < 3; s++) {
+    double x[6 * BD];
+
+    for (guint t = 0; t < lens[s]; t++) {
+      x[t * BD] = 2.0 * g_rand_double_range (r, 0, 2) + 0.5 * randn (r);
+      x[t * BD + 1] = randn (r);
+    }
+    vp_bw_data_add (d, x, lens[s]);
+  }
+  return d;
+}
+
+static void
+test_estep_brute (void)
+{
+  g_autoptr (GRand) r = g_rand_new_with_seed (1);
+
+  for (guint trial = 0; trial < 8; trial++) {
+    /* the last two: peaked emissions (log-density gaps of hundreds of nats, but under
+     * the ~745 where a per-frame-shifted exp underflows, ALGORITHMS §2.1) */
+    g_autoptr (VpBwModel) m = tiny_model_scaled (r, trial % 2 == 1, trial >= 6 ? 1e-2 : 1.0);
+    g_autoptr (VpBwData) d = tiny_data (r);
+    VpBwStats st = { 0 };
+    Brute b;
+    guint n = vp_bw_data_n_frames (d);
+
+    brute_force (m, d, &b);
+    g_assert_true (vp_bw_estep (m, d, &st, NULL));
+    g_assert_cmpfloat_with_epsilon (st.loglik, b.loglik, 1e-10 * fabs (b.loglik));
+    g_assert_cmpfloat_with_epsilon (st.path_entropy, b.entropy, 1e-10);
+    g_assert_cmpfloat (st.marginal_entropy, >=, st.path_entropy / 3 - 1e-12);
+    for (guint i = 0; i < n * BK; i++)
+      g_assert_cmpfloat_with_epsilon (st.gamma[i], b.gamma[i], 1e-12);
+    for (guint i = 0; i < BK * BK; i++) {
+      g_assert_cmpfloat_with_epsilon (st.xi[i], b.xi[i], 1e-12);
+      if (m->a[i] == 0.0)
+        g_assert_cmpfloat (st.xi[i], ==, 0.0);
+    }
+    for (guint j = 0; j < BK; j++) {
+      g_assert_cmpfloat_with_epsilon (st.start[j], b.start[j], 1e-12);
+      g_assert_cmpfloat_with_epsilon (st.occ[j], b.occ[j], 1e-12);
+    }
+    vp_bw_stats_clear (&st);
+  }
+}
+
+/* One epoch of training equals the M-step computed from brute-force expected counts. */
+static void
+test_mstep_brute (void)
+{
+  g_autoptr (GRand) r = g_rand_new_with_seed (2);
+
+  for (guint trial = 0; trial < 4; trial++) {
+    double z = trial < 2 ? 0.0 : 1.0;
+    g_autoptr (VpBwModel) m0 = tiny_model (r, trial % 2 == 1);
+    g_autoptr (VpBwData) d = tiny_data (r);
+    VpBwModel *m = vp_bw_model_copy (m0);
+    VpBwConfig cfg;
+    VpBwResult res = { 0 };
+    Brute b;
+    const double *x = vp_bw_data_frames (d);
+    guint n = vp_bw_data_n_frames (d);
+    double expect[BK];
+
+    brute_force (m0, d, &b);
+    vp_bw_config_init (&cfg, z);
+    cfg.max_iterations = 1;
+    cfg.trim = FALSE;
+    cfg.delete_states = FALSE;
+    cfg.cov_prior = 0.0;
+    cfg.min_occupancy = 1e-9;
+    g_assert_true (vp_bw_train (&m, d, &cfg, NULL, NULL, &res, NULL));
+    g_assert_cmpuint (res.log_posterior->len, ==, 2);
+    /* π and A: the entropic MAP of the expected counts */
+    vp_entropic_map (b.start, BK, z, expect);
+    for (guint j = 0; j < BK; j++)
+      g_assert_cmpfloat_with_epsilon (m->pi[j], expect[j], 1e-10);
+    for (guint i = 0; i < BK; i++) {
+      vp_entropic_map (b.xi + i * BK, BK, z, expect);
+      for (guint j = 0; j < BK; j++) {
+        g_assert_cmpfloat_with_epsilon (m->a[i * BK + j], expect[j], 1e-10);
+        if (m0->a[i * BK + j] == 0.0)
+          g_assert_cmpfloat (m->a[i * BK + j], ==, 0.0);
+      }
+    }
+    /* Gaussians: μ = Σγx/N, K = S/(N + z) */
+    for (guint j = 0; j < BK; j++) {
+      double N = b.occ[j], mu[BD] = { 0, 0 }, S[BD * BD] = { 0 };
+
+      for (guint t = 0; t < n; t++)
+        for (guint i = 0; i < BD; i++)
+          mu[i] += b.gamma[t * BK + j] * x[t * BD + i] / N;
+      for (guint t = 0; t < n; t++)
+        for (guint i = 0; i < BD; i++)
+          for (guint k = 0; k < BD; k++)
+            S[i * BD + k] += b.gamma[t * BK + j] * (x[t * BD + i] - mu[i]) * (x[t * BD + k] - mu[k]);
+      for (guint i = 0; i < BD; i++)
+        g_assert_cmpfloat_with_epsilon (m->gauss[j].mean[i], mu[i], 1e-10);
+      for (guint i = 0; i < BD * BD; i++)
+        g_assert_cmpfloat_with_epsilon (m->gauss[j].cov[i], S[i] / (N + z), 1e-10);
+    }
+    /* the log posterior did not drop */
+    g_assert_cmpfloat (g_array_index (res.log_posterior, double, 1), >=,
+        g_array_index (res.log_posterior, double, 0));
+    vp_bw_result_clear (&res);
+    vp_bw_model_free (m);
+  }
+}
+
+/* ---- the figure-eight experiment ------------------------------------------------ */
+
+#define F8_AMP 100.0        /* "pixels": positions and velocities in tracker units */
+
+/* Noisy samples of a figure-eight orbit (lemniscate of Gerono, period ≈ 50
+ * frames, jittered phase rate) observed as [position, velocity]. */
+static VpBwData *
+figure_eight_data (guint32 seed, guint n_seq, guint T, double sp, double sv)
+{
+  g_autoptr (GRand) r = g_rand_new_with_seed (seed);
+  VpBwData *d = vp_bw_data_new (4);
+  g_autofree double *x = g_new (double, (gsize) T * 4);
+
+  for (guint s = 0; s < n_seq; s++) {
+    double ph = g_rand_double (r) * 2 * G_PI, px = sin (ph), py = sin (ph) * cos (ph);
+
+    for (guint t = 0; t < T; t++) {
+      double nx, ny;
+
+      ph += 2 * G_PI / 50 * (1.0 + 0.1 * randn (r));
+      nx = sin (ph);
+      ny = sin (ph) * cos (ph);
+      x[t * 4] = F8_AMP * (nx + sp * randn (r));
+      x[t * 4 + 1] = F8_AMP * (ny + sp * randn (r));
+      x[t * 4 + 2] = F8_AMP * (nx - px + sv * randn (r));
+      x[t * 4 + 3] = F8_AMP * (ny - py + sv * randn (r));
+      px = nx;
+      py = ny;
+    }
+    vp_bw_data_add (d, x, T);
+  }
+  return d;
+}
+
+typedef struct {
+  guint  states, nnz;
+  double perplexity, entropy_bits, total_entropy, path_entropy_rate, loglik;
+  gboolean monotone;
+} F8Stats;
+
+static void
+f8_stats (const VpBwModel *m, const VpBwData *d, const VpBwResult *res, F8Stats *out)
+{
+  VpHmm *hmm = vp_bw_model_to_hmm (m, NULL);
+  VpPerplexity pp;
+  VpBwStats st = { 0 };
+  guint K = m->n_states;
+
+  vp_hmm_perplexity (hmm, NULL, &pp);
+  g_assert_true (vp_bw_estep (m, d, &st, NULL));
+  out->states = K;
+  out->nnz = vp_hmm_nnz (hmm);
+  out->perplexity = pp.perplexity;
+  out->entropy_bits = pp.entropy_bits;
+  out->total_entropy = 0.0;
+  for (guint i = 0; i < K; i++)
+    out->total_entropy -= vp_neg_entropy (m->a + i * K, K);
+  out->path_entropy_rate = st.path_entropy / vp_bw_data_n_frames (d);
+  out->loglik = st.loglik;
+  out->monotone = TRUE;
+  for (guint i = 1; i < res->log_posterior->len; i++)
+    if (g_array_index (res->log_posterior, double, i)
+        < g_array_index (res->log_posterior, double, i - 1)
+        - 1e-9 * fabs (g_array_index (res->log_posterior, double, i - 1)))
+      out->monotone = FALSE;
+  vp_bw_stats_clear (&st);
+  vp_hmm_free (hmm);
+}
+
+/* Distance from p to the figure eight (in units of the amplitude). */
+static double
+f8_distance (const double *p)
+{
+  double best = INFINITY;
+
+  for (guint k = 0; k < 2000; k++) {
+    double ph = 2 * G_PI * k / 2000.0;
+
+    best = MIN (best, hypot (p[0] / F8_AMP - sin (ph), p[1] / F8_AMP - sin (ph) * cos (ph)));
+  }
+  return best;
+}
+
+/* The geodesic through a random walk of the model: fraction of frames near
+ * the figure eight, and whether both lobes are visited. */
+static double
+f8_walk (const VpBwModel *m, guint T, gboolean *both_lobes)
+{
+  guint K = m->n_states;
+  VpHmm *hmm = vp_bw_model_to_hmm (m, NULL);
+  g_autoptr (GRand) r = g_rand_new_with_seed (17);
+  g_autofree guint *path = g_new (guint, T);
+  g_autofree double *means = g_new (double, K * 4), *covs = g_new (double, K * 16);
+  g_autofree double *y = g_new (double, T * 2);
+  g_autoptr (VpSynth) synth = NULL;
+  guint near = 0;
+  gboolean left = FALSE, right = FALSE;
+
+  for (guint j = 0; j < K; j++) {
+    memcpy (means + j * 4, m->gauss[j].mean, sizeof (double) * 4);
+    memcpy (covs + j * 16, m->gauss[j].cov, sizeof (double) * 16);
+  }
+  synth = vp_synth_new (K, 2, means, covs, NULL);
+  g_assert_nonnull (synth);
+  vp_hmm_sample_path (hmm, r, T, path);
+  g_assert_true (vp_synth_path (synth, path, T, 1.0, NULL, y, NULL));
+  for (guint t = 0; t < T; t++) {
+    near += f8_distance (y + 2 * t) < 0.2;
+    left |= y[2 * t] < -0.6 * F8_AMP;
+    right |= y[2 * t] > 0.6 * F8_AMP;
+  }
+  vp_hmm_free (hmm);
+  *both_lobes = left && right;
+  return (double) near / T;
+}
+
+static void
+test_figure_eight (void)
+{
+  gboolean lt = light ();
+  guint K0 = lt ? 16 : 30, S = lt ? 2 : 4, T = lt ? 200 : 500;
+  g_autoptr (VpBwData) d = figure_eight_data (42, S, T, 0.3, 0.1);
+  g_autoptr (VpBwModel) init = vp_bw_model_init (d, K0, 7, NULL);
+  VpBwModel *ent = vp_bw_model_copy (init), *ml = vp_bw_model_copy (init);
+  VpBwConfig ce, cm;
+  VpBwResult re = { 0 }, rm = { 0 };
+  F8Stats fe, fm;
+  double near_e, near_m;
+  gboolean lobes_e, lobes_m;
+
+  vp_bw_config_init (&ce, 1.0);
+  vp_bw_config_init (&cm, 0.0);
+  ce.max_iterations = cm.max_iterations = 200;
+  g_assert_true (vp_bw_train (&ent, d, &ce, NULL, NULL, &re, NULL));
+  g_assert_true (vp_bw_train (&ml, d, &cm, NULL, NULL, &rm, NULL));
+  f8_stats (ent, d, &re, &fe);
+  f8_stats (ml, d, &rm, &fm);
+  near_e = f8_walk (ent, 1000, &lobes_e);
+  near_m = f8_walk (ml, 1000, &lobes_m);
+  g_test_message ("figure eight, %u frames, %u initial states:", S * T, K0);
+  g_test_message ("  entropic: %u states, %u transitions, perplexity %.3f (H %.3f bits), "
+      "sum of row entropies %.2f nats, path entropy %.4f nats/frame, ln L %.1f, walk on curve %.1f%%",
+      fe.states, fe.nnz, fe.perplexity, fe.entropy_bits, fe.total_entropy,
+      fe.path_entropy_rate, fe.loglik, 100 * near_e);
+  g_test_message ("  ML:       %u states, %u transitions, perplexity %.3f (H %.3f bits), "
+      "sum of row entropies %.2f nats, path entropy %.4f nats/frame, ln L %.1f, walk on curve %.1f%%",
+      fm.states, fm.nnz, fm.perplexity, fm.entropy_bits, fm.total_entropy,
+      fm.path_entropy_rate, fm.loglik, 100 * near_m);
+  if (g_getenv ("VP_TEST_VERBOSE"))
+    g_printerr ("entropic %u %u %.4f %.4f %.3f %.5f %.1f | ML %u %u %.4f %.4f %.3f %.5f %.1f\n",
+        fe.states, fe.nnz, fe.perplexity, fe.entropy_bits, fe.total_entropy, fe.path_entropy_rate,
+        100 * near_e, fm.states, fm.nnz, fm.perplexity, fm.entropy_bits, fm.total_entropy,
+        fm.path_entropy_rate, 100 * near_m);
+
+  g_assert_true (fe.monotone);
+  g_assert_true (fm.monotone);
+  /* the contrasts of Brand's fig. 4, with margins measured on this data */
+  g_assert_cmpuint (fm.states, ==, K0);                 /* ML prunes nothing */
+  g_assert_cmpuint (fe.states, <, K0);                  /* extinction */
+  g_assert_cmpuint (fe.nnz * 3, <, fm.nnz);             /* a sparse machine */
+  g_assert_cmpfloat (fe.perplexity, <, 0.95 * fm.perplexity);
+  g_assert_cmpfloat (fe.total_entropy, <, 0.9 * fm.total_entropy);
+  g_assert_cmpfloat (fe.path_entropy_rate, <, 0.97 * fm.path_entropy_rate);
+  g_assert_cmpuint (re.transitions_trimmed, >, 0);
+  g_assert_cmpuint (rm.transitions_trimmed, ==, 0);
+  /* the geodesic through a random walk traces the figure eight */
+  g_assert_true (lobes_e);
+  g_assert_cmpfloat (near_e, >, 0.9);
+
+  vp_bw_result_clear (&re);
+  vp_bw_result_clear (&rm);
+  vp_bw_model_free (ent);
+  vp_bw_model_free (ml);
+}
+
+/* ---- monotone log posterior, determinism ---------------------------------------- */
+
+static gboolean
+count_epochs (const VpBwProgress *p, gpointer user_data)
+{
+  (*(guint *) user_data)++;
+  return TRUE;
+}
+
+static void
+test_monotone (void)
+{
+  g_autoptr (VpBwData) d = figure_eight_data (5, 3, light () ? 120 : 300, 0.4, 0.15);
+  const double zs[] = { 1.0, 0.0, 0.5 };
+
+  for (guint c = 0; c < G_N_ELEMENTS (zs); c++) {
+    g_autoptr (VpBwModel) m = vp_bw_model_init (d, 20, 3, NULL);
+    VpBwConfig cfg;
+    VpBwResult res = { 0 };
+    guint calls = 0;
+
+    vp_bw_config_init (&cfg, zs[c]);
+    cfg.max_iterations = 60;
+    g_assert_true (vp_bw_train (&m, d, &cfg, count_epochs, &calls, &res, NULL));
+    g_assert_cmpuint (calls, ==, res.iterations + 1);
+    g_assert_cmpuint (res.log_posterior->len, >=, 2);
+    for (guint i = 1; i < res.log_posterior->len; i++) {
+      double a = g_array_index (res.log_posterior, double, i - 1);
+      double b = g_array_index (res.log_posterior, double, i);
+
+      g_assert_cmpfloat (b, >=, a - 1e-9 * fabs (a));
+    }
+    /* the likelihood climbs a lot from the k-means start */
+    g_assert_cmpfloat (last (res.log_likelihood), >, g_array_index (res.log_likelihood, double, 0));
+    vp_bw_result_clear (&res);
+  }
+}
+
+static gboolean
+cancel_at_3 (const VpBwProgress *p, gpointer user_data)
+{
+  return p->iteration < 3;
+}
+
+static gboolean
+record_z (const VpBwProgress *p, gpointer user_data)
+{
+  g_array_append_val ((GArray *) user_data, p->z);
+  return TRUE;
+}
+
+static void
+test_cancel_and_annealing (void)
+{
+  g_autoptr (VpBwData) d = figure_eight_data (6, 2, 150, 0.3, 0.1);
+  g_autoptr (VpBwModel) m = vp_bw_model_init (d, 10, 3, NULL);
+  g_autoptr (GError) err = NULL;
+  VpBwConfig cfg;
+  VpBwResult res = { 0 };
+  double zprev = -10;
+  guint n_hot = 0;
+
+  vp_bw_config_init (&cfg, 1.0);
+  g_assert_false (vp_bw_train (&m, d, &cfg, cancel_at_3, NULL, &res, &err));
+  g_assert_error (err, VP_ERROR, VP_ERROR_FAILED);
+  g_assert_nonnull (m);
+  g_assert_true (vp_bw_model_prepare (m, NULL));
+  vp_bw_result_clear (&res);
+
+  /* annealing: z climbs from −1 to 1, then the history is monotone */
+  cfg.anneal = TRUE;
+  cfg.max_iterations = 40;
+  {
+    g_autoptr (VpBwModel) m2 = vp_bw_model_init (d, 10, 3, NULL);
+    GArray *zs = g_array_new (FALSE, FALSE, sizeof (double));
+    guint first_final = 0;
+
+    g_assert_true (vp_bw_train (&m2, d, &cfg, record_z, zs, &res, NULL));
+    for (guint i = 0; i < zs->len; i++) {
+      double z = g_array_index (zs, double, i);
+
+      g_assert_cmpfloat (z, >=, zprev);
+      zprev = z;
+      n_hot += z < 0.0;
+      if (first_final == 0 && z == 1.0)
+        first_final = i;
+    }
+    g_assert_cmpfloat (g_array_index (zs, double, 0), ==, -1.0);
+    g_assert_cmpuint (n_hot, >, 0);
+    g_assert_cmpfloat (zprev, ==, 1.0);
+    for (guint i = first_final + 1; i < res.log_posterior->len; i++)
+      g_assert_cmpfloat (g_array_index (res.log_posterior, double, i), >=,
+          g_array_index (res.log_posterior, double, i - 1) - 1e-9 * fabs (g_array_index (res.log_posterior, double, i - 1)));
+    g_array_unref (zs);
+    vp_bw_result_clear (&res);
+  }
+}
+
+static void
+test_bw_deterministic (void)
+{
+  g_autoptr (VpBwData) d = figure_eight_data (8, 2, 200, 0.3, 0.1);
+  VpBwModel *m[2];
+  VpBwConfig cfg;
+
+  vp_bw_config_init (&cfg, 1.0);
+  cfg.max_iterations = 30;
+  for (guint k = 0; k < 2; k++) {
+    m[k] = vp_bw_model_init (d, 12, 99, NULL);
+    g_assert_true (vp_bw_train (&m[k], d, &cfg, NULL, NULL, NULL, NULL));
+  }
+  g_assert_cmpuint (m[0]->n_states, ==, m[1]->n_states);
+  g_assert_cmpmem (m[0]->a, sizeof (double) * m[0]->n_states * m[0]->n_states, m[1]->a,
+      sizeof (double) * m[1]->n_states * m[1]->n_states);
+  for (guint j = 0; j < m[0]->n_states; j++)
+    g_assert_cmpmem (m[0]->gauss[j].cov, sizeof (double) * 16, m[1]->gauss[j].cov,
+        sizeof (double) * 16);
+  vp_bw_model_free (m[0]);
+  vp_bw_model_free (m[1]);
+}
+
+/* ---- remapping ------------------------------------------------------------------ */
+
+static void
+test_remap (void)
+{
+  g_autoptr (GRand) r = g_rand_new_with_seed (4);
+  const guint n = 400, K = 2, V = 3;
+  g_autofree double *gamma = g_new0 (double, n * K), *a = g_new (double, n * V);
+  double mean[3], std[3];
+  VpGaussian g[2];
+  VpRemapConfig rc;
+
+  for (guint t = 0; t < n; t++) {
+    guint s = t % 2;
+
+    gamma[t * K + s] = 1.0;
+    for (guint i = 0; i < V; i++)
+      a[t * V + i] = (s ? 2.0 : -2.0) * (i == 0) + 0.5 * randn (r) + (i == 2 ? 7.0 : 0.0);
+  }
+  a[2] = 7.0;
+  vp_zscore_fit (a, n, V, mean, std);
+  g_assert_cmpfloat_with_epsilon (mean[2], 7.0, 0.1);
+  for (guint t = 0; t < n; t++)
+    for (guint i = 0; i < V; i++)
+      a[t * V + i] = (a[t * V + i] - mean[i]) / std[i];
+  for (guint j = 0; j < K; j++)
+    vp_gaussian_init (&g[j], V);
+  vp_remap_config_init (&rc);
+  g_assert_true (vp_remap_gaussians (gamma, n, K, a, V, &rc, g, NULL));
+  /* state means on dimension 0 at ±2/std, within-state variance small there */
+  g_assert_cmpfloat (g[0].mean[0], <, -0.9);
+  g_assert_cmpfloat (g[1].mean[0], >, 0.9);
+  g_assert_cmpfloat (g[0].cov[0], <, 0.1);
+  g_assert_cmpfloat_with_epsilon (g[0].cov[4], 1.0, 0.2);
+  for (guint j = 0; j < K; j++)
+    vp_gaussian_clear (&g[j]);
+  /* constant features get std 1 */
+  {
+    const double c[6] = { 5, 5, 5, 5, 5, 5 };
+    double m1, s1;
+
+    vp_zscore_fit (c, 6, 1, &m1, &s1);
+    g_assert_cmpfloat (m1, ==, 5.0);
+    g_assert_cmpfloat (s1, ==, 1.0);
+  }
+}
+
+/* ---- whole puppets from data drawn from the built-in puppet ---------------------- */
+
+typedef struct {
+  guint  T;
+  float *points, *pose, *voice;
+  double *coef;            /* T × C of the generating part */
+} Synthetic;
+
+static void
+synthetic_clear (Synthetic *s)
+{
+  g_free (s->points);
+  g_free (s->pose);
+  g_free (s->voice);
+  g_free (s->coef);
+}
+
+/* T frames from the built-in whole-face puppet: a state path from its HMM, the
+ * face coefficients along the geodesic through it plus noise, the points, a
+ * head pose that follows the states, and the voice from the states' voice
+ * Gaussians (un-normalised; the built-in normalisation is the identity). */
+static void
+synthetic_builtin (const VpPuppet *pp, guint32 seed, guint T, Synthetic *out)
+{
+  const VpPuppetPart *part = &pp->parts[0];
+  guint K = part->n_states, C = part->n_pc, P = pp->n_points, V = pp->voice_dims;
+  g_autoptr (GRand) r = g_rand_new_with_seed (seed);
+  g_autofree guint *path = g_new (guint, T);
+  g_autofree double *means = g_new (double, K * 2 * C), *covs = g_new (double, K * 4 * C * C);
+  g_autofree double *v = g_new (double, V);
+  g_autoptr (VpSynth) synth = NULL;
+
+  for (guint j = 0; j < K; j++) {
+    memcpy (means + j * 2 * C, part->face[j].mean, sizeof (double) * 2 * C);
+    memcpy (covs + j * 4 * C * C, part->face[j].cov, sizeof (double) * 4 * C * C);
+  }
+  synth = vp_synth_new (K, C, means, covs, NULL);
+  out->T = T;
+  out->coef = g_new (double, T * C);
+  out->points = g_new (float, T * 2 * P);
+  out->pose = g_new (float, T * 4);
+  out->voice = g_new (float, T * V);
+  vp_hmm_sample_path (part->hmm, r, T, path);
+  g_assert_true (vp_synth_path (synth, path, T, 1.0, NULL, out->coef, NULL));
+  for (guint t = 0; t < T; t++) {
+    double *c = out->coef + t * C;
+    const double *cc[1] = { c };
+
+    for (guint k = 0; k < C; k++)
+      c[k] += 0.05 * part->basis_sd[k] * randn (r);
+    vp_puppet_points (pp, cc, 1.0, out->points + t * 2 * P);
+    for (guint i = 0; i < 2 * P; i++)
+      out->points[t * 2 * P + i] += (float) (0.002 * randn (r));
+    out->pose[t * 4 + 0] = (float) (320.0 + 8.0 * c[0] / part->basis_sd[0] + 0.5 * randn (r));
+    out->pose[t * 4 + 1] = (float) (240.0 + 3.0 * sin (0.05 * t) + 0.5 * randn (r));
+    out->pose[t * 4 + 2] = (float) exp (0.02 * c[1] / part->basis_sd[1] + 0.002 * randn (r));
+    out->pose[t * 4 + 3] = (float) (0.03 * sin (0.02 * t) + 0.003 * randn (r));
+    vp_gaussian_sample (&part->voice[path[t]], r, v);
+    for (guint i = 0; i < V; i++)
+      out->voice[t * V + i] = (float) (pp->voice_mean[i] + pp->voice_std[i] * v[i]);
+  }
+}
+
+static void
+train_config (VpTrainConfig *cfg, const VpPuppet *pp)
+{
+  vp_train_config_init (cfg);
+  cfg->layout = "ibug68";
+  cfg->n_points = pp->n_points;
+  cfg->voice_dims = pp->voice_dims;
+  cfg->voice_kinds = "builtin";
+  cfg->n_states = light () ? 10 : 16;
+  cfg->max_iterations = light () ? 15 : 60;
+  cfg->seed = 1;
+}
+
+static VpPuppet *
+train_on (const VpTrainConfig *cfg, Synthetic *seqs, guint n_seqs, GError **error)
+{
+  g_autoptr (VpTrain) tr = vp_train_new (cfg, error);
+
+  if (tr == NULL)
+    return NULL;
+  for (guint s = 0; s < n_seqs; s++)
+    if (!vp_train_add_sequence (tr, seqs[s].points, seqs[s].pose, seqs[s].voice, seqs[s].T, error))
+      return NULL;
+  return vp_train_run (tr, NULL, NULL, error);
+}
+
+/* Eq. 7 (ratio of sums) of the points predicted from held-out voice, as
+ * displacements from the trained mean face: Viterbi on the voice, geodesic,
+ * points. */
+static double
+held_out_error (const VpPuppet *pp, const Synthetic *ho)
+{
+  const VpPuppetPart *part = &pp->parts[0];
+  guint T = ho->T, V = pp->voice_dims, K = part->n_states, D = vp_puppet_part_dim (part);
+  guint P = pp->n_points;
+  g_autofree double *z = g_new (double, T * V), *logb = g_new (double, T * K);
+  g_autofree double *means = g_new (double, K * 2 * D), *covs = g_new (double, K * 4 * D * D);
+  g_autofree double *y = g_new (double, T * D);
+  g_autofree guint *path = g_new (guint, T);
+  g_autofree float *pts = g_new (float, 2 * P);
+  g_autoptr (VpSynth) synth = NULL;
+  double num = 0.0, den = 0.0;
+
+  for (guint t = 0; t < T; t++)
+    for (guint i = 0; i < V; i++)
+      z[t * V + i] = (ho->voice[t * V + i] - pp->voice_mean[i]) / pp->voice_std[i];
+  vp_gaussian_logpdf_frames (part->voice, K, z, T, logb);
+  g_assert_cmpfloat (vp_hmm_viterbi (part->hmm, logb, T, path), >, -INFINITY);
+  for (guint j = 0; j < K; j++) {
+    memcpy (means + j * 2 * D, part->face[j].mean, sizeof (double) * 2 * D);
+    memcpy (covs + j * 4 * D * D, part->face[j].cov, sizeof (double) * 4 * D * D);
+  }
+  synth = vp_synth_new (K, D, means, covs, NULL);
+  g_assert_nonnull (synth);
+  g_assert_true (vp_synth_path (synth, path, T, 1.0, NULL, y, NULL));
+  for (guint t = 0; t < T; t++) {
+    const double *cc[1] = { y + t * D };
+
+    vp_puppet_points (pp, cc, 1.0, pts);
+    for (guint i = 0; i < 2 * P; i++) {
+      double xt = ho->points[t * 2 * P + i] - pp->mean_face[i], yt = pts[i] - pp->mean_face[i];
+
+      num += (xt - yt) * (xt - yt);
+      den += (xt + yt) * (xt + yt);
+    }
+  }
+  return num / den;
+}
+
+static gboolean
+has_key (GVariant *dict, const char *key, const char *type)
+{
+  g_autoptr (GVariant) v = g_variant_lookup_value (dict, key, G_VARIANT_TYPE (type));
+
+  return v != NULL;
+}
+
+static void
+test_puppet_builtin (void)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  guint T = light () ? 300 : 900;
+  Synthetic seqs[3], ho;
+  VpTrainConfig cfg;
+  g_autoptr (VpPuppet) pp = NULL;
+  g_autoptr (GError) err = NULL;
+  g_autoptr (GVariant) lp = NULL, parts = NULL;
+  double e;
+
+  for (guint s = 0; s < 3; s++)
+    synthetic_builtin (src, 100 + s, T / 3, &seqs[s]);
+  synthetic_builtin (src, 999, light () ? 200 : 400, &ho);
+  train_config (&cfg, src);
+  pp = train_on (&cfg, seqs, 3, &err);
+  g_assert_no_error (err);
+  g_assert_nonnull (pp);
+  g_assert_true (vp_puppet_validate (pp, NULL));
+  g_assert_cmpuint (pp->n_parts, ==, 1);
+  g_assert_cmpstr (pp->parts[0].name, ==, "face");
+  g_assert_cmpuint (pp->parts[0].n_pose, ==, 0);
+  g_assert_cmpuint (pp->parts[0].n_pc, >=, 3);
+  g_assert_cmpuint (pp->parts[0].n_pc, <=, 8);
+  g_assert_cmpuint (pp->voice_dims, ==, 8);
+  g_assert_cmpstr (pp->voice_kinds, ==, "builtin");
+  g_assert_cmpint (pp->fps_n, ==, 30000);
+  g_assert_cmpstr (pp->layout, ==, "ibug68");
+  /* metadata */
+  g_assert_true (has_key (pp->metadata, "frames", "t"));
+  g_assert_true (has_key (pp->metadata, "states-initial", "u"));
+  g_assert_true (has_key (pp->metadata, "states-final", "u"));
+  g_assert_true (has_key (pp->metadata, "perplexity", "d"));
+  g_assert_true (has_key (pp->metadata, "entropy-rate", "d"));
+  g_assert_true (has_key (pp->metadata, "context", "d"));
+  {
+    guint64 frames = 0;
+    guint s0 = 0, s1 = 0;
+
+    g_variant_lookup (pp->metadata, "frames", "t", &frames);
+    g_variant_lookup (pp->metadata, "states-initial", "u", &s0);
+    g_variant_lookup (pp->metadata, "states-final", "u", &s1);
+    g_assert_cmpuint (frames, ==, 3 * (T / 3 - 1));
+    g_assert_cmpuint (s0, ==, cfg.n_states);
+    g_assert_cmpuint (s1, ==, pp->parts[0].n_states);
+    g_assert_cmpuint (s1, <=, s0);
+  }
+  lp = g_variant_lookup_value (pp->metadata, "log-posterior", G_VARIANT_TYPE ("ad"));
+  g_assert_nonnull (lp);
+  {
+    gsize n;
+    const double *h = g_variant_get_fixed_array (lp, &n, sizeof (double));
+
+    g_assert_cmpuint (n, >=, 2);
+    for (gsize i = 1; i < n; i++)
+      g_assert_cmpfloat (h[i], >=, h[i - 1] - 1e-9 * fabs (h[i - 1]));
+  }
+  parts = g_variant_lookup_value (pp->metadata, "parts", G_VARIANT_TYPE ("aa{sv}"));
+  g_assert_nonnull (parts);
+  g_assert_cmpuint (g_variant_n_children (parts), ==, 1);
+  {
+    g_autoptr (GVariant) p0 = g_variant_get_child_value (parts, 0);
+
+    for (guint k = 0; k < 6; k++) {
+      static const char *const keys[] = { "perplexity-occupancy", "context-occupancy",
+        "marginal-entropy", "transitions", "pca-variance", "log-likelihood" };
+      static const char *const types[] = { "d", "d", "d", "u", "d", "ad" };
+
+      g_assert_true (has_key (p0, keys[k], types[k]));
+    }
+  }
+  /* the puppet drives synthesis: Viterbi from held-out voice recovers the face
+   * much better than the mean face (Err = 1) */
+  e = held_out_error (pp, &ho);
+  g_test_message ("held-out Err (eq. 7) from voice: %.4f (mean face: 1)", e);
+  g_assert_cmpfloat (e, <, 0.5);
+  /* file round trip */
+  {
+    g_autofree gchar *dir = g_dir_make_tmp ("vp-train-XXXXXX", NULL);
+    g_autofree gchar *path = g_build_filename (dir, "t.puppet", NULL);
+    g_autoptr (VpPuppet) back = NULL;
+
+    g_assert_true (vp_puppet_save (pp, path, NULL));
+    back = vp_puppet_load (path, &err);
+    g_assert_no_error (err);
+    g_assert_cmpuint (back->parts[0].n_states, ==, pp->parts[0].n_states);
+    g_remove (path);
+    g_rmdir (dir);
+  }
+  for (guint s = 0; s < 3; s++)
+    synthetic_clear (&seqs[s]);
+  synthetic_clear (&ho);
+}
+
+static void
+test_puppet_deterministic (void)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  Synthetic seqs[2];
+  VpTrainConfig cfg;
+  g_autoptr (GBytes) b1 = NULL, b2 = NULL, b3 = NULL;
+
+  for (guint s = 0; s < 2; s++)
+    synthetic_builtin (src, 7 + s, light () ? 120 : 250, &seqs[s]);
+  train_config (&cfg, src);
+  cfg.n_states = 8;
+  cfg.max_iterations = light () ? 8 : 25;
+  for (guint k = 0; k < 3; k++) {
+    g_autoptr (VpPuppet) pp = NULL;
+
+    cfg.seed = k < 2 ? 5 : 6;
+    pp = train_on (&cfg, seqs, 2, NULL);
+    g_assert_nonnull (pp);
+    if (k == 0)
+      b1 = vp_puppet_serialize (pp);
+    else if (k == 1)
+      b2 = vp_puppet_serialize (pp);
+    else
+      b3 = vp_puppet_serialize (pp);
+  }
+  /* same seed: bit-identical file; another seed: another model */
+  g_assert_true (g_bytes_equal (b1, b2));
+  g_assert_false (g_bytes_equal (b1, b3));
+  for (guint s = 0; s < 2; s++)
+    synthetic_clear (&seqs[s]);
+}
+
+static void
+test_puppet_split_pose (void)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  Synthetic seqs[2];
+  VpTrainConfig cfg;
+  g_autoptr (GError) err = NULL;
+
+  for (guint s = 0; s < 2; s++)
+    synthetic_builtin (src, 30 + s, light () ? 200 : 400, &seqs[s]);
+  train_config (&cfg, src);
+  cfg.n_states = light () ? 8 : 12;
+  cfg.max_iterations = light () ? 10 : 30;
+  cfg.split = TRUE;
+  cfg.pose = TRUE;
+  {
+    g_autoptr (VpPuppet) pp = train_on (&cfg, seqs, 2, &err);
+    const VpPuppetPart *up, *lo;
+
+    g_assert_no_error (err);
+    g_assert_cmpuint (pp->n_parts, ==, 2);
+    up = &pp->parts[0];
+    lo = &pp->parts[1];
+    g_assert_cmpstr (up->name, ==, "upper");
+    g_assert_cmpstr (lo->name, ==, "lower");
+    g_assert_cmpuint (up->n_points, ==, 31);          /* 17–47 */
+    g_assert_cmpuint (lo->n_points, ==, 37);          /* 0–16, 48–67 */
+    g_assert_cmpuint (up->n_pose, ==, 4);
+    g_assert_cmpuint (lo->n_pose, ==, 0);
+    g_assert_cmpuint (up->face[0].dim, ==, 2 * (up->n_pc + 4));
+    /* the pose means are in the header's units: tx around 320 pixels, ln scale near 0 */
+    for (guint j = 0; j < up->n_states; j++) {
+      g_assert_cmpfloat_with_epsilon (up->face[j].mean[up->n_pc], 320.0, 30.0);
+      g_assert_cmpfloat (fabs (up->face[j].mean[up->n_pc + 2]), <, 0.2);
+    }
+    g_assert_true (vp_puppet_validate (pp, NULL));
+  }
+  for (guint s = 0; s < 2; s++)
+    synthetic_clear (&seqs[s]);
+}
+
+static void
+test_puppet_errors (void)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  Synthetic seq;
+  VpTrainConfig cfg;
+
+  synthetic_builtin (src, 3, 200, &seq);
+  train_config (&cfg, src);
+  /* too few frames */
+  {
+    g_autoptr (GError) err = NULL;
+    g_autoptr (VpTrain) tr = vp_train_new (&cfg, NULL);
+    g_autoptr (VpPuppet) pp = NULL;
+
+    g_assert_true (vp_train_add_sequence (tr, seq.points, NULL, seq.voice, 8, NULL));
+    pp = vp_train_run (tr, NULL, NULL, &err);
+    g_assert_null (pp);
+    g_assert_error (err, VP_ERROR, VP_ERROR_INVALID_ARG);
+    g_assert_nonnull (strstr (err->message, "too few frames"));
+  }
+  /* no data at all */
+  {
+    g_autoptr (GError) err = NULL;
+    g_autoptr (VpTrain) tr = vp_train_new (&cfg, NULL);
+
+    g_assert_true (vp_train_add_sequence (tr, seq.points, NULL, seq.voice, 1, NULL));
+    g_assert_null (vp_train_run (tr, NULL, NULL, &err));
+    g_assert_nonnull (strstr (err->message, "no training data"));
+  }
+  /* constant head pose with pose modelling */
+  {
+    g_autoptr (GError) err = NULL;
+    g_autoptr (VpTrain) tr = NULL;
+    g_autofree float *pose = g_new (float, 200 * 4);
+
+    for (guint t = 0; t < 200; t++) {
+      pose[t * 4] = 1.0f;
+      pose[t * 4 + 1] = 2.0f;
+      pose[t * 4 + 2] = 1.0f;
+      pose[t * 4 + 3] = 0.0f;
+    }
+    cfg.pose = TRUE;
+    tr = vp_train_new (&cfg, NULL);
+    g_assert_true (vp_train_add_sequence (tr, seq.points, pose, seq.voice, 200, NULL));
+    g_assert_null (vp_train_run (tr, NULL, NULL, &err));
+    g_assert_nonnull (strstr (err->message, "head translation never changes"));
+    cfg.pose = FALSE;
+  }
+  /* non-finite input and bad configurations */
+  {
+    g_autoptr (GError) err = NULL;
+    g_autoptr (VpTrain) tr = vp_train_new (&cfg, NULL);
+
+    seq.voice[5] = NAN;
+    g_assert_false (vp_train_add_sequence (tr, seq.points, NULL, seq.voice, 10, &err));
+    g_assert_error (err, VP_ERROR, VP_ERROR_INVALID_ARG);
+    g_clear_error (&err);
+    cfg.voice_dims = 0;
+    g_assert_null (vp_train_new (&cfg, &err));
+    g_assert_error (err, VP_ERROR, VP_ERROR_INVALID_ARG);
+    g_clear_error (&err);
+    cfg.voice_dims = 8;
+    cfg.layout = "mystery";
+    cfg.split = TRUE;
+    {
+      g_autoptr (VpTrain) t2 = vp_train_new (&cfg, NULL);
+
+      seq.voice[5] = 0.0f;
+      g_assert_true (vp_train_add_sequence (t2, seq.points, NULL, seq.voice, 200, NULL));
+      g_assert_null (vp_train_run (t2, NULL, NULL, &err));
+      g_assert_nonnull (strstr (err->message, "cannot split"));
+    }
+  }
+  synthetic_clear (&seq);
+}
+
+static gboolean
+cancel_in_em (const VpTrainProgress *p, gpointer user_data)
+{
+  (*(guint *) user_data)++;
+  return !(g_strcmp0 (p->stage, "em") == 0 && p->iteration >= 2);
+}
+
+static void
+test_puppet_cancel (void)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  Synthetic seq;
+  VpTrainConfig cfg;
+  g_autoptr (VpTrain) tr = NULL;
+  g_autoptr (GError) err = NULL;
+  guint calls = 0;
+
+  synthetic_builtin (src, 4, 200, &seq);
+  train_config (&cfg, src);
+  tr = vp_train_new (&cfg, NULL);
+  g_assert_true (vp_train_add_sequence (tr, seq.points, NULL, seq.voice, 200, NULL));
+  g_assert_cmpuint (vp_train_n_frames (tr), ==, 199);
+  g_assert_null (vp_train_run (tr, cancel_in_em, &calls, &err));
+  g_assert_error (err, VP_ERROR, VP_ERROR_FAILED);
+  g_assert_cmpuint (calls, >=, 4);
+  synthetic_clear (&seq);
+}
+
+int
+main (int argc, char **argv)
+{
+  g_test_init (&argc, &argv, NULL);
+  g_test_add_func ("/train/estep/brute", test_estep_brute);
+  g_test_add_func ("/train/mstep/brute", test_mstep_brute);
+  g_test_add_func ("/train/figure-eight", test_figure_eight);
+  g_test_add_func ("/train/monotone", test_monotone);
+  g_test_add_func ("/train/cancel-anneal", test_cancel_and_annealing);
+  g_test_add_func ("/train/deterministic", test_bw_deterministic);
+  g_test_add_func ("/train/remap", test_remap);
+  g_test_add_func ("/train/puppet/builtin", test_puppet_builtin);
+  g_test_add_func ("/train/puppet/deterministic", test_puppet_deterministic);
+  g_test_add_func ("/train/puppet/split-pose", test_puppet_split_pose);
+  g_test_add_func ("/train/puppet/errors", test_puppet_errors);
+  g_test_add_func ("/train/puppet/cancel", test_puppet_cancel);
+  return g_test_run ();
+}
