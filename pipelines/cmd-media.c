@@ -625,7 +625,7 @@ cmd_dub (int argc, char **argv)
     return VP_EXIT_USAGE;
   }
   desc = g_string_new (NULL);
-  g_string_append_printf (desc, "uridecodebin uri=%s caps=video/x-raw ! %s ! videoconvert ! "
+  g_string_append_printf (desc, "uridecodebin uri=%s ! %s ! videoconvert ! "
       "facetrack name=track ! queue ! warp.video  ", film, UNBOUNDED_QUEUE);
   if (aenc != NULL)
     g_string_append_printf (desc, "%s ! tee name=voice  voice. ! queue ! %s ! queue ! warp.face  "
@@ -713,7 +713,7 @@ cmd_track (int argc, char **argv)
     return VP_EXIT_USAGE;
   }
   desc = g_string_new (NULL);
-  g_string_append_printf (desc, "uridecodebin uri=%s caps=video/x-raw ! queue ! videoconvert ! %s ! ",
+  g_string_append_printf (desc, "uridecodebin uri=%s ! queue ! videoconvert ! %s ! ",
       uq, track->str);
   if (draw != NULL)
     g_string_append_printf (desc, "%s%s%s", venc, mux ? "  " : "", mux ? mux : "");

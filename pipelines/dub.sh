@@ -16,7 +16,7 @@ case "$4" in
 esac
 big="queue max-size-buffers=0 max-size-bytes=0 max-size-time=0"
 # shellcheck disable=SC2086
-vp_run uridecodebin uri="$film" caps=video/x-raw ! $big ! videoconvert ! facetrack ! queue ! warp.video \
+vp_run uridecodebin uri="$film" ! $big ! videoconvert ! facetrack ! queue ! warp.video \
   uridecodebin uri="$uri" caps=audio/x-raw ! audioconvert ! audioresample ! \
   audio/x-raw,format=F32LE,layout=interleaved,channels=1 ! tee name=voice \
   voice. ! queue ! vpfeatures ! vpviterbi puppet="$1" ! vpgeodesic puppet="$1" ! queue ! warp.face \

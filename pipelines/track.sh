@@ -7,5 +7,5 @@ set -eu
 [ $# -eq 2 ] || vp_usage "VIDEO OUT.f32"
 vp_require facetrack
 uri=$(vp_uri "$1")
-vp_run uridecodebin uri="$uri" caps=video/x-raw ! videoconvert ! facetrack name=t ! fakesink sync=false \
+vp_run uridecodebin uri="$uri" ! videoconvert ! facetrack name=t ! fakesink sync=false \
   t.face ! queue ! filesink location="$2"

@@ -11,7 +11,7 @@ PKGS="
   libopenblas-dev liblapacke-dev libfftw3-dev zlib1g-dev
   libopencv-dev opencv-data libdlib-dev libdlib-data libcairo2-dev
   espeak-ng libespeak-ng-dev
-  python3-skimage
+  python3 python3-skimage graphviz
   sptk valgrind
 "
 
