@@ -167,8 +167,8 @@ gst_face_track_class_init (GstFaceTrackClass *klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_REFINE,
       g_param_spec_boolean ("refine", "Refine",
-          "Combine the shape predictor with the point trackers on every frame "
-          "(no drift; off: trackers and springs only)",
+          "Combine the shape predictor with the point trackers (every third frame; "
+          "keeps the points from drifting; off: trackers and springs only)",
           DEFAULT_REFINE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_DRAW,
@@ -444,6 +444,7 @@ gst_face_track_reset_stream (GstFaceTrack *self)
   self->negotiated = FALSE;
   self->frame_index = 0;
   self->warned_draw = FALSE;
+  self->warned_track = FALSE;
   self->face_need_start = self->face_need_caps = self->face_need_segment = TRUE;
   gst_flow_combiner_reset (self->combiner);
   if (self->tracker)
@@ -955,8 +956,10 @@ gst_face_track_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
   if (!gst_face_track_view (&frame, &view)
       || !vp_tracker_process (self->tracker, &view, &res, &error)) {
     /* a frame the tracker could not use counts as one without a face */
-    GST_ELEMENT_WARNING (self, STREAM, DECODE, ("Face tracking failed on a frame."),
-        ("%s", error ? error->message : "unsupported format"));
+    if (!self->warned_track)
+      GST_ELEMENT_WARNING (self, STREAM, DECODE, ("Face tracking failed on a frame."),
+          ("%s", error ? error->message : "unsupported format"));
+    self->warned_track = TRUE;
     vp_tracker_reset (self->tracker);
     memset (&res, 0, sizeof (res));
     vp_pose_init (&res.pose);

@@ -42,7 +42,7 @@ struct _GstFaceTrack {
   gchar        *stream_id;
   gboolean      face_need_start, face_need_caps, face_need_segment;
   guint64       frame_index;
-  gboolean      warned_draw;
+  gboolean      warned_draw, warned_track;
   gfloat       *points_f, *image_f;
   guint8       *face_payload;
 };

@@ -3,7 +3,7 @@
 #   pipelines/animate.sh actor.puppet speech.wav portrait.jpg out.mkv [portrait.points]
 # out: .mp4 (H.264 + AAC) or .mkv / .webm (VP8 + Opus).
 set -eu
-. "$(dirname "$0")/vp-common.sh"
+. "$(dirname "$0")/vp-pipelines.inc"
 [ $# -ge 4 ] && [ $# -le 5 ] || vp_usage "PUPPET AUDIO IMAGE OUT.{mp4,mkv,webm} [IMAGE.points]"
 vp_require vpfeatures vpviterbi vpgeodesic facewarp
 uri=$(vp_uri "$2")

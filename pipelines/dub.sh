@@ -3,7 +3,7 @@
 # the sound track; the lower face follows the puppet).
 #   pipelines/dub.sh actor.puppet film.mp4 dubbed.wav out.mkv
 set -eu
-. "$(dirname "$0")/vp-common.sh"
+. "$(dirname "$0")/vp-pipelines.inc"
 [ $# -eq 4 ] || vp_usage "PUPPET FILM AUDIO OUT.{mp4,mkv,webm}"
 vp_require vpfeatures vpviterbi vpgeodesic facetrack facewarp
 film=$(vp_uri "$2")

@@ -4,7 +4,7 @@
 # and mouth cues use `voicepuppet export`.
 #   pipelines/export.sh actor.puppet speech.wav face.f32 [FRAMERATE]
 set -eu
-. "$(dirname "$0")/vp-common.sh"
+. "$(dirname "$0")/vp-pipelines.inc"
 [ $# -ge 3 ] && [ $# -le 4 ] || vp_usage "PUPPET AUDIO OUT.f32 [FRAMERATE]"
 vp_require vpfeatures vpviterbi vpgeodesic
 uri=$(vp_uri "$2")

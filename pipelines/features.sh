@@ -4,7 +4,7 @@
 #   pipelines/features.sh speech.wav features.f32 [KINDS]
 # KINDS: vpfeatures kinds, e.g. rasta-plp+bands (default: vpfeatures' default).
 set -eu
-. "$(dirname "$0")/vp-common.sh"
+. "$(dirname "$0")/vp-pipelines.inc"
 [ $# -ge 2 ] && [ $# -le 3 ] || vp_usage "AUDIO OUT.f32 [KINDS]"
 vp_require vpfeatures
 uri=$(vp_uri "$1")

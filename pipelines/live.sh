@@ -5,7 +5,7 @@
 # VP_AUDIO_SRC replaces the microphone (default autoaudiosrc), VP_VIDEO_SINK
 # the window (default autovideosink), e.g. for a file or a test.
 set -eu
-. "$(dirname "$0")/vp-common.sh"
+. "$(dirname "$0")/vp-pipelines.inc"
 [ $# -ge 2 ] && [ $# -le 4 ] || vp_usage "PUPPET IMAGE [LATENCY_MS] [IMAGE.points]"
 vp_require vpfeatures vpviterbi vpgeodesic facewarp
 [ -r "$2" ] || { echo "$(basename "$0"): cannot read $2" >&2; exit 1; }

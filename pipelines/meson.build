@@ -7,6 +7,8 @@ voicepuppet_cli = executable('voicepuppet',
   include_directories : [config_inc],
   install : true)
 
-# The ready gst-launch-1.0 scripts (pipelines/*.sh), for the tests.
-vp_pipeline_scripts = ['train.sh', 'animate.sh', 'dub.sh', 'live.sh', 'export.sh',
-                       'features.sh', 'track.sh']
+# The ready gst-launch-1.0 lines (docs/cli.md), installed as examples.
+install_data('train.sh', 'animate.sh', 'dub.sh', 'live.sh', 'export.sh', 'features.sh',
+  'track.sh', 'vp-pipelines.inc',
+  install_dir : get_option('datadir') / 'voicepuppet' / 'pipelines',
+  install_mode : 'rwxr-xr-x')

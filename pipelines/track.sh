@@ -3,7 +3,7 @@
 # frames (docs/caps.md); `voicepuppet track` writes CSV or JSON.
 #   pipelines/track.sh film.mp4 landmarks.f32
 set -eu
-. "$(dirname "$0")/vp-common.sh"
+. "$(dirname "$0")/vp-pipelines.inc"
 [ $# -eq 2 ] || vp_usage "VIDEO OUT.f32"
 vp_require facetrack
 uri=$(vp_uri "$1")

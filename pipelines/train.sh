@@ -4,7 +4,7 @@
 #   pipelines/train.sh actor.puppet take1.mp4 [take2.mp4 …]
 # Set VP_TRAIN_PROPS for vptrain, e.g. VP_TRAIN_PROPS="split=true states=40".
 set -eu
-. "$(dirname "$0")/vp-common.sh"
+. "$(dirname "$0")/vp-pipelines.inc"
 [ $# -ge 2 ] || vp_usage "PUPPET VIDEO [VIDEO…]"
 vp_require facetrack vpfeatures vptrain
 out=$1; shift

@@ -75,6 +75,9 @@ main (int argc, char **argv)
   gst_init (NULL, NULL);
   for (guint i = 0; i < G_N_ELEMENTS (commands); i++)
     if (strcmp (argv[1], commands[i].name) == 0) {
+      g_autofree gchar *name = g_strdup_printf ("voicepuppet %s", commands[i].name);
+
+      g_set_prgname (name);   /* "Usage: voicepuppet export [OPTION…]" */
       rc = commands[i].func (argc - 1, argv + 1);
       break;
     }

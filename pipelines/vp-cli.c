@@ -24,11 +24,7 @@ vp_cli_add_common (GOptionContext *ctx, VpCliCommon *common)
       "Print the elements' progress messages", NULL },
     { NULL }
   };
-  GOptionGroup *group = g_option_group_new ("common", "Options of every pipeline command:",
-      "Show the options of every pipeline command", NULL, NULL);
-
-  g_option_group_add_entries (group, entries);
-  g_option_context_add_group (ctx, group);
+  g_option_context_add_main_entries (ctx, entries, NULL);
 }
 
 gboolean
@@ -282,6 +278,19 @@ position_probe (GstPad *pad, GstPadProbeInfo *info, gpointer user_data)
     GstClockTime end = GST_BUFFER_PTS (buf)
         + (GST_BUFFER_DURATION_IS_VALID (buf) ? GST_BUFFER_DURATION (buf) : 0);
 
+    GstEvent *ev = gst_pad_get_sticky_event (pad, GST_EVENT_SEGMENT, 0);
+
+    /* running time: it keeps growing across the files of a concat */
+    if (ev != NULL) {
+      const GstSegment *seg;
+      guint64 rt;
+
+      gst_event_parse_segment (ev, &seg);
+      rt = gst_segment_to_running_time (seg, GST_FORMAT_TIME, end);
+      if (GST_CLOCK_TIME_IS_VALID (rt))
+        end = rt;
+      gst_event_unref (ev);
+    }
     g_mutex_lock (&pp->lock);
     pp->position = end;
     g_mutex_unlock (&pp->lock);

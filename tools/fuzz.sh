@@ -1,6 +1,7 @@
 #!/bin/sh
 # Runs the libFuzzer campaigns (issue 9, docs/reliability.md).
-#   tools/fuzz.sh [SECONDS per target] [TARGET...]     (default 1800 s; puppet caps points)
+#   tools/fuzz.sh [SECONDS per target] [TARGET...]
+#     (default 1800 s; targets puppet caps points init-points)
 # Needs clang-14 and libfuzzer-14-dev (apt-get install clang-14 libfuzzer-14-dev
 # libclang-rt-14-dev). The targets run one after the other, or all at once
 # with FUZZ_PARALLEL=1. Each campaign's libFuzzer log is build-fuzz/fuzz-<target>.log,
@@ -12,7 +13,7 @@ set -eu
 cd "$(dirname "$0")/.."
 secs="${1:-1800}"
 [ $# -gt 0 ] && shift
-targets="${*:-puppet caps points}"
+targets="${*:-puppet caps points init-points}"
 # Coverage instrumentation for every object, not just the targets: without
 # it libFuzzer sees only the target's own few edges (the first campaign
 # stayed at 15 edges for 4.5 million runs).
@@ -42,7 +43,9 @@ run() {
   # 1.22, outside our code), so leak detection is off for the caps target.
   leaks=1; [ "$t" = caps ] && leaks=0
   log="build-fuzz/fuzz-$t.log"
+  # UBSan reports are crashes too (by default they print and go on)
   ASAN_OPTIONS=detect_leaks=$leaks:allocator_may_return_null=1 \
+    UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     nice "build-fuzz/tests/fuzz/fuzz-$t" -max_total_time="$secs" -max_len=65536 \
     -rss_limit_mb=4096 -timeout=30 \
     -artifact_prefix="tests/fuzz/crashers/$t/" -print_final_stats=1 \
@@ -50,7 +53,7 @@ run() {
   # coverage of the final corpus
   ASAN_OPTIONS=detect_leaks=0 "build-fuzz/tests/fuzz/fuzz-$t" -runs=0 -print_coverage=1 \
     "build-fuzz/fuzz-work/$t" > "build-fuzz/fuzz-$t.coverage" 2>&1 || true
-  grep -E '^#[0-9]+ +(INITED|DONE)|^stat::|^Done|stopped' "$log" | sed "s/^/fuzz-$t: /"
+  grep -E '^#[0-9]+[[:space:]]+(INITED|DONE)|^stat::|^Done|stopped' "$log" | sed "s/^/fuzz-$t: /"
   printf 'fuzz-%s: %s functions reached (COVERED_FUNC lines), corpus %s inputs\n' "$t" \
     "$(grep -c COVERED_FUNC "build-fuzz/fuzz-$t.coverage" || true)" \
     "$(ls "build-fuzz/fuzz-work/$t" | wc -l)"

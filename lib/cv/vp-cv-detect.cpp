@@ -48,10 +48,59 @@ bytes_per_pixel (VpCvPixels p)
   }
 }
 
-extern "C" gboolean
-vp_cv_gray_set (VpCvGray *gray, const VpCvView *view, GError **error)
+/* Converts the view's region r into dst (a Mat of r's size). */
+static bool
+convert_region (const VpCvView *view, const cv::Rect &r, cv::Mat &dst, GError **error)
 {
-  g_return_val_if_fail (gray != NULL && view != NULL, FALSE);
+  const int bpp = bytes_per_pixel (view->pixels);
+  /* Mats over the caller's pixels, with the caller's row stride; for the
+   * 2-byte YUV layouts channel 0 (YUY2) or 1 (UYVY) is Y at every column */
+  void *data = const_cast<guint8 *> (view->data + (size_t) r.y * view->stride + (size_t) r.x * bpp);
+  size_t step = (size_t) view->stride;
+  int w = r.width, h = r.height;
+
+  switch (view->pixels) {
+    case VP_CV_PIXELS_GRAY8:
+      cv::Mat (h, w, CV_8UC1, data, step).copyTo (dst);
+      break;
+    case VP_CV_PIXELS_RGB:
+      cv::cvtColor (cv::Mat (h, w, CV_8UC3, data, step), dst, cv::COLOR_RGB2GRAY);
+      break;
+    case VP_CV_PIXELS_BGR:
+      cv::cvtColor (cv::Mat (h, w, CV_8UC3, data, step), dst, cv::COLOR_BGR2GRAY);
+      break;
+    case VP_CV_PIXELS_RGBX:
+      cv::cvtColor (cv::Mat (h, w, CV_8UC4, data, step), dst, cv::COLOR_RGBA2GRAY);
+      break;
+    case VP_CV_PIXELS_BGRX:
+      cv::cvtColor (cv::Mat (h, w, CV_8UC4, data, step), dst, cv::COLOR_BGRA2GRAY);
+      break;
+    case VP_CV_PIXELS_XRGB:
+    case VP_CV_PIXELS_XBGR:{
+      /* the same weights as cvtColor's, on channels 1..3 */
+      cv::Matx14f w4 = view->pixels == VP_CV_PIXELS_XRGB
+          ? cv::Matx14f (0.f, 0.299f, 0.587f, 0.114f)
+          : cv::Matx14f (0.f, 0.114f, 0.587f, 0.299f);
+      cv::transform (cv::Mat (h, w, CV_8UC4, data, step), dst, w4);
+      break;
+    }
+    case VP_CV_PIXELS_YUY2:
+      cv::extractChannel (cv::Mat (h, w, CV_8UC2, data, step), dst, 0);
+      break;
+    case VP_CV_PIXELS_UYVY:
+      cv::extractChannel (cv::Mat (h, w, CV_8UC2, data, step), dst, 1);
+      break;
+    default:
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "unknown pixel layout %d",
+          (int) view->pixels);
+      return false;
+  }
+  return true;
+}
+
+static gboolean
+check_view (const VpCvView *view, GError **error)
+{
   if (view->data == NULL || view->width <= 0 || view->height <= 0
       || view->stride < view->width * bytes_per_pixel (view->pixels)) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
@@ -59,48 +108,45 @@ vp_cv_gray_set (VpCvGray *gray, const VpCvView *view, GError **error)
         view->stride);
     return FALSE;
   }
-  VP_CV_TRY (error, FALSE, "converting a frame to grey",
-    /* Mats over the caller's pixels, with the caller's row stride */
-    void *data = const_cast<guint8 *> (view->data);
-    size_t step = (size_t) view->stride;
-    int w = view->width, h = view->height;
+  return TRUE;
+}
 
-    switch (view->pixels) {
-      case VP_CV_PIXELS_GRAY8:
-        cv::Mat (h, w, CV_8UC1, data, step).copyTo (gray->mat);
-        break;
-      case VP_CV_PIXELS_RGB:
-        cv::cvtColor (cv::Mat (h, w, CV_8UC3, data, step), gray->mat, cv::COLOR_RGB2GRAY);
-        break;
-      case VP_CV_PIXELS_BGR:
-        cv::cvtColor (cv::Mat (h, w, CV_8UC3, data, step), gray->mat, cv::COLOR_BGR2GRAY);
-        break;
-      case VP_CV_PIXELS_RGBX:
-        cv::cvtColor (cv::Mat (h, w, CV_8UC4, data, step), gray->mat, cv::COLOR_RGBA2GRAY);
-        break;
-      case VP_CV_PIXELS_BGRX:
-        cv::cvtColor (cv::Mat (h, w, CV_8UC4, data, step), gray->mat, cv::COLOR_BGRA2GRAY);
-        break;
-      case VP_CV_PIXELS_XRGB:
-      case VP_CV_PIXELS_XBGR:{
-        /* the same weights as cvtColor's, on channels 1..3 */
-        cv::Matx14f w4 = view->pixels == VP_CV_PIXELS_XRGB
-            ? cv::Matx14f (0.f, 0.299f, 0.587f, 0.114f)
-            : cv::Matx14f (0.f, 0.114f, 0.587f, 0.299f);
-        cv::transform (cv::Mat (h, w, CV_8UC4, data, step), gray->mat, w4);
-        break;
-      }
-      case VP_CV_PIXELS_YUY2:
-        cv::extractChannel (cv::Mat (h, w, CV_8UC2, data, step), gray->mat, 0);
-        break;
-      case VP_CV_PIXELS_UYVY:
-        cv::extractChannel (cv::Mat (h, w, CV_8UC2, data, step), gray->mat, 1);
-        break;
-      default:
-        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "unknown pixel layout %d",
-            (int) view->pixels);
-        return FALSE;
-    }
+extern "C" gboolean
+vp_cv_gray_set (VpCvGray *gray, const VpCvView *view, GError **error)
+{
+  g_return_val_if_fail (gray != NULL && view != NULL, FALSE);
+  if (!check_view (view, error))
+    return FALSE;
+  VP_CV_TRY (error, FALSE, "converting a frame to grey",
+    if (!convert_region (view, cv::Rect (0, 0, view->width, view->height), gray->mat, error))
+      return FALSE;
+  )
+  return TRUE;
+}
+
+extern "C" gboolean
+vp_cv_gray_set_region (VpCvGray *gray, const VpCvView *view, const VpCvRect *roi,
+    GError **error)
+{
+  g_return_val_if_fail (gray != NULL && view != NULL && roi != NULL, FALSE);
+  if (!check_view (view, error))
+    return FALSE;
+  VP_CV_TRY (error, FALSE, "converting a frame to grey",
+    cv::Rect r = cv::Rect (roi->x, roi->y, roi->width, roi->height)
+        & cv::Rect (0, 0, view->width, view->height);
+    cv::Mat part;
+
+    if (gray->mat.rows != view->height || gray->mat.cols != view->width
+        || gray->mat.type () != CV_8UC1)
+      gray->mat = cv::Mat::zeros (view->height, view->width, CV_8UC1);
+    if (r.width <= 0 || r.height <= 0)
+      return TRUE;
+    part = gray->mat (r);
+    if (!convert_region (view, r, part, error))
+      return FALSE;
+    /* (convert_region writes into part's own memory: same size and type) */
+    if (part.data != gray->mat (r).data)
+      part.copyTo (gray->mat (r));
   )
   return TRUE;
 }

@@ -47,6 +47,11 @@ VpCvGray *vp_cv_gray_new (void);
 void      vp_cv_gray_free (VpCvGray *gray);
 /* Converts the view (respecting its stride) into gray, reusing its memory. */
 gboolean  vp_cv_gray_set (VpCvGray *gray, const VpCvView *view, GError **error);
+/* Converts only the region roi (clipped) of the view; the rest of gray keeps
+ * what it held (zeros when it had to be resized to the view). For tracking,
+ * where only the pixels round the face are looked at. */
+gboolean  vp_cv_gray_set_region (VpCvGray *gray, const VpCvView *view, const VpCvRect *roi,
+                                 GError **error);
 gint      vp_cv_gray_width (const VpCvGray *gray);
 gint      vp_cv_gray_height (const VpCvGray *gray);
 /* Row-major pixels, *stride bytes per row (for tests and drawing). */

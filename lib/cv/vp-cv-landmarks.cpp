@@ -575,8 +575,8 @@ vp_cv_landmarker_fit (VpCvLandmarker *lm, const VpCvGray *gray, const VpCvFaceBo
         const gint16 *leaf = &lv.q[lm->leaf[k]];
         gint32 *acc = lm->acc.data ();
 
-        if (k + 8 < n_trees) {
-          const char *ahead = (const char *) &lv.q[lm->leaf[k + 8]];
+        if (k + 16 < n_trees) {
+          const char *ahead = (const char *) &lv.q[lm->leaf[k + 16]];
 
           for (long off = 0; off < dim * (long) sizeof (gint16); off += 64)
             __builtin_prefetch (ahead + off);

@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "audio/vp-features.h"
 #include "core/vp-error.h"
 
 gboolean
@@ -153,17 +154,47 @@ vp_trajectory_csv_read_frame (const gchar *text, const gchar *name, guint64 fram
   return FALSE;
 }
 
+gint
+vp_puppet_energy_index (const VpPuppet *puppet)
+{
+  gint32 idx;
+  guint kinds = 0;
+  guint32 order = 0;
+  VpFeaturesConfig cfg;
+  VpFeatures *f;
+  gint off = -1;
+
+  if (puppet->voice_config != NULL
+      && g_variant_lookup (puppet->voice_config, "energy-index", "i", &idx))
+    return idx >= 0 && (guint) idx < puppet->voice_dims ? idx : -1;
+  /* not recorded: the total energy of vpfeatures' bands group, when the kinds say where it is */
+  if (puppet->voice_kinds == NULL || !vp_feature_kinds_from_string (puppet->voice_kinds, &kinds, NULL)
+      || !(kinds & VP_FEATURE_BANDS))
+    return -1;
+  vp_features_config_init (&cfg);
+  cfg.kinds = kinds;
+  if (puppet->voice_config != NULL && g_variant_lookup (puppet->voice_config, "lpc-order", "u", &order))
+    cfg.lpc_order = order;
+  if (vp_features_config_n_dims (&cfg) != puppet->voice_dims)
+    return -1;
+  f = vp_features_new (&cfg, NULL);
+  if (f != NULL) {
+    off = vp_features_group_offset (f, VP_FEATURE_BANDS);
+    vp_features_free (f);
+  }
+  return off >= 0 ? off + 2 : -1;   /* E_low, E_mid, E_tot, voicing */
+}
+
 guint8
 vp_puppet_frame_silent (const VpPuppet *puppet, const float *features)
 {
-  gint32 idx;
+  gint idx = vp_puppet_energy_index (puppet);
   double thr = -1.0, z;
 
-  if (puppet->voice_config == NULL
-      || !g_variant_lookup (puppet->voice_config, "energy-index", "i", &idx)
-      || idx < 0 || (guint) idx >= puppet->voice_dims)
+  if (idx < 0)
     return 2;
-  if (g_variant_lookup (puppet->voice_config, "silence-threshold", "d", &thr) && !isfinite (thr))
+  if (puppet->voice_config == NULL
+      || !g_variant_lookup (puppet->voice_config, "silence-threshold", "d", &thr) || !isfinite (thr))
     thr = -1.0;
   z = (features[idx] - puppet->voice_mean[idx]) / puppet->voice_std[idx];
   return z < thr ? 1 : 0;

@@ -19,10 +19,14 @@
 #define OUTLIER_SIGMAS   3.0
 #define RING             12     /* points round the face that follow the head motion */
 #define RING_RADIUS      1.8    /* × the RMS radius of the face */
-#define MESH_ITERS       2      /* keyframe warps through the mesh per frame */
+#define MESH_ITERS       2      /* keyframe warps through the mesh per frame, at most */
+#define MESH_AGAIN       0.25   /* warp again if the points moved this much (px, mean) */
 #define MESH_WINDOW      9      /* LK window after the mesh warp (residual motion is small) */
 #define MESH_LEVELS      1
-#define FLOW_WINDOW      21     /* LK window from the previous frame */
+#define MESH_MARGIN      24     /* pixels round the points the mesh passes look at */
+#define REGION_EXTRA     16     /* pixels converted beyond the tracking region */
+#define PREDICT_EVERY    3      /* frames between predictor measurements while tracking */
+#define FLOW_WINDOW      15     /* LK window from the previous frame */
 #define FLOW_LEVELS      3
 #define SPRING_K         4      /* neighbours per point */
 #define SPRING_PRIOR     0.05   /* edge σ before statistics (soft) */
@@ -45,7 +49,7 @@ struct _VpTracker {
 
   VpCvDetector   *det;
   VpCvLandmarker *lm;
-  VpCvFlow       *flow;
+  VpCvFlow       *flow, *flow_mesh;
   VpCvGray       *gray, *prev, *key;
   gint            width, height;
 
@@ -74,10 +78,13 @@ struct _VpTracker {
   VpPose   key_pose;        /* similarity of the key points to mean_all */
 
   /* scratch */
-  float   *f_from, *f_ff, *f_kf, *ncc_ff, *ncc_kf, *f_pred, *f_all;
+  float   *f_from, *f_ff, *f_ff2, *f_kf, *ncc_ff, *ncc_kf, *f_pred, *f_all;
   guint8  *st_ff, *st_kf;
   double  *z, *w, *d, *dc, *tmp;
   gboolean new_key;
+  guint    steps;           /* tracking steps since (re)initialisation */
+  gboolean gray_full;       /* gray holds the whole frame (else the tracking region) */
+  double   agreement;       /* the predictor's, at its last measurement (0…1) */
 
   /* result */
   double  *res_norm, *res_img;
@@ -105,6 +112,7 @@ alloc_points (VpTracker *t)
   t->rel_init = g_new0 (double, 2 * n);
   t->f_from = g_new (float, 2 * (n + RING));
   t->f_ff = g_new (float, 2 * n);
+  t->f_ff2 = g_new (float, 2 * n);
   t->f_kf = g_new (float, 2 * (n + RING));
   t->f_pred = g_new (float, 2 * VP_IBUG68_N_POINTS);
   t->f_all = g_new (float, 2 * n);
@@ -173,8 +181,11 @@ vp_tracker_new (const VpTrackerConfig *c, GError **error)
     fp.window = FLOW_WINDOW;
     fp.levels = FLOW_LEVELS;
     t->flow = vp_cv_flow_new (&fp);
+    fp.window = MESH_WINDOW;
+    fp.levels = MESH_LEVELS;
+    t->flow_mesh = vp_cv_flow_new (&fp);
   }
-  if (!t->gray || !t->prev || !t->key || !t->flow) {
+  if (!t->gray || !t->prev || !t->key || !t->flow || !t->flow_mesh) {
     g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "out of memory");
     return NULL;
   }
@@ -274,6 +285,7 @@ vp_tracker_free (VpTracker *t)
   vp_cv_detector_free (t->det);
   vp_cv_landmarker_free (t->lm);
   vp_cv_flow_free (t->flow);
+  vp_cv_flow_free (t->flow_mesh);
   vp_cv_gray_free (t->gray);
   vp_cv_gray_free (t->prev);
   vp_cv_gray_free (t->key);
@@ -291,6 +303,7 @@ vp_tracker_free (VpTracker *t)
   g_free (t->offset);
   g_free (t->f_from);
   g_free (t->f_ff);
+  g_free (t->f_ff2);
   g_free (t->f_kf);
   g_free (t->f_pred);
   g_free (t->f_all);
@@ -468,13 +481,16 @@ set_keyframe (VpTracker *t, const double *calibrate, GError **error)
 
 /* ---- initialisation ---------------------------------------------------------- */
 
-/* A face starts: until the mesh has statistics of its own, its rest state
- * is this face's shape (not the generic mean). */
+/* A face starts (or starts again): the predictor's schedule restarts, and
+ * until the mesh has statistics of its own its rest state is this face's
+ * shape (not the generic mean). */
 static void
-start_springs (VpTracker *t)
+start_face (VpTracker *t)
 {
   VpPose p;
 
+  t->steps = 0;
+  t->agreement = 1.0;
   if (vp_springs_n_observed (t->springs) >= SPRING_EVERY)
     return;
   if (vp_shape_pose (t->x, t->mean_all, t->n, &p, t->tmp))
@@ -514,7 +530,7 @@ init_from_box (VpTracker *t, const VpCvRect *r, GError **error)
   }
   if (!set_keyframe (t, t->lm ? t->d : NULL, error))
     return FALSE;
-  start_springs (t);
+  start_face (t);
   t->tracking = TRUE;
   return TRUE;
 }
@@ -594,7 +610,7 @@ init_from_points (VpTracker *t, gint *n_faces, GError **error)
   }
   if (!set_keyframe (t, t->lm ? t->d : NULL, error))
     return FALSE;
-  start_springs (t);
+  start_face (t);
   t->tracking = TRUE;
   return TRUE;
 }
@@ -617,13 +633,33 @@ cmp_float (const void *a, const void *b)
   return (x > y) - (x < y);
 }
 
+/* The region round the current points that tracking looks at: the face's
+ * bounding box, 60 % of its size and 24 + extra pixels more on each side,
+ * clipped to the frame. */
+static void
+track_region (const VpTracker *t, gint extra, VpCvRect *roi)
+{
+  double x0, y0, x1, y1, margin;
+
+  bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
+  margin = 0.6 * MAX (x1 - x0, y1 - y0) + 24 + extra;
+  roi->x = (gint) floor (x0 - margin);
+  roi->y = (gint) floor (y0 - margin);
+  roi->width = (gint) ceil (x1 + margin) - roi->x;
+  roi->height = (gint) ceil (y1 + margin) - roi->y;
+  roi->width = MIN (roi->x + roi->width, t->width) - MAX (roi->x, 0);
+  roi->height = MIN (roi->y + roi->height, t->height) - MAX (roi->y, 0);
+  roi->x = MAX (roi->x, 0);
+  roi->y = MAX (roi->y, 0);
+}
+
 /* One tracking step from the previous frame; returns the confidence, or a
  * negative value on error. */
 static double
 track_step (VpTracker *t, GError **error)
 {
   const guint n = t->n;
-  double x0, y0, x1, y1, margin, m_key[6], w_glob[VP_IBUG68_N_POINTS * 4];
+  double m_key[6], w_glob[VP_IBUG68_N_POINTS * 4];
   double *wg = n <= G_N_ELEMENTS (w_glob) ? w_glob : NULL;
   g_autofree double *wg_heap = NULL;
   VpCvRect roi;
@@ -635,16 +671,7 @@ track_step (VpTracker *t, GError **error)
     wg = wg_heap = g_new (double, n);
 
   /* the region round the face, with room for motion */
-  bounds_of (t->x, n, &x0, &y0, &x1, &y1);
-  margin = 0.6 * MAX (x1 - x0, y1 - y0) + 24;
-  roi.x = (gint) floor (x0 - margin);
-  roi.y = (gint) floor (y0 - margin);
-  roi.width = (gint) ceil (x1 + margin) - roi.x;
-  roi.height = (gint) ceil (y1 + margin) - roi.y;
-  roi.width = MIN (roi.x + roi.width, t->width) - MAX (roi.x, 0);
-  roi.height = MIN (roi.y + roi.height, t->height) - MAX (roi.y, 0);
-  roi.x = MAX (roi.x, 0);
-  roi.y = MAX (roi.y, 0);
+  track_region (t, 0, &roi);
   if (roi.width < 32 || roi.height < 32)
     return 0.0;
   if (!vp_cv_flow_set_target (t->flow, t->gray, &roi, error))
@@ -718,15 +745,44 @@ track_step (VpTracker *t, GError **error)
       t->f_kf[2 * (n + k)] = (float) q[0];
       t->f_kf[2 * (n + k) + 1] = (float) q[1];
     }
-    vp_cv_flow_set_window (t->flow, MESH_WINDOW, MESH_LEVELS);
-    for (guint it = 0; it < MESH_ITERS; it++) {
-      if (!vp_cv_flow_track_mesh (t->flow, t->key, m_key, n + RING, t->f_from, t->f_kf, t->tri,
-              t->n_tri, n, t->f_kf, t->st_kf, t->ncc_kf, error)) {
-        vp_cv_flow_set_window (t->flow, FLOW_WINDOW, FLOW_LEVELS);
+    /* the mesh passes only look close to the points: a tighter region */
+    {
+      double mx0, my0, mx1, my1;
+      VpCvRect mr;
+
+      bounds_of (t->tmp, n, &mx0, &my0, &mx1, &my1);
+      mr.x = (gint) floor (mx0) - MESH_MARGIN;
+      mr.y = (gint) floor (my0) - MESH_MARGIN;
+      mr.width = (gint) ceil (mx1) + MESH_MARGIN - mr.x;
+      mr.height = (gint) ceil (my1) + MESH_MARGIN - mr.y;
+      mr.width = MIN (mr.x + mr.width, t->width) - MAX (mr.x, 0);
+      mr.height = MIN (mr.y + mr.height, t->height) - MAX (mr.y, 0);
+      mr.x = MAX (mr.x, 0);
+      mr.y = MAX (mr.y, 0);
+      if (mr.width < 2 * MESH_MARGIN || mr.height < 2 * MESH_MARGIN)
+        return 0.0;
+      if (!vp_cv_flow_set_target (t->flow_mesh, t->gray, &mr, error))
         return -1.0;
-      }
     }
-    vp_cv_flow_set_window (t->flow, FLOW_WINDOW, FLOW_LEVELS);
+    /* once, and again through the refined estimates if they moved (the
+     * face deformed more than the estimates knew) */
+    for (guint it = 0; it < MESH_ITERS; it++) {
+      double moved = 0;
+      guint used = 0;
+
+      memcpy (t->f_ff2, t->f_kf, sizeof (float) * 2 * n);
+      if (!vp_cv_flow_track_mesh (t->flow_mesh, t->key, m_key, n + RING, t->f_from, t->f_kf,
+              t->tri, t->n_tri, n, t->f_kf, t->st_kf, t->ncc_kf, error))
+        return -1.0;
+      for (guint i = 0; i < n; i++) {
+        if (t->st_kf[i]) {
+          moved += hypot (t->f_kf[2 * i] - t->f_ff2[2 * i], t->f_kf[2 * i + 1] - t->f_ff2[2 * i + 1]);
+          used++;
+        }
+      }
+      if (used == 0 || moved / used < MESH_AGAIN)
+        break;
+    }
   }
 
   /* measurements: the keyframe track and the previous-frame track, each
@@ -761,8 +817,9 @@ track_step (VpTracker *t, GError **error)
     pose.tx = pose.ty = 0;
   }
 
-  /* 3. the shape predictor, seeded with the box the measurements imply */
-  if (t->lm && t->use_predictor) {
+  /* 3. the shape predictor, seeded with the box the measurements imply
+   * (on every other frame: it is the dearest step, and a weak pull) */
+  if (t->lm && t->use_predictor && t->steps++ % PREDICT_EVERY == 0) {
     VpCvFaceBox box;
     VpPose p = pose;
     double wd = 1.0 / (PRED_SIGMA * PRED_SIGMA * pose.scale * pose.scale);
@@ -825,8 +882,9 @@ track_step (VpTracker *t, GError **error)
       ss += dx * dx + dy * dy;
     }
     agree = sqrt (ss / n) / pose.scale;
-    confidence *= exp (-(agree / 0.1) * (agree / 0.1));
+    t->agreement = exp (-(agree / 0.1) * (agree / 0.1));
   }
+  confidence *= t->agreement;
 
   /* renew the keyframe when the face no longer looks like it */
   scale_ratio = pose.scale / t->key_pose.scale;
@@ -920,8 +978,20 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
   g_return_val_if_fail (t != NULL && frame != NULL && res != NULL, FALSE);
   memset (res, 0, sizeof (*res));
   res->n_faces = -1;
-  if (!vp_cv_gray_set (t->gray, frame, error))
-    return FALSE;
+  if (t->tracking && frame->width == t->width && frame->height == t->height) {
+    /* only the pixels round the face (with room for the next frame's
+     * region too), the rest is not looked at */
+    VpCvRect r;
+
+    track_region (t, REGION_EXTRA, &r);
+    if (!vp_cv_gray_set_region (t->gray, frame, &r, error))
+      return FALSE;
+    t->gray_full = FALSE;
+  } else {
+    if (!vp_cv_gray_set (t->gray, frame, error))
+      return FALSE;
+    t->gray_full = TRUE;
+  }
   if (frame->width != t->width || frame->height != t->height) {
     if (t->width != 0) {
       /* a new frame size: the points and keyframe mean nothing any more
@@ -949,6 +1019,9 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
       VpCvRect roi;
 
       t->tracking = FALSE;
+      if (!t->gray_full && !vp_cv_gray_set (t->gray, frame, error))
+        return FALSE;
+      t->gray_full = TRUE;
       bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
       w = x1 - x0;
       h = y1 - y0;

@@ -9,7 +9,9 @@
  * on the same video: the astronaut portrait (scikit-image) rendered with
  * known head motion (±6 % translation, ±6° rotation, ±8 % scale) and mouth
  * and brow motion, camera noise σ = 1, at 640×480 and 1280×720. Reports
- * frames per second (wall clock, all frames, detection included), landmark
+ * frames per second from the second frame on (the first one detects, for
+ * facetrack; every one does for the others), by the wall clock and per
+ * second of process CPU time (all threads; stable on a busy machine), landmark
  * error against the exact truth (% of the inter-ocular distance) and
  * jitter on a static face with noise σ = 2 (px standard deviation).
  *
@@ -30,6 +32,7 @@
 #include <gst/gst.h>
 #include <gst/video/video.h>
 
+#include "cv/vp-cv-landmarks.h"
 #include "face/vp-shape.h"
 #include "face/vp-tracker.h"
 #include "vp-face-meta.h"
@@ -241,10 +244,15 @@ run_element (const char *name, const Sequence &seq, std::vector<std::vector<doub
       pts->clear ();
     t0 = g_get_monotonic_time ();
     c0 = cpu_seconds ();
-    for (GstBuffer *b : seq.frames) {
-      GstBuffer *out;
+    for (size_t k = 0; k < seq.frames.size (); k++) {
+      GstBuffer *b = seq.frames[k], *out;
       VpFaceMetaInfo info;
 
+      if (k == 1) {
+        /* steady state: from the second frame (the first one detects) */
+        t0 = g_get_monotonic_time ();
+        c0 = cpu_seconds ();
+      }
       gst_harness_push (h, gst_buffer_ref (b));
       out = gst_harness_pull (h);
       if (pts) {
@@ -258,13 +266,55 @@ run_element (const char *name, const Sequence &seq, std::vector<std::vector<doub
     }
     t1 = g_get_monotonic_time ();
     c1 = cpu_seconds ();
-    best = std::max (best, seq.frames.size () * 1e6 / (t1 - t0));
-    best_cpu = std::max (best_cpu, seq.frames.size () / (c1 - c0));
+    best = std::max (best, (seq.frames.size () - 1) * 1e6 / (t1 - t0));
+    best_cpu = std::max (best_cpu, (seq.frames.size () - 1) / (c1 - c0));
     gst_harness_teardown (h);
   }
   g_free (caps);
   if (cpu_fps)
     *cpu_fps = best_cpu;
+  return best;
+}
+
+/* The tracking core alone (lib/face/vp-tracker.h, no GStreamer). */
+static double
+run_core (const Sequence &seq, double *cpu_fps)
+{
+  double best = 0, best_cpu = 0;
+
+  for (gint r = 0; r < opt_runs; r++) {
+    VpTrackerConfig cfg;
+    VpTracker *t;
+    gint64 t0 = 0, t1;
+    double c0 = 0, c1;
+
+    vp_tracker_config_init (&cfg);
+    cfg.cascade = VP_TEST_CASCADE;
+    cfg.predictor = VP_TEST_PREDICTOR;
+    t = vp_tracker_new (&cfg, NULL);
+    for (size_t k = 0; k < seq.frames.size (); k++) {
+      GstVideoInfo info;
+      GstVideoFrame f;
+      VpTrackResult res;
+
+      if (k == 1) {
+        t0 = g_get_monotonic_time ();
+        c0 = cpu_seconds ();
+      }
+      gst_video_info_set_format (&info, GST_VIDEO_FORMAT_RGB, seq.width, seq.height);
+      gst_video_frame_map (&f, &info, seq.frames[k], GST_MAP_READ);
+      VpCvView v = { (const guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0), seq.width, seq.height,
+                     GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0), VP_CV_PIXELS_RGB };
+      vp_tracker_process (t, &v, &res, NULL);
+      gst_video_frame_unmap (&f);
+    }
+    t1 = g_get_monotonic_time ();
+    c1 = cpu_seconds ();
+    best = std::max (best, (seq.frames.size () - 1) * 1e6 / (t1 - t0));
+    best_cpu = std::max (best_cpu, (seq.frames.size () - 1) / (c1 - c0));
+    vp_tracker_free (t);
+  }
+  *cpu_fps = best_cpu;
   return best;
 }
 
@@ -286,7 +336,8 @@ run_dlib (const Sequence &seq, std::vector<std::vector<double>> *pts, double *cp
     double c0 = cpu_seconds (), c1;
 
     pts->clear ();
-    for (GstBuffer *b : seq.frames) {
+    for (size_t k = 0; k < seq.frames.size (); k++) {
+      GstBuffer *b = seq.frames[k];
       GstVideoInfo info;
       GstVideoFrame f;
       dlib::array2d<unsigned char> gray (seq.height, seq.width);
@@ -303,6 +354,10 @@ run_dlib (const Sequence &seq, std::vector<std::vector<double>> *pts, double *cp
                   + row[3 * x + 2] * 1868 + 8192) >> 14);
       }
       gst_video_frame_unmap (&f);
+      if (k == 1) {
+        t0 = g_get_monotonic_time ();
+        c0 = cpu_seconds ();
+      }
       std::vector<dlib::rectangle> faces = detector (gray);
       if (!faces.empty ()) {
         auto largest = *std::max_element (faces.begin (), faces.end (),
@@ -318,12 +373,69 @@ run_dlib (const Sequence &seq, std::vector<std::vector<double>> *pts, double *cp
     }
     t1 = g_get_monotonic_time ();
     c1 = cpu_seconds ();
-    best = std::max (best, seq.frames.size () * 1e6 / (t1 - t0));
-    best_cpu = std::max (best_cpu, seq.frames.size () / (c1 - c0));
+    best = std::max (best, (seq.frames.size () - 1) * 1e6 / (t1 - t0));
+    best_cpu = std::max (best_cpu, (seq.frames.size () - 1) / (c1 - c0));
   }
   if (cpu_fps)
     *cpu_fps = best_cpu;
   return best;
+}
+
+/* Our reimplementation of dlib's shape predictor (lib/cv/vp-cv-landmarks.cpp:
+ * bilinear sampling, sub-pixel output, 16-bit leaves) against dlib's own, in
+ * dlib's boxes: how far apart the points are. */
+static void
+check_predictor (const Sequence &seq)
+{
+  dlib::frontal_face_detector detector = dlib::get_frontal_face_detector ();
+  dlib::shape_predictor sp;
+  VpCvLandmarker *lm = vp_cv_landmarker_new (VP_TEST_PREDICTOR, NULL);
+  VpCvGray *g = vp_cv_gray_new ();
+  double worst = 0, sum = 0;
+  guint n = 0;
+
+  dlib::deserialize (VP_TEST_PREDICTOR) >> sp;
+  for (size_t k = 0; k < seq.frames.size (); k += 10) {
+    GstVideoInfo info;
+    GstVideoFrame f;
+    dlib::array2d<unsigned char> gray (seq.height, seq.width);
+    float pts[136];
+
+    gst_video_info_set_format (&info, GST_VIDEO_FORMAT_RGB, seq.width, seq.height);
+    gst_video_frame_map (&f, &info, seq.frames[k], GST_MAP_READ);
+    VpCvView v = { (const guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0), seq.width, seq.height,
+                   GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0), VP_CV_PIXELS_RGB };
+    vp_cv_gray_set (g, &v, NULL);
+    gst_video_frame_unmap (&f);
+    {
+      gint stride;
+      const guint8 *d = vp_cv_gray_data (g, &stride);
+
+      for (gint y = 0; y < seq.height; y++)
+        for (gint x = 0; x < seq.width; x++)
+          gray[y][x] = d[y * stride + x];
+    }
+    std::vector<dlib::rectangle> faces = detector (gray);
+    if (faces.empty ())
+      continue;
+    dlib::full_object_detection det = sp (gray, faces[0]);
+    VpCvFaceBox box = { 0.5 * (faces[0].left () + faces[0].right ()),
+                        0.5 * (faces[0].top () + faces[0].bottom ()),
+                        (double) (faces[0].right () - faces[0].left ()), 0.0 };
+    vp_cv_landmarker_fit (lm, g, &box, pts, NULL);
+    for (guint i = 0; i < 68; i++) {
+      double e = hypot (pts[2 * i] - det.part (i).x (), pts[2 * i + 1] - det.part (i).y ());
+
+      worst = std::max (worst, e);
+      sum += e;
+      n++;
+    }
+  }
+  if (n)
+    g_print ("Shape predictor, ours vs dlib's own on %u faces in dlib's boxes: mean %.2f px, "
+        "at most %.2f px apart (dlib rounds to whole pixels).\n\n", n / 68, sum / n, worst);
+  vp_cv_gray_free (g);
+  vp_cv_landmarker_free (lm);
 }
 
 static void
@@ -365,6 +477,12 @@ main (int argc, char **argv)
   g_print ("# facetrack benchmark: %d moving frames (rigid + mouth/brows, noise 1), %d static "
       "frames (noise 2), best of %d runs, %u CPU threads\n\n", opt_frames, opt_static, opt_runs,
       g_get_num_processors ());
+  {
+    Sequence chk = render_sequence (640, 480, 40, TRUE);
+
+    check_predictor (chk);
+    free_sequence (chk);
+  }
   g_print ("| size | method | fps (wall) | fps (per CPU second) | landmark error (%% IOD) | "
       "static jitter (px) | frames with a face |\n");
   g_print ("|---|---|---:|---:|---:|---:|---:|\n");
@@ -385,6 +503,13 @@ main (int argc, char **argv)
     ft.jitter = jitter_of (pts);
     g_print ("| %dx%d | facetrack (this project) | %.0f | %.0f | %.2f | %.3f | %u/%d |\n", w, h,
         ft.fps, ft.cpu_fps, ft.err, ft.jitter, ft.found, opt_frames);
+    {
+      Result core;
+
+      core.fps = run_core (mov, &core.cpu_fps);
+      g_print ("| %dx%d | facetrack's core alone (lib/, no GStreamer) | %.0f | %.0f | | | |\n", w, h,
+          core.fps, core.cpu_fps);
+    }
     if (!opt_no_facedetect) {
       fd.fps = run_element ("facedetect", mov, NULL, &fd.cpu_fps);
       if (std::isnan (fd.fps))

@@ -8,13 +8,13 @@ test('exports', test_exports, env : vp_test_env, suite : 'cli', timeout : 60)
 vp_cli_test_args = [voicepuppet_cli.full_path(), vp_png_info.full_path(),
                     meson.project_source_root()]
 test('cli', find_program('test-cli.sh'), args : vp_cli_test_args,
-  env : vp_test_env, suite : 'cli', timeout : 300, is_parallel : false,
+  env : vp_test_env, suite : 'cli', timeout : 300,
   depends : [gstvoicepuppet, voicepuppet_cli, vp_png_info])
 # Tracks and renders video end to end: minutes on a loaded 2-core machine,
 # so it is in suite 'slow' (left out of tools/test.sh; run it by name).
 test('cli-video', find_program('test-cli-video.sh'), args : vp_cli_test_args,
-  env : vp_test_env, suite : ['cli', 'slow'], timeout : 600, is_parallel : false,
+  env : vp_test_env, suite : ['cli', 'slow'], timeout : 600,
   depends : [gstvoicepuppet, voicepuppet_cli, vp_png_info])
 test('pipelines', find_program('test-pipelines.sh'), args : vp_cli_test_args,
-  env : vp_test_env, suite : 'cli', timeout : 300, is_parallel : false,
+  env : vp_test_env, suite : 'cli', timeout : 300,
   depends : [gstvoicepuppet, voicepuppet_cli, vp_png_info])

@@ -243,6 +243,8 @@ grep -q "its state columns: 'state.upper', 'state.lower'" err.txt
 [ "$(png_size g.png)" = "640 480" ] || fail "g.png: $(png_size g.png)"
 "$vp" inspect builtin --from-states runs.tsv --plot p.png --plot-size 800x300 -q > /dev/null
 [ "$(png_size p.png)" = "800 300" ] || fail "p.png: $(png_size p.png)"
+expect_status 1 env PATH=/nonexistent "$vp" inspect builtin --graph nodot.png
+grep -q "Graphviz 'dot' is not installed" err.txt
 "$vp" inspect builtin --graph g.dot -q > /dev/null
 grep -q "digraph" g.dot
 grep -q "penwidth" g.dot

@@ -484,6 +484,14 @@ test_voice_fit (void)
     float f[8] = { 0 };
 
     g_assert_cmpuint (vp_puppet_frame_silent (b, f), ==, 2);
+    g_assert_cmpint (vp_puppet_energy_index (b), ==, -1);
+    /* no energy-index recorded (as vptrain writes today): found from the kinds */
+    g_free (b->voice_kinds);
+    b->voice_kinds = g_strdup ("lpc-cepstra,bands");
+    g_assert_cmpint (vp_puppet_energy_index (b), ==, -1);   /* 18 + 4 ≠ 8 dimensions */
+    b->voice_dims = 22;
+    g_assert_cmpint (vp_puppet_energy_index (b), ==, 20);
+    b->voice_dims = 8;
   }
 }
 

@@ -475,6 +475,40 @@ test_no_folds_exaggeration_2 (void)
   g_rand_free (rand);
 }
 
+/* The standard mean face by default; describe() gives back pose and shape. */
+static void
+test_default_mean_and_describe (void)
+{
+  g_autoptr (GError) error = NULL;
+  guint ids[N68], n = vp_layout_subset ("mouth", ids);
+  g_autoptr (VpRetarget) rt = vp_retarget_new (n, ids, NULL, &error);
+  g_autoptr (VpRetarget) full = canonical_retarget ();
+  const double *m = vp_layout_ibug68_mean ();
+  double target[2 * N68];
+  float pose[4], pts[2 * N68], img[2 * N68];
+  gint box[4];
+
+  g_assert_no_error (error);
+  for (guint i = 0; i < 2 * N68; i++)
+    g_assert_cmpfloat (fabs (vp_retarget_mean68 (rt)[i] - m[i]), <, 1e-9);
+  place (&target_sim, m, target);
+  vp_retarget_describe (full, target, pose, pts, img, box);
+  g_assert_cmpfloat (fabs (pose[0] - target_sim.tx), <, 1e-3);
+  g_assert_cmpfloat (fabs (pose[1] - target_sim.ty), <, 1e-3);
+  g_assert_cmpfloat (fabs (pose[2] - hypot (target_sim.a, target_sim.b)), <, 1e-3);
+  g_assert_cmpfloat (fabs (pose[3] - atan2 (target_sim.b, target_sim.a)), <, 1e-5);
+  for (guint i = 0; i < 2 * N68; i++) {
+    g_assert_cmpfloat (fabs (pts[i] - m[i]), <, 1e-5);
+    g_assert_cmpfloat (img[i], ==, (float) target[i]);
+  }
+  for (guint i = 0; i < N68; i++) {
+    g_assert_cmpfloat (target[2 * i], >=, box[0]);
+    g_assert_cmpfloat (target[2 * i], <=, box[0] + box[2]);
+    g_assert_cmpfloat (target[2 * i + 1], >=, box[1]);
+    g_assert_cmpfloat (target[2 * i + 1], <=, box[1] + box[3]);
+  }
+}
+
 int
 main (int argc, char **argv)
 {
@@ -488,5 +522,6 @@ main (int argc, char **argv)
   g_test_add_func ("/face-retarget/head-motion", test_head_motion);
   g_test_add_func ("/face-retarget/video-mode", test_video_mode);
   g_test_add_func ("/face-retarget/no-folds-exaggeration-2", test_no_folds_exaggeration_2);
+  g_test_add_func ("/face-retarget/default-mean-and-describe", test_default_mean_and_describe);
   return g_test_run ();
 }

@@ -58,6 +58,7 @@ vp_replay = {
   'puppet' : [files('..' / 'fuzz' / 'fuzz-puppet.c'), vp_lib_dep],
   'caps' : [files('..' / 'fuzz' / 'fuzz-caps.c'), vp_elements_dep],
   'points' : [files('..' / 'fuzz' / 'fuzz-points.c'), vp_lib_dep],
+  'init-points' : [files('..' / 'fuzz' / 'fuzz-init-points.c'), vp_lib_dep],
 }
 foreach target, spec : vp_replay
   exe = executable('replay-' + target, [spec[0], replay_main], dependencies : [spec[1]])

@@ -323,8 +323,10 @@ patched (gsize offset, const void *bytes, gsize n)
 }
 
 static GBytes *c_wrong_magic (void) { return patched (0, "VPUPPEX", 7); }
-static GBytes *c_text (void) { return g_bytes_new_static ("not a puppet at all\n", 20); }
-static GBytes *c_png (void) { return g_bytes_new_static ("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16); }
+static const gchar text_file[] = "not a puppet at all\n";
+static const gchar png_file[] = "\x89PNG\r\n\x1a\n\0\0\0\rIHDR";
+static GBytes *c_text (void) { return g_bytes_new_static (text_file, sizeof text_file - 1); }
+static GBytes *c_png (void) { return g_bytes_new_static (png_file, sizeof png_file - 1); }
 
 static GBytes *
 c_future_version (void)

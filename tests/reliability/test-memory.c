@@ -10,6 +10,14 @@
 #include "vp-rel-util.h"
 #include "vp-rel-soak.h"
 
+#if defined(__SANITIZE_ADDRESS__)
+#define VP_REL_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define VP_REL_ASAN 1
+#endif
+#endif
+
 static gchar *tmpdir, *puppet_path;
 
 static double
@@ -41,7 +49,12 @@ soak_case (const gchar *what, const gchar *chain, gboolean pauses, gboolean face
     fail_unless_equals_uint64 (last->frames, expect);
   /* 8 bytes leaked per frame would be 140 KiB per 10 minutes; allocator
    * noise is a few hundred KiB at most, independent of the length */
+#ifdef VP_REL_ASAN
+  /* ASan keeps freed blocks in quarantine (256 MB): RSS says nothing here */
+  g_print ("  (AddressSanitizer build: the RSS bound is not checked)\n");
+#else
   fail_unless (growth < 1024, "%s: RSS grew %zd KiB after the warm-up", what, growth);
+#endif
   g_array_unref (s);
 }
 

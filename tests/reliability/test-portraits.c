@@ -69,16 +69,18 @@ typedef struct {
   GBytes *(*make) (void);        /* NULL: see `special` */
   gint code;
   const gchar *needle;
-  gboolean known_bug;            /* message not a human sentence (tcase bug-opencv-message) */
+  gboolean known_bug;            /* message not (yet) a human sentence: checked raw */
 } Portrait;
 
 static GBytes *p_empty (void) { return g_bytes_new (NULL, 0); }
-static GBytes *p_text (void) { return g_bytes_new_static ("hello, I am not a picture\n", 26); }
+static const gchar text_junk[] = "hello, I am not a picture\n";
+static GBytes *p_text (void) { return g_bytes_new_static (text_junk, sizeof text_junk - 1); }
 static GBytes *p_header_only (void) { return png_header (512, 512, 0); }
 static GBytes *p_no_data (void) { return png_header (512, 512, 200); }
 static GBytes *p_giant (void) { return png_header (100000, 100000, 200); }
 static GBytes *p_zero_size (void) { return png_header (0, 0, 200); }
-static GBytes *p_jpeg_junk (void) { return g_bytes_new_static ("\xff\xd8\xff\xe0\0\x10JFIF\0\x01\x01", 15); }
+static const gchar jpeg_junk[] = "\xff\xd8\xff\xe0\0\x10JFIF\0\x01\x01";
+static GBytes *p_jpeg_junk (void) { return g_bytes_new_static (jpeg_junk, sizeof jpeg_junk - 1); }
 
 static GBytes *
 p_truncated (void)
@@ -116,7 +118,7 @@ static const Portrait portraits[] = {
   { "text.png", p_text, OPEN, "not a PNG or JPEG", FALSE },
   { "header-only.png", p_header_only, OPEN, "Could not read the portrait", FALSE },
   { "no-pixel-data.png", p_no_data, OPEN, "Could not read the portrait", FALSE },
-  { "giant-header.png", p_giant, OPEN, "Could not read the portrait", TRUE },
+  { "giant-header.png", p_giant, OPEN, "more than the 16384 pixels per side supported", FALSE },
   { "zero-size.png", p_zero_size, OPEN, "Could not read the portrait", FALSE },
   { "jpeg-junk.jpg", p_jpeg_junk, OPEN, "Could not read the portrait", FALSE },
   { "truncated.png", p_truncated, OPEN, "Could not read the portrait", FALSE },
@@ -258,8 +260,8 @@ GST_START_TEST (test_bad_image_points)
 }
 GST_END_TEST;
 
-/* A forged header asking for 10^10 pixels: the message is OpenCV's
- * assertion dump (several lines, source paths), not a sentence. */
+/* A forged header asking for 10^10 pixels: a human sentence, not OpenCV's
+ * multi-line assertion dump (fixed; was a known bug). */
 GST_START_TEST (test_bug_opencv_message)
 {
   g_autofree gchar *path = g_build_filename (tmpdir, "giant.png", NULL);

@@ -1,4 +1,4 @@
-# Shared by the ready pipelines (sourced, not run): running a gst-launch-1.0
+# Shared by the ready pipelines (pipelines/*.sh; sourced, not run): running a gst-launch-1.0
 # line, checking elements, making URIs.
 #   VP_PRINT=1      print the pipeline instead of running it
 #   GST_LAUNCH=...  the launcher (default gst-launch-1.0)
