@@ -8,6 +8,7 @@ PKGS="
   libglib2.0-dev
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
+  gstreamer1.0-plugins-ugly gstreamer1.0-libav gstreamer1.0-opencv
   libopenblas-dev liblapacke-dev libfftw3-dev zlib1g-dev
   libopencv-dev opencv-data libdlib-dev libdlib-data libcairo2-dev
   espeak-ng libespeak-ng-dev

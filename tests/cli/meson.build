@@ -10,10 +10,10 @@ vp_cli_test_args = [voicepuppet_cli.full_path(), vp_png_info.full_path(),
 test('cli', find_program('test-cli.sh'), args : vp_cli_test_args,
   env : vp_test_env, suite : 'cli', timeout : 300,
   depends : [gstvoicepuppet, voicepuppet_cli, vp_png_info])
-# Tracks and renders video end to end: minutes on a loaded 2-core machine,
-# so it is in suite 'slow' (left out of tools/test.sh; run it by name).
+# Tracks and renders video end to end (train from video, track, dub, mp4 and
+# mkv outputs): about 30 s.
 test('cli-video', find_program('test-cli-video.sh'), args : vp_cli_test_args,
-  env : vp_test_env, suite : ['cli', 'slow'], timeout : 600,
+  env : vp_test_env, suite : 'cli', timeout : 600,
   depends : [gstvoicepuppet, voicepuppet_cli, vp_png_info])
 test('pipelines', find_program('test-pipelines.sh'), args : vp_cli_test_args,
   env : vp_test_env, suite : 'cli', timeout : 300,

@@ -44,9 +44,7 @@ espeak-ng -w b.wav "Help the woman get back to her feet."
 # the portrait: scikit-image's astronaut (with its landmarks in tests/data), at 256x256
 astro=/usr/lib/python3/dist-packages/skimage/data/astronaut.png
 if [ ! -r "$astro" ] || ! have facewarp; then
-  echo "SKIP: no facewarp or no astronaut portrait (python3-skimage)"
-  echo ok
-  exit 0
+  fail "missing prerequisite: no facewarp or no astronaut portrait (python3-skimage)"
 fi
 gst-launch-1.0 -q filesrc location="$astro" ! pngdec ! videoconvert ! videoscale ! \
   video/x-raw,width=256,height=256 ! videoconvert ! pngenc ! filesink location=portrait.png 2> /dev/null
@@ -66,15 +64,19 @@ n=$(ls frames | wc -l)
 want=$($PY -c "import wave, math; w = wave.open('a.wav'); print(math.ceil(w.getnframes() * 30000 / (w.getframerate() * 1001)))")
 [ "$n" -eq "$want" ] || fail "animate wrote $n frames, expected $want"
 [ "$("$pnginfo" frames/00010.png)" = "256 256" ] || fail "frame size $("$pnginfo" frames/00010.png)"
-if have x264enc && have avenc_aac; then
+# tools/setup-debian.sh installs x264enc (plugins-ugly) and avenc_aac (libav)
+have x264enc && have avenc_aac || fail "x264enc/avenc_aac missing: run tools/setup-debian.sh"
+{
   "$vp" animate talk.puppet b.wav --image portrait.png --image-points portrait.points -o anim.mp4 -q
   gst-launch-1.0 -q uridecodebin uri="file://$dir/anim.mp4" caps=video/x-raw ! fakesink || fail "anim.mp4 does not decode"
-fi
+  # H.264 video and AAC audio in the MP4 (the capsfilters refuse other streams)
+  gst-launch-1.0 -q filesrc location=anim.mp4 ! qtdemux name=d \
+    d.video_0 ! queue ! video/x-h264 ! fakesink d.audio_0 ! queue ! audio/mpeg,mpegversion=4 ! fakesink ||
+    fail "anim.mp4 is not H.264 + AAC"
+}
 
 if ! have facetrack; then
-  echo "SKIP: no facetrack element: track, dub and train from video untested"
-  echo ok
-  exit 0
+  fail "missing prerequisite: no facetrack element: track, dub and train from video untested"
 fi
 
 echo "# track"
@@ -99,6 +101,11 @@ assert j["coordinates"] == "image" and len(j["frames"]) == want
 assert j["frames"][5]["tracked"] is True
 EOF
 "$vp" track film.mkv -o lmn.csv -q
+# H.264 in MP4 decodes into the tracker too (the face is found in most frames)
+"$vp" track anim.mp4 -o mp4.csv -q
+nm=$(awk -F, 'NR > 1 && $3 == 1' mp4.csv | wc -l)
+nt=$(($(wc -l < mp4.csv) - 1))
+[ "$nt" -gt 10 ] && [ $((10 * nm)) -ge $((9 * nt)) ] || fail "anim.mp4: face in $nm of $nt frames"
 "$vp" export talk.puppet a.wav -e lmn.csv:5 -o withexpr.csv -q
 
 echo "# dub"

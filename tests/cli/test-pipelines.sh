@@ -78,9 +78,7 @@ EOF
 
 astro=/usr/lib/python3/dist-packages/skimage/data/astronaut.png
 if ! have facewarp || [ ! -r "$astro" ]; then
-  echo "SKIP: animate.sh, live.sh, dub.sh, track.sh, train.sh (no facewarp or no portrait)"
-  echo ok
-  exit 0
+  fail "missing prerequisite: animate.sh, live.sh, dub.sh, track.sh, train.sh (no facewarp or no portrait)"
 fi
 gst-launch-1.0 -q filesrc location="$astro" ! pngdec ! videoconvert ! videoscale ! \
   video/x-raw,width=192,height=192 ! videoconvert ! pngenc ! filesink location=portrait.png 2> /dev/null
@@ -102,9 +100,7 @@ nb=$(frames b.wav)
 [ "$nl" -eq "$nb" ] || fail "live.sh rendered $nl frames for $nb"
 
 if ! have facetrack; then
-  echo "SKIP: dub.sh, track.sh, train.sh (no facetrack)"
-  echo ok
-  exit 0
+  fail "missing prerequisite: dub.sh, track.sh, train.sh (no facetrack)"
 fi
 
 echo "# track.sh"
