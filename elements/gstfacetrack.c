@@ -101,6 +101,72 @@ GST_ELEMENT_REGISTER_DEFINE_WITH_CODE (facetrack, "facetrack", GST_RANK_NONE,
     GST_DEBUG_CATEGORY_INIT (gst_face_track_debug, "facetrack", 0, "facial landmark tracking");
     vp_face_meta_register ());
 
+/* ---- shape predictor models shared by every facetrack of the process ------ */
+
+/* Loading dlib's 68-point model takes about a second and ~95 MB, and a
+ * loaded model is immutable: the elements of a process share one per file.
+ * An entry lives while some element (between READY and NULL) uses it. */
+typedef struct {
+  VpCvShapeModel *model;
+  guint           users;
+} SharedModel;
+
+static GMutex shared_models_lock;
+static GHashTable *shared_models;   /* path → SharedModel, under shared_models_lock */
+
+static void
+shared_model_free (gpointer p)
+{
+  SharedModel *e = p;
+
+  vp_cv_shape_model_unref (e->model);
+  g_free (e);
+}
+
+/* The model of path, loaded unless an element already has it; a reference,
+ * to give back with shared_model_release(). */
+static VpCvShapeModel *
+shared_model_acquire (const gchar *path, GError **error)
+{
+  SharedModel *e;
+  VpCvShapeModel *model = NULL;
+
+  g_mutex_lock (&shared_models_lock);
+  if (shared_models == NULL)
+    shared_models = g_hash_table_new_full (g_str_hash, g_str_equal, g_free, shared_model_free);
+  e = g_hash_table_lookup (shared_models, path);
+  if (e == NULL && (model = vp_cv_shape_model_load (path, error)) != NULL) {
+    e = g_new0 (SharedModel, 1);
+    e->model = model;
+    g_hash_table_insert (shared_models, g_strdup (path), e);
+  }
+  if (e != NULL) {
+    e->users++;
+    model = vp_cv_shape_model_ref (e->model);
+  }
+  if (g_hash_table_size (shared_models) == 0)
+    g_clear_pointer (&shared_models, g_hash_table_unref);
+  g_mutex_unlock (&shared_models_lock);
+  return model;
+}
+
+static void
+shared_model_release (VpCvShapeModel *model)
+{
+  SharedModel *e;
+
+  if (model == NULL)
+    return;
+  g_mutex_lock (&shared_models_lock);
+  e = shared_models ? g_hash_table_lookup (shared_models, vp_cv_shape_model_path (model)) : NULL;
+  if (e != NULL && e->model == model && --e->users == 0)
+    g_hash_table_remove (shared_models, vp_cv_shape_model_path (model));
+  if (shared_models != NULL && g_hash_table_size (shared_models) == 0)
+    g_clear_pointer (&shared_models, g_hash_table_unref);
+  g_mutex_unlock (&shared_models_lock);
+  vp_cv_shape_model_unref (model);
+}
+
 static void gst_face_track_set_property (GObject *object, guint prop_id, const GValue *value,
     GParamSpec *pspec);
 static void gst_face_track_get_property (GObject *object, guint prop_id, GValue *value,
@@ -134,7 +200,8 @@ gst_face_track_class_init (GstFaceTrackClass *klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_PREDICTOR,
       g_param_spec_string ("predictor", "Shape predictor",
-          "dlib 68-point shape predictor (Debian package libdlib-data); "
+          "dlib 68-point shape predictor (Debian package libdlib-data; loaded once per process "
+          "for all facetrack elements naming the same file); "
           "empty: none (then init-points are needed)",
           DEFAULT_PREDICTOR,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
@@ -248,6 +315,7 @@ gst_face_track_finalize (GObject *object)
   g_free (self->face_payload);
   vp_face_info_clear (&self->face_info);
   vp_tracker_free (self->tracker);
+  shared_model_release (self->shape_model);
   gst_flow_combiner_free (self->combiner);
   G_OBJECT_CLASS (parent_class)->finalize (object);
 }
@@ -413,6 +481,16 @@ gst_face_track_open (GstFaceTrack *self)
   }
   cfg.cascade = cascade && *cascade ? cascade : NULL;
   cfg.predictor = predictor && *predictor ? predictor : NULL;
+  g_clear_pointer (&self->shape_model, shared_model_release);
+  if (!custom && cfg.predictor != NULL) {
+    self->shape_model = shared_model_acquire (cfg.predictor, &error);
+    if (self->shape_model == NULL) {
+      GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ,
+          ("Could not set up face tracking: %s.", error->message), (NULL));
+      return FALSE;
+    }
+    cfg.shape_model = self->shape_model;
+  }
   cfg.init_points = init;
   cfg.n_init_points = n_init;
   cfg.custom_points = custom;
@@ -422,6 +500,7 @@ gst_face_track_open (GstFaceTrack *self)
   if (self->tracker == NULL) {
     GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ,
         ("Could not set up face tracking: %s.", error->message), (NULL));
+    g_clear_pointer (&self->shape_model, shared_model_release);
     return FALSE;
   }
   g_free (self->layout_name);
@@ -477,6 +556,7 @@ gst_face_track_change_state (GstElement *element, GstStateChange transition)
       break;
     case GST_STATE_CHANGE_READY_TO_NULL:
       g_clear_pointer (&self->tracker, vp_tracker_free);
+      g_clear_pointer (&self->shape_model, shared_model_release);
       break;
     default:
       break;

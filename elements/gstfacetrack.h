@@ -34,6 +34,7 @@ struct _GstFaceTrack {
 
   /* streaming state, under the stream lock */
   VpTracker    *tracker;
+  VpCvShapeModel *shape_model; /* shared by the elements of the process (READY and up) */
   gchar        *layout_name;  /* what the face caps say */
   GstVideoInfo  vinfo;
   gboolean      negotiated;

@@ -19,7 +19,11 @@
  * progress; the puppet is written atomically, so an existing file at
  * #GstVpTrain:location is only replaced by a complete new puppet. A training
  * that cannot succeed (too few frames, no voice, …) is an error that says
- * why and leaves the file alone. See docs/training.md.
+ * why and leaves the file alone; so does an input that failed (a torn frame,
+ * unusable caps): the EOS after such a flow error does not train. The
+ * puppet's voice config records where the voice features' energy is when
+ * they follow vpfeatures' layout, for vpviterbi's silence cuts. See
+ * docs/training.md.
  *
  * ## Example launch line
  * |[
@@ -361,6 +365,7 @@ gst_vp_train_change_state (GstElement *element, GstStateChange transition)
   switch (transition) {
     case GST_STATE_CHANGE_READY_TO_PAUSED:
       g_atomic_int_set (&self->cancel, 0);
+      g_atomic_int_set (&self->input_failed, 0);
       GST_OBJECT_LOCK (self);
       self->have_face_caps = self->have_voice_caps = FALSE;
       GST_OBJECT_UNLOCK (self);
@@ -470,10 +475,24 @@ gst_vp_train_set_caps (GstVpTrain *self, GstPad *pad, GstCaps *caps)
 
 /* ---- data ------------------------------------------------------------------- */
 
+static GstFlowReturn gst_vp_train_collect (GstVpTrain *self, GstPad *pad, GstBuffer *buf);
+
 static GstFlowReturn
 gst_vp_train_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
 {
   GstVpTrain *self = GST_VP_TRAIN (parent);
+  GstFlowReturn ret = gst_vp_train_collect (self, pad, buf);
+
+  /* the error is posted: what arrived so far is not the whole input, so the
+   * EOS a source sends after the flow error must not train on it */
+  if (ret != GST_FLOW_OK)
+    g_atomic_int_set (&self->input_failed, 1);
+  return ret;
+}
+
+static GstFlowReturn
+gst_vp_train_collect (GstVpTrain *self, GstPad *pad, GstBuffer *buf)
+{
   gboolean is_face = pad == self->face_pad;
   GstVpTrainStream *s = is_face ? &self->face : &self->voice;
   gboolean gap = GST_BUFFER_FLAG_IS_SET (buf, GST_BUFFER_FLAG_GAP);
@@ -793,6 +812,8 @@ gst_vp_train_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
 
       gst_event_parse_caps (event, &caps);
       ok = gst_vp_train_set_caps (self, pad, caps);
+      if (!ok)
+        g_atomic_int_set (&self->input_failed, 1);
       gst_event_unref (event);
       return ok;
     }
@@ -828,6 +849,11 @@ gst_vp_train_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       GST_OBJECT_UNLOCK (self);
       if (!both)
         return TRUE;
+      if (g_atomic_int_get (&self->input_failed)) {
+        /* an error about this input is already on the bus; keep the file at location */
+        GST_WARNING_OBJECT (self, "not training: an input failed before EOS");
+        return FALSE;
+      }
       /* Both streams are complete (the other pad's thread is done with its data). */
       ok = gst_vp_train_train (self);
       if (ok) {

@@ -59,6 +59,8 @@ struct _GstVpTrain {
 
   GstVpTrainStream face, voice;
   gint            cancel;        /* atomic: stop a running training */
+  gint            input_failed;  /* atomic: an input of this run failed (error posted):
+                                    the EOS that follows must not train */
 };
 
 GST_ELEMENT_REGISTER_DECLARE (vptrain);

@@ -11,7 +11,12 @@ vp_face_meta_register (void)
   if (g_once_init_enter (&once)) {
     static const gchar *tags[] = { NULL };
 
-    gst_meta_register_custom (VP_FACE_META_NAME, tags, NULL, NULL, NULL);
+    /* A test that links the static elements library next to the loaded
+     * plugin has two copies of this function (and of 'once'): the second must
+     * find the meta registered by the first instead of registering it again
+     * (GLib: "cannot register existing type"). */
+    if (gst_meta_get_info (VP_FACE_META_NAME) == NULL)
+      gst_meta_register_custom (VP_FACE_META_NAME, tags, NULL, NULL, NULL);
     g_once_init_leave (&once, 1);
   }
 }

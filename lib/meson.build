@@ -3,6 +3,7 @@ fs = import('fs')
 
 vp_lib_sources = [
   'core/vp-error.c',
+  'core/vp-file.c',
   'core/vp-linalg.c',
   'model/vp-gaussian.c',
   'model/vp-hmm.c',
@@ -72,9 +73,16 @@ vp_have_cv = vp_cv_sources.length() > 0
 if vp_have_cv
   add_languages('cpp', native : false, required : true)
   cxx = meson.get_compiler('cpp')
-  opencv_dep = dependency('opencv4', version : '>= 4.5')
+  # Only the OpenCV modules the bridge uses (the opencv4 .pc lists all ~50;
+  # imgcodecs alone would pull GDAL, Poppler, HDF5… into every process that
+  # loads the plugin, ~0.2 s of CPU each): images go through libpng and libjpeg.
+  opencv_dep = [dependency('opencv4', version : '>= 4.5').partial_dependency(
+    compile_args : true, includes : true)]
+  foreach m : ['core', 'imgproc', 'objdetect', 'video']
+    opencv_dep += cxx.find_library('opencv_' + m)
+  endforeach
   dlib_dep = cxx.find_library('dlib')
-  vp_lib_deps += [opencv_dep, dlib_dep]
+  vp_lib_deps += [opencv_dep, dlib_dep, dependency('libpng'), dependency('libjpeg')]
   vp_lib_sources += vp_cv_sources
 endif
 vp_lib_deps += dependency('fftw3')

@@ -10,7 +10,7 @@ PKGS="
   gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
   gstreamer1.0-plugins-ugly gstreamer1.0-libav gstreamer1.0-opencv
   libopenblas-dev liblapacke-dev libfftw3-dev zlib1g-dev
-  libopencv-dev opencv-data libdlib-dev libdlib-data libcairo2-dev
+  libopencv-dev opencv-data libdlib-dev libdlib-data libcairo2-dev libpng-dev libjpeg-dev
   espeak-ng libespeak-ng-dev
   python3 python3-skimage graphviz
   sptk valgrind

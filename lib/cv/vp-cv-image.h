@@ -1,8 +1,7 @@
-/* voicepuppet — C bridge to OpenCV: reading (and, for tests and tools,
- * writing) still images as plain 8-bit RGBA buffers.
+/* voicepuppet — reading (and, for tests and tools, writing) still images
+ * as plain 8-bit RGBA buffers: PNG (libpng) and JPEG (libjpeg-turbo).
  *
- * C++ stays behind this header: every C++ exception is caught at the
- * boundary and becomes a GError. */
+ * Errors become GErrors at this boundary; nothing is thrown. */
 #pragma once
 
 #include <glib.h>
@@ -22,8 +21,9 @@ typedef struct {
   guint8 *data;
 } VpRgbaImage;
 
-/* Reads a PNG or JPEG (anything OpenCV's imdecode reads: grey, colour,
- * alpha, 16 bits per channel are converted). Errors: G_FILE_ERROR from
+/* Reads a PNG (grey, palette, colour, with or without alpha, 8 or 16 bits
+ * per channel) or a JPEG (grey or colour; CMYK is refused, and so is a
+ * JPEG that ends before its last row). Errors: G_FILE_ERROR from
  * reading the file (G_FILE_ERROR_NOENT when it does not exist),
  * VP_ERROR_INVALID_ARG when the file is not a decodable image or is larger
  * than VP_CV_IMAGE_MAX_SIDE (checked in PNG and JPEG headers before

@@ -5,9 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
-#include <map>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include <dlib/image_processing/shape_predictor.h>
@@ -60,25 +58,17 @@ struct VpCvModel {
   std::vector<VpCvLevel> levels;
 };
 
-/* The only process-wide state of the bridge: a cache of immutable models by
- * path, so that elements and tests opening the same file load it once.
- * Entries are weak; a model is freed with its last handle. */
-static std::mutex &
-model_cache_lock (void)
-{
-  static std::mutex lock;
-  return lock;
-}
-
-static std::map<std::string, std::weak_ptr<VpCvModel>> &
-model_cache (void)
-{
-  static std::map<std::string, std::weak_ptr<VpCvModel>> cache;
-  return cache;
-}
+/* A loaded model as the C side sees it: refcounted, immutable, owned by
+ * whoever loaded it (a tracker, or a cache in the GStreamer element). */
+struct _VpCvShapeModel {
+  gatomicrefcount ref;
+  std::string path;
+  std::shared_ptr<const VpCvModel> model;
+};
 
 struct _VpCvLandmarker {
-  std::shared_ptr<VpCvModel> model;
+  VpCvShapeModel *sm;                 /* a reference */
+  const VpCvModel *model;             /* sm->model */
   std::vector<float> mean;            /* model->initial as floats */
   std::vector<float> shape;           /* scratch */
   std::vector<float> features;
@@ -344,35 +334,75 @@ load_model (const std::string &path)
   }
 }
 
-extern "C" VpCvLandmarker *
-vp_cv_landmarker_new (const char *model_path, GError **error)
+extern "C" VpCvShapeModel *
+vp_cv_shape_model_load (const char *path, GError **error)
 {
-  VpCvLandmarker *lm = NULL;
+  VpCvShapeModel *sm = NULL;
 
-  g_return_val_if_fail (model_path != NULL, NULL);
+  g_return_val_if_fail (path != NULL, NULL);
   try {
-    std::lock_guard<std::mutex> guard (model_cache_lock ());
-    auto &cache = model_cache ();
-    std::shared_ptr<VpCvModel> model = cache[model_path].lock ();
+    std::shared_ptr<VpCvModel> model = load_model (path);
 
-    if (!model) {
-      model = load_model (model_path);
-      cache[model_path] = model;
-    }
-    lm = new _VpCvLandmarker ();
-    lm->model = model;
-    lm->mean.assign (model->initial.begin (), model->initial.end ());
+    sm = new _VpCvShapeModel ();
+    g_atomic_ref_count_init (&sm->ref);
+    sm->path = path;
+    sm->model = model;
   } catch (const std::exception &e) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-        "“%s” could not be read as a dlib shape predictor: %s", model_path, e.what ());
-    delete lm;
+        "“%s” could not be read as a dlib shape predictor: %s", path, e.what ());
+    delete sm;
     return NULL;
   } catch (...) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-        "“%s” could not be read as a dlib shape predictor", model_path);
-    delete lm;
+        "“%s” could not be read as a dlib shape predictor", path);
+    delete sm;
     return NULL;
   }
+  return sm;
+}
+
+extern "C" VpCvShapeModel *
+vp_cv_shape_model_ref (VpCvShapeModel *sm)
+{
+  g_return_val_if_fail (sm != NULL, NULL);
+  g_atomic_ref_count_inc (&sm->ref);
+  return sm;
+}
+
+extern "C" void
+vp_cv_shape_model_unref (VpCvShapeModel *sm)
+{
+  if (sm != NULL && g_atomic_ref_count_dec (&sm->ref))
+    delete sm;
+}
+
+extern "C" const char *
+vp_cv_shape_model_path (const VpCvShapeModel *sm)
+{
+  return sm->path.c_str ();
+}
+
+extern "C" guint
+vp_cv_shape_model_n_points (const VpCvShapeModel *sm)
+{
+  return (guint) sm->model->initial.size () / 2;
+}
+
+extern "C" VpCvLandmarker *
+vp_cv_landmarker_new (VpCvShapeModel *sm)
+{
+  VpCvLandmarker *lm = NULL;
+
+  g_return_val_if_fail (sm != NULL, NULL);
+  try {
+    lm = new _VpCvLandmarker ();
+    lm->mean.assign (sm->model->initial.begin (), sm->model->initial.end ());
+  } catch (...) {
+    delete lm;
+    return NULL;   /* out of memory */
+  }
+  lm->sm = vp_cv_shape_model_ref (sm);
+  lm->model = sm->model.get ();
   return lm;
 }
 
@@ -381,20 +411,7 @@ vp_cv_landmarker_free (VpCvLandmarker *lm)
 {
   if (lm == NULL)
     return;
-  try {
-    std::lock_guard<std::mutex> guard (model_cache_lock ());
-    auto &cache = model_cache ();
-
-    lm->model.reset ();
-    for (auto it = cache.begin (); it != cache.end ();) {
-      if (it->second.expired ())
-        it = cache.erase (it);
-      else
-        ++it;
-    }
-  } catch (...) {
-    /* nothing sensible left to do; the handle is still freed */
-  }
+  vp_cv_shape_model_unref (lm->sm);
   delete lm;
 }
 

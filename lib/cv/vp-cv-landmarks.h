@@ -18,12 +18,25 @@ typedef struct {
   double angle;
 } VpCvFaceBox;
 
+/* A loaded dlib shape-predictor file (the 68-point model is ~95 MB in
+ * memory and takes about a second to load). Immutable once loaded and
+ * refcounted, so one copy can serve many landmarkers on many threads; the
+ * library keeps no cache of its own: whoever loads a model owns it (the
+ * facetrack element shares one per file between its instances). */
+typedef struct _VpCvShapeModel VpCvShapeModel;
+
+VpCvShapeModel *vp_cv_shape_model_load (const char *path, GError **error);
+VpCvShapeModel *vp_cv_shape_model_ref (VpCvShapeModel *model);
+void            vp_cv_shape_model_unref (VpCvShapeModel *model);
+/* the file it was loaded from */
+const char     *vp_cv_shape_model_path (const VpCvShapeModel *model);
+guint           vp_cv_shape_model_n_points (const VpCvShapeModel *model);
+
+/* A predictor on a model: holds a reference to it and its own scratch
+ * memory (one landmarker per thread). NULL only when out of memory. */
 typedef struct _VpCvLandmarker VpCvLandmarker;
 
-/* Loads a dlib shape-predictor file. The model is immutable once loaded, so
- * handles opened on the same file share one copy (loading takes about a
- * second); each handle keeps its own scratch memory. */
-VpCvLandmarker *vp_cv_landmarker_new (const char *model_path, GError **error);
+VpCvLandmarker *vp_cv_landmarker_new (VpCvShapeModel *model);
 void            vp_cv_landmarker_free (VpCvLandmarker *lm);
 
 guint vp_cv_landmarker_n_points (const VpCvLandmarker *lm);
@@ -47,6 +60,7 @@ void vp_cv_landmarker_box_of (const VpCvLandmarker *lm, const float *pts, const 
 gboolean vp_cv_landmarker_fit (VpCvLandmarker *lm, const VpCvGray *gray, const VpCvFaceBox *box,
                                float *pts, GError **error);
 
+G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpCvShapeModel, vp_cv_shape_model_unref)
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpCvLandmarker, vp_cv_landmarker_free)
 
 G_END_DECLS

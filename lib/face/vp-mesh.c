@@ -5,6 +5,10 @@
 #include <string.h>
 
 #include "core/vp-error.h"
+#include "core/vp-file.h"
+
+/* a points file larger than this is refused before it is read */
+#define VP_POINTS_MAX_FILE_SIZE (G_GUINT64_CONSTANT (16) << 20)
 #include "cv/vp-cv-delaunay.h"
 #include "face/vp-mouth.h"
 #include "face/vp-warp.h"
@@ -640,12 +644,15 @@ vp_mesh_points_parse (const char *text, gsize length, double *xy, GError **error
 gboolean
 vp_mesh_points_load (const char *path, double *xy, GError **error)
 {
-  g_autofree gchar *text = NULL;
+  g_autoptr (GBytes) bytes = NULL;
   gsize length = 0;
+  const gchar *text;
 
   g_return_val_if_fail (path != NULL, FALSE);
-  if (!g_file_get_contents (path, &text, &length, error))
+  bytes = vp_file_read (path, VP_POINTS_MAX_FILE_SIZE, "a points file", error);
+  if (bytes == NULL)
     return FALSE;
+  text = g_bytes_get_data (bytes, &length);
   return vp_mesh_points_parse (text, length, xy, error);
 }
 

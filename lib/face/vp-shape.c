@@ -7,6 +7,10 @@
 #include <string.h>
 
 #include "core/vp-error.h"
+#include "core/vp-file.h"
+
+/* a points file larger than this is refused before it is read */
+#define VP_POINTS_MAX_FILE_SIZE (G_GUINT64_CONSTANT (16) << 20)
 
 void
 vp_pose_init (VpPose *pose)
@@ -226,16 +230,17 @@ vp_affine_invert (const double m[6], double out[6])
 double *
 vp_shape_load_points (const char *path, guint *n, GError **error)
 {
-  g_autofree gchar *text = NULL;
+  g_autoptr (GBytes) bytes = NULL;
   g_auto (GStrv) lines = NULL;
   GArray *pts;
   guint line_no = 0;
 
   *n = 0;
-  if (!g_file_get_contents (path, &text, NULL, error))
+  bytes = vp_file_read (path, VP_POINTS_MAX_FILE_SIZE, "a points file", error);
+  if (bytes == NULL)
     return NULL;
   pts = g_array_new (FALSE, FALSE, sizeof (double));
-  lines = g_strsplit (text, "\n", -1);
+  lines = g_strsplit (g_bytes_get_data (bytes, NULL), "\n", -1);
   for (gchar **l = lines; *l; l++) {
     gchar *s = g_strstrip (*l), *end;
     double x, y;

@@ -4,6 +4,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "core/vp-linalg.h"
+
 
 typedef struct {
   guint  i, j;
@@ -197,51 +199,6 @@ vp_springs_restart (VpSprings *s, const double *shape)
   s->n_observed = 0;
 }
 
-/* Dense Cholesky for the small systems here (n ≲ 100): plain loops beat a
- * threaded BLAS call at this size, and keep the tracker's frame time even. */
-static gboolean
-cholesky (double *a, guint n)
-{
-  for (guint j = 0; j < n; j++) {
-    double d = a[j * n + j];
-
-    for (guint k = 0; k < j; k++)
-      d -= a[j * n + k] * a[j * n + k];
-    if (!(d > 0) || !isfinite (d))
-      return FALSE;
-    d = sqrt (d);
-    a[j * n + j] = d;
-    for (guint i = j + 1; i < n; i++) {
-      double v = a[i * n + j];
-
-      for (guint k = 0; k < j; k++)
-        v -= a[i * n + k] * a[j * n + k];
-      a[i * n + j] = v / d;
-    }
-  }
-  return TRUE;
-}
-
-/* b := (L Lᵀ)⁻¹ b for the factor in the lower triangle of a. */
-static void
-cholesky_solve (const double *a, guint n, double *b)
-{
-  for (guint i = 0; i < n; i++) {
-    double v = b[i];
-
-    for (guint k = 0; k < i; k++)
-      v -= a[i * n + k] * b[k];
-    b[i] = v / a[i * n + i];
-  }
-  for (guint ii = n; ii-- > 0;) {
-    double v = b[ii];
-
-    for (guint k = ii + 1; k < n; k++)
-      v -= a[k * n + ii] * b[k];
-    b[ii] = v / a[ii * n + ii];
-  }
-}
-
 gboolean
 vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const double *w,
     double *x)
@@ -288,10 +245,10 @@ vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const doubl
     b[n + ed->i] -= k * vy;
   }
   /* a is the same for both coordinates: one factorisation, two solves */
-  if (!cholesky (a, n))
+  if (!vp_cholesky (a, n))
     return FALSE;
-  cholesky_solve (a, n, b);
-  cholesky_solve (a, n, b + n);
+  vp_cholesky_solve (a, n, b);
+  vp_cholesky_solve (a, n, b + n);
   for (guint i = 0; i < n; i++) {
     x[2 * i] = b[i];
     x[2 * i + 1] = b[n + i];

@@ -257,13 +257,22 @@ vp_tracker_new (const VpTrackerConfig *c, GError **error)
 
   if (c->cascade && !(t->det = vp_cv_detector_new (c->cascade, error)))
     return NULL;
-  if (c->predictor && t->model_ids && !(t->lm = vp_cv_landmarker_new (c->predictor, error)))
-    return NULL;
-  if (t->lm && vp_cv_landmarker_n_points (t->lm) != VP_IBUG68_N_POINTS) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-        "%s predicts %u points, not the 68 of the iBUG layout", c->predictor,
-        vp_cv_landmarker_n_points (t->lm));
-    return NULL;
+  if ((c->shape_model || c->predictor) && t->model_ids) {
+    g_autoptr (VpCvShapeModel) sm = c->shape_model ? vp_cv_shape_model_ref (c->shape_model)
+        : vp_cv_shape_model_load (c->predictor, error);
+
+    if (sm == NULL)
+      return NULL;
+    if (vp_cv_shape_model_n_points (sm) != VP_IBUG68_N_POINTS) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "%s predicts %u points, not the 68 of the iBUG layout", vp_cv_shape_model_path (sm),
+          vp_cv_shape_model_n_points (sm));
+      return NULL;
+    }
+    if (!(t->lm = vp_cv_landmarker_new (sm))) {
+      g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "out of memory for the shape predictor");
+      return NULL;
+    }
   }
   if (t->init_points == NULL && (t->lm == NULL || t->det == NULL)) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s",

@@ -31,6 +31,7 @@
 #include <glib.h>
 
 #include "cv/vp-cv-detect.h"
+#include "cv/vp-cv-landmarks.h"
 #include "face/vp-shape.h"
 
 G_BEGIN_DECLS
@@ -38,6 +39,9 @@ G_BEGIN_DECLS
 typedef struct {
   const char   *cascade;        /* OpenCV cascade file; NULL: no detection */
   const char   *predictor;      /* dlib shape predictor file; NULL: none */
+  /* An already loaded predictor (the tracker takes a reference), used
+   * instead of loading the predictor file: several trackers share one. */
+  VpCvShapeModel *shape_model;
   /* Points for the first frame (pixels), NULL to detect. With iBUG ids
    * (below) the file holds either all 68 points or exactly the layout's. */
   const double *init_points;
@@ -78,7 +82,8 @@ typedef struct {
 
 typedef struct _VpTracker VpTracker;
 
-/* Loads the cascade and predictor; errors name the file that failed. At
+/* Loads the cascade and the predictor (unless shape_model is given); errors
+ * name the file that failed. At
  * least one way to find points (predictor, or init_points) is needed. */
 VpTracker *vp_tracker_new (const VpTrackerConfig *config, GError **error);
 void       vp_tracker_free (VpTracker *tracker);

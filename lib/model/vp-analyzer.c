@@ -3,6 +3,8 @@
 
 #include <math.h>
 #include <string.h>
+#include <cblas.h>
+#include <lapacke.h>
 
 struct _VpAnalyzer {
   const VpPuppet *puppet;
@@ -18,7 +20,98 @@ struct _VpAnalyzer {
   guint silence_frames, silent_run;
   gboolean split_done;      /* this pause has already ended an utterance */
   gboolean in_utterance;
+  double emission_scale;    /* κ: decoders see κ · ln b */
+  /* emissions of all states of a part at once: y = W z − c, with W the
+   * stacked inverse Cholesky factors L_j⁻¹ (K·V × V) and c_j = L_j⁻¹ μ_j;
+   * ln b_j = log_norm_j − ½‖y_j‖² (NULL W: per-state vp_gaussian_logpdf) */
+  double **W, **c, *y;
+  /* spliced-context front end (voice config "context-*"), else n_off = 0 */
+  guint in_dims;            /* features per pushed frame */
+  guint n_off;
+  gint *off;                /* n_off offsets, min_off ≤ 0 ≤ max_off */
+  gint min_off, max_off;
+  double *in_mean, *in_std; /* in_dims */
+  double *proj;             /* dims × n_off·in_dims */
+  guint span;               /* ring of the last span z-scored input frames */
+  double *ring;             /* span × in_dims */
+  guint64 n_in, n_out;      /* frames pushed / emitted in this utterance */
+  double *spliced;          /* n_off · in_dims */
 };
+
+/* The context front end from the puppet's voice config: offsets "ai",
+ * input z-score "ad" × 2, projection "ad" of voice_dims × n_off·in_dims.
+ * Anything inconsistent leaves the plain front end. */
+static void
+context_init (VpAnalyzer *an, GVariant *vc)
+{
+  g_autoptr (GVariant) vo = g_variant_lookup_value (vc, "context-offsets", G_VARIANT_TYPE ("ai"));
+  g_autoptr (GVariant) vm = g_variant_lookup_value (vc, "context-mean", G_VARIANT_TYPE ("ad"));
+  g_autoptr (GVariant) vs = g_variant_lookup_value (vc, "context-std", G_VARIANT_TYPE ("ad"));
+  g_autoptr (GVariant) vp = g_variant_lookup_value (vc, "context-projection", G_VARIANT_TYPE ("ad"));
+  const gint32 *o;
+  const double *m, *sd, *pr;
+  gsize no, nm, ns, np;
+
+  if (vo == NULL || vm == NULL || vs == NULL || vp == NULL)
+    return;
+  o = g_variant_get_fixed_array (vo, &no, sizeof (gint32));
+  m = g_variant_get_fixed_array (vm, &nm, sizeof (double));
+  sd = g_variant_get_fixed_array (vs, &ns, sizeof (double));
+  pr = g_variant_get_fixed_array (vp, &np, sizeof (double));
+  if (no == 0 || no > 64 || nm == 0 || ns != nm || np != (gsize) an->dims * no * nm)
+    return;
+  for (gsize i = 0; i < no; i++)
+    if (o[i] < -1000 || o[i] > 1000)
+      return;
+  for (gsize i = 0; i < nm; i++)
+    if (!isfinite (m[i]) || !(sd[i] > 0) || !isfinite (sd[i]))
+      return;
+  for (gsize i = 0; i < np; i++)
+    if (!isfinite (pr[i]))
+      return;
+  an->n_off = (guint) no;
+  an->in_dims = (guint) nm;
+  an->off = g_new (gint, no);
+  an->min_off = an->max_off = 0;
+  for (gsize i = 0; i < no; i++) {
+    an->off[i] = o[i];
+    an->min_off = MIN (an->min_off, o[i]);
+    an->max_off = MAX (an->max_off, o[i]);
+  }
+  an->in_mean = g_memdup2 (m, sizeof (double) * nm);
+  an->in_std = g_memdup2 (sd, sizeof (double) * nm);
+  an->proj = g_memdup2 (pr, sizeof (double) * np);
+  an->span = (guint) (an->max_off - an->min_off + 1);
+  an->ring = g_new0 (double, (gsize) an->span * nm);
+  an->spliced = g_new0 (double, no * nm);
+}
+
+/* W and c of part p (see the struct); left NULL if an inverse fails. */
+static void
+stack_part (VpAnalyzer *an, guint p)
+{
+  const VpPuppetPart *part = &an->puppet->parts[p];
+  guint K = part->hmm->n_states, V = an->dims;
+  double *W = g_new0 (double, (gsize) K * V * V), *c = g_new0 (double, (gsize) K * V);
+
+  for (guint j = 0; j < K; j++) {
+    const VpGaussian *g = &part->voice[j];
+    double *Wj = W + (gsize) j * V * V;
+
+    for (guint a = 0; a < V; a++)
+      for (guint b = 0; b <= a; b++)
+        Wj[a * V + b] = g->chol[a * V + b];
+    if (LAPACKE_dtrtri (LAPACK_ROW_MAJOR, 'L', 'N', (lapack_int) V, Wj, (lapack_int) V) != 0) {
+      g_free (W);
+      g_free (c);
+      return;
+    }
+    cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) V, (int) V, 1.0, Wj, (int) V, g->mean, 1,
+        0.0, c + (gsize) j * V, 1);
+  }
+  an->W[p] = W;
+  an->c[p] = c;
+}
 
 VpAnalyzer *
 vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint silence_frames)
@@ -42,9 +135,13 @@ vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint s
   an->post = g_new0 (double, kmax);
   an->energy_index = -1;
   an->silence_threshold = -1.0;
+  an->emission_scale = 1.0;
   if (puppet->voice_config != NULL) {
     gint32 idx;
-    double thr;
+    double thr, scale;
+
+    if (g_variant_lookup (puppet->voice_config, "emission-scale", "d", &scale))
+      vp_analyzer_set_emission_scale (an, scale);
 
     if (g_variant_lookup (puppet->voice_config, "energy-index", "i", &idx)
         && idx >= 0 && (guint) idx < an->dims)
@@ -52,6 +149,16 @@ vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint s
     if (g_variant_lookup (puppet->voice_config, "silence-threshold", "d", &thr) && isfinite (thr))
       an->silence_threshold = thr;
   }
+  an->W = g_new0 (double *, an->n_parts);
+  an->c = g_new0 (double *, an->n_parts);
+  an->y = g_new0 (double, (gsize) kmax * an->dims);
+  for (guint p = 0; p < an->n_parts; p++)
+    stack_part (an, p);
+  an->in_dims = an->dims;
+  if (puppet->voice_config != NULL)
+    context_init (an, puppet->voice_config);
+  if (an->n_off > 0)
+    an->energy_index = -1;   /* the energy dimension is not among the projected features */
   an->silence_frames = an->energy_index >= 0 ? silence_frames : 0;
   return an;
 }
@@ -68,6 +175,19 @@ vp_analyzer_free (VpAnalyzer *an)
   g_free (an->scratch);
   g_free (an->logb);
   g_free (an->post);
+  for (guint p = 0; p < an->n_parts; p++) {
+    g_free (an->W[p]);
+    g_free (an->c[p]);
+  }
+  g_free (an->W);
+  g_free (an->c);
+  g_free (an->y);
+  g_free (an->off);
+  g_free (an->in_mean);
+  g_free (an->in_std);
+  g_free (an->proj);
+  g_free (an->ring);
+  g_free (an->spliced);
   g_free (an);
 }
 
@@ -83,10 +203,82 @@ vp_analyzer_n_states (const VpAnalyzer *an)
   return an->n_states;
 }
 
+void
+vp_analyzer_set_emission_scale (VpAnalyzer *an, double scale)
+{
+  if (isfinite (scale) && scale > 0.0)
+    an->emission_scale = MIN (scale, 1.0);
+}
+
+double
+vp_analyzer_get_emission_scale (const VpAnalyzer *an)
+{
+  return an->emission_scale;
+}
+
 gboolean
 vp_analyzer_can_split (const VpAnalyzer *an)
 {
   return an->energy_index >= 0;
+}
+
+/* Emissions of one frame of the model's features (an->z, z-scored) into the decoders. */
+static void
+emit (VpAnalyzer *an)
+{
+  const VpPuppet *pp = an->puppet;
+
+  for (guint p = 0; p < an->n_parts; p++) {
+    const VpPuppetPart *part = &pp->parts[p];
+    guint k = part->hmm->n_states;
+
+    if (an->W[p] != NULL) {
+      guint V = an->dims;
+
+      memcpy (an->y, an->c[p], sizeof (double) * k * V);
+      cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) (k * V), (int) V, 1.0, an->W[p], (int) V,
+          an->z, 1, -1.0, an->y, 1);
+      for (guint j = 0; j < k; j++) {
+        const double *yj = an->y + (gsize) j * V;
+        double q = 0;
+
+        for (guint i = 0; i < V; i++)
+          q += yj[i] * yj[i];
+        an->logb[j] = an->emission_scale * (part->voice[j].log_norm - 0.5 * q);
+      }
+    } else {
+      for (guint j = 0; j < k; j++)
+        an->logb[j] = an->emission_scale
+            * vp_gaussian_logpdf (&part->voice[j], an->z, an->scratch);
+    }
+    vp_decoder_push (an->dec[p], an->logb);
+  }
+}
+
+/* Context front end: frame n_out from the ring, neighbours clamped to the
+ * utterance's frames [0, last], spliced, projected, z-scored, emitted. */
+static void
+emit_context (VpAnalyzer *an, guint64 last)
+{
+  const VpPuppet *pp = an->puppet;
+  guint V = an->in_dims, D = an->n_off * V;
+
+  for (guint k = 0; k < an->n_off; k++) {
+    gint64 t = (gint64) an->n_out + an->off[k];
+    guint64 tt = t < 0 ? 0 : (guint64) t > last ? last : (guint64) t;
+
+    memcpy (an->spliced + (gsize) k * V, an->ring + (gsize) (tt % an->span) * V, sizeof (double) * V);
+  }
+  for (guint r = 0; r < an->dims; r++) {
+    const double *row = an->proj + (gsize) r * D;
+    double acc = 0;
+
+    for (guint d = 0; d < D; d++)
+      acc += row[d] * an->spliced[d];
+    an->z[r] = (acc - pp->voice_mean[r]) / pp->voice_std[r];
+  }
+  emit (an);
+  an->n_out++;
 }
 
 guint
@@ -94,6 +286,27 @@ vp_analyzer_push (VpAnalyzer *an, const float *features)
 {
   const VpPuppet *pp = an->puppet;
   guint flags = 0;
+
+  if (an->n_off > 0) {
+    double *slot = an->ring + (gsize) (an->n_in % an->span) * an->in_dims;
+
+    for (guint i = 0; i < an->in_dims; i++) {
+      double v = features[i];
+
+      if (!isfinite (v)) {
+        slot[i] = 0.0;
+        flags |= VP_ANALYZER_BAD_INPUT;
+      } else {
+        slot[i] = (v - an->in_mean[i]) / an->in_std[i];
+      }
+    }
+    an->n_in++;
+    an->in_utterance = TRUE;
+    /* frame t needs t + max_off; the ring still holds t + min_off */
+    while (an->n_out + an->max_off < an->n_in)
+      emit_context (an, an->n_in - 1);
+    return flags;
+  }
 
   for (guint i = 0; i < an->dims; i++) {
     double v = features[i];
@@ -105,14 +318,7 @@ vp_analyzer_push (VpAnalyzer *an, const float *features)
       an->z[i] = (v - pp->voice_mean[i]) / pp->voice_std[i];
     }
   }
-  for (guint p = 0; p < an->n_parts; p++) {
-    const VpPuppetPart *part = &pp->parts[p];
-    guint k = part->hmm->n_states;
-
-    for (guint j = 0; j < k; j++)
-      an->logb[j] = vp_gaussian_logpdf (&part->voice[j], an->z, an->scratch);
-    vp_decoder_push (an->dec[p], an->logb);
-  }
+  emit (an);
   an->in_utterance = TRUE;
 
   if (an->silence_frames > 0) {
@@ -159,6 +365,9 @@ vp_analyzer_finish (VpAnalyzer *an)
 {
   if (!an->in_utterance)
     return;
+  while (an->n_off > 0 && an->n_out < an->n_in)
+    emit_context (an, an->n_in - 1);
+  an->n_in = an->n_out = 0;
   for (guint p = 0; p < an->n_parts; p++)
     vp_decoder_finish (an->dec[p]);
   an->in_utterance = FALSE;
@@ -170,6 +379,7 @@ vp_analyzer_reset (VpAnalyzer *an)
   for (guint p = 0; p < an->n_parts; p++)
     vp_decoder_reset (an->dec[p]);
   an->in_utterance = FALSE;
+  an->n_in = an->n_out = 0;
   an->silent_run = 0;
   an->split_done = FALSE;
 }
@@ -177,7 +387,19 @@ vp_analyzer_reset (VpAnalyzer *an)
 guint
 vp_analyzer_pending (const VpAnalyzer *an)
 {
-  return vp_decoder_pending (an->dec[0]);
+  return vp_decoder_pending (an->dec[0]) + (guint) (an->n_in - an->n_out);
+}
+
+guint
+vp_analyzer_input_dims (const VpAnalyzer *an)
+{
+  return an->in_dims;
+}
+
+guint
+vp_analyzer_context_lookahead (const VpAnalyzer *an)
+{
+  return an->n_off > 0 ? (guint) an->max_off : 0;
 }
 
 gboolean

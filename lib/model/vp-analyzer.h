@@ -4,7 +4,17 @@
  * z-scoring with the puppet's normalisation, per-part voice emissions, one
  * VpDecoder per part (whole utterance or fixed lag), and the optional split
  * of utterances at long silences (when the puppet's voice config names an
- * energy dimension). */
+ * energy dimension).
+ *
+ * Spliced-context front end (optional, docs/results.md): when the puppet's
+ * voice config has "context-offsets" (ai: o_1..o_m), "context-mean" and
+ * "context-std" (ad: V_in each) and "context-projection" (ad: voice_dims ×
+ * m·V_in, row-major), each pushed frame has V_in raw features; they are
+ * z-scored with context-mean/std, frame t's model features are
+ * projection · [z_{t+o_1}; …; z_{t+o_m}] (neighbours clamped to the
+ * utterance's first and last frames), then z-scored with the puppet's
+ * voice_mean/std as usual. Frame t is decided max(o) frames later than
+ * without it (vp_analyzer_context_lookahead()); silence splitting is off. */
 #pragma once
 
 #include <glib.h>
@@ -33,7 +43,12 @@ guint vp_analyzer_n_states (const VpAnalyzer *an);  /* total over parts */
 /* TRUE when silence splitting is possible with this puppet. */
 gboolean vp_analyzer_can_split (const VpAnalyzer *an);
 
-/* One frame of voice_dims raw (un-normalised) features. Returns VpAnalyzerPushFlags. */
+/* Features per pushed frame: voice_dims, or V_in with the context front end. */
+guint vp_analyzer_input_dims (const VpAnalyzer *an);
+/* Extra frames of look-ahead of the context front end (0 without it). */
+guint vp_analyzer_context_lookahead (const VpAnalyzer *an);
+
+/* One frame of vp_analyzer_input_dims() raw (un-normalised) features. Returns VpAnalyzerPushFlags. */
 guint vp_analyzer_push (VpAnalyzer *an, const float *features);
 /* Next decided frame: n_parts global state indices, and (if enabled and
  * posteriors != NULL) n_states posteriors (each part's block sums to 1). */
@@ -41,6 +56,16 @@ gboolean vp_analyzer_pop (VpAnalyzer *an, guint32 *states, float *posteriors);
 void vp_analyzer_finish (VpAnalyzer *an);
 void vp_analyzer_reset (VpAnalyzer *an);
 guint vp_analyzer_pending (const VpAnalyzer *an);
+/* Emission weight κ: the decoders see κ · ln p(features | state). The
+ * default is the puppet's voice config "emission-scale" (a double in
+ * (0, 1]), else 1 (the plain HMM). Consecutive feature frames overlap and
+ * are far from independent, so full-covariance voice likelihoods are
+ * over-confident and swamp the transition probabilities that carry the
+ * context; κ < 1 (an "acoustic scale", as speech recognisers use) lets
+ * the state machine's context count (docs/results.md). Takes effect from
+ * the next pushed frame; non-finite or non-positive values are ignored. */
+void vp_analyzer_set_emission_scale (VpAnalyzer *an, double scale);
+double vp_analyzer_get_emission_scale (const VpAnalyzer *an);
 /* Stats of the last finished utterance, summed over parts (whole mode). */
 gboolean vp_analyzer_get_stats (const VpAnalyzer *an, guint *n_frames, VpFbStats *stats);
 

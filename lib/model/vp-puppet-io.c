@@ -4,9 +4,16 @@
  * validation. */
 #include "vp-puppet.h"
 
+#include <errno.h>
+#include <fcntl.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <glib/gstdio.h>
 
 #include "core/vp-error.h"
+#include "core/vp-file.h"
 
 #define OFF_VERSION 8
 #define OFF_FLAGS 12
@@ -514,21 +521,22 @@ vp_puppet_load_bytes (GBytes *bytes, GError **error)
   return g_steal_pointer (&pp);
 }
 
+
 VpPuppet *
 vp_puppet_load (const char *path, GError **error)
 {
-  g_autofree gchar *contents = NULL;
   g_autoptr (GBytes) bytes = NULL;
   GError *local = NULL;
   VpPuppet *pp;
-  gsize len;
 
   g_return_val_if_fail (path != NULL, NULL);
 
-  /* GLib's message names the file. */
-  if (!g_file_get_contents (path, &contents, &len, error))
+  /* the file's own errors name it */
+  /* only a regular file of at most VP_PUPPET_MAX_FILE_SIZE bytes: `puppet=`
+   * naming a FIFO cannot block, /dev/zero cannot be read until memory runs out */
+  bytes = vp_file_read (path, VP_PUPPET_MAX_FILE_SIZE, "a puppet file", error);
+  if (bytes == NULL)
     return NULL;
-  bytes = g_bytes_new_take (g_steal_pointer (&contents), len);
   pp = vp_puppet_load_bytes (bytes, &local);
   if (pp == NULL) {
     g_autofree gchar *display = g_filename_display_name (path);

@@ -22,6 +22,8 @@ G_BEGIN_DECLS
 /* File header: magic (8), u32 LE version, u32 LE flags (0), u64 LE payload
  * length, SHA-256 of the payload (32). The payload follows. */
 #define VP_PUPPET_HEADER_SIZE 56
+/* vp_puppet_load() refuses larger files (and anything not a regular file). */
+#define VP_PUPPET_MAX_FILE_SIZE (G_GUINT64_CONSTANT (1) << 30)
 /* GVariant type of the payload (little-endian, normal form; docs/model-format.md):
  * ( (ii)                                   training framerate n/d
  *   (sauad)                                layout: name, iBUG point ids, mean face 2P

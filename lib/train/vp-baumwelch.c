@@ -1182,7 +1182,7 @@ vp_bw_config_init (VpBwConfig *cfg, double z)
     .tolerance = 1e-4,
     .min_occupancy = 0.0,
     .cov_prior = 1e-3,
-    .pinch_trials = 2,
+    .pinch_trials = 4,
     .refit_iterations = 30,
   };
 }

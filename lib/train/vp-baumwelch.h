@@ -110,7 +110,7 @@ typedef struct {
   double   tolerance;      /* stop when |Δpost| ≤ tolerance·|post − post_0| (Brand: 1e-4) */
   double   min_occupancy;  /* a state below this many frames is extinct; 0 = D + 1 */
   double   cov_prior;      /* ε of the covariance floor (default 1e-3) */
-  guint    pinch_trials;   /* extinction trials: stop after this many rejected in a row (2) */
+  guint    pinch_trials;   /* extinction trials: stop after this many rejected in a row (4) */
   guint    refit_iterations; /* EM epochs of re-convergence per extinction trial (30) */
 } VpBwConfig;
 

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 #include <cblas.h>
+#include <lapacke.h>
 
 #include "core/vp-error.h"
 #include "vp-entropic.h"
@@ -102,5 +103,80 @@ vp_remap_gaussians (const double *gamma, guint n, guint K, const double *a, guin
       return FALSE;
     }
   }
+  return TRUE;
+}
+
+gboolean
+vp_remap_fit_lda (const double *gamma, guint n, guint K, const double *x, guint D,
+                  guint out_dim, double reg, double *proj, GError **error)
+{
+  g_autofree double *occ = g_new0 (double, K);
+  g_autofree double *sums = g_new0 (double, (gsize) K * D);
+  g_autofree double *mu = g_new0 (double, D);
+  g_autofree double *st = g_new0 (double, (gsize) D * D);   /* total scatter */
+  g_autofree double *sb = g_new0 (double, (gsize) D * D);
+  g_autofree double *sw = g_new0 (double, (gsize) D * D);
+  g_autofree double *xc = g_new (double, MAX ((gsize) n * D, 1));
+  g_autofree double *w = g_new (double, D);
+  double total = 0, tr = 0;
+  lapack_int info;
+
+  g_return_val_if_fail (out_dim >= 1 && out_dim <= D, FALSE);
+  for (guint t = 0; t < n; t++)
+    for (guint j = 0; j < K; j++)
+      occ[j] += gamma[(gsize) t * K + j];
+  for (guint j = 0; j < K; j++)
+    total += occ[j];
+  if (n == 0 || !(total > 0)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC, "LDA: no occupancy");
+    return FALSE;
+  }
+  cblas_dgemm (CblasRowMajor, CblasTrans, CblasNoTrans, (int) K, (int) D, (int) n, 1.0,
+      gamma, (int) K, x, (int) D, 0.0, sums, (int) D);
+  for (guint j = 0; j < K; j++)
+    for (guint i = 0; i < D; i++)
+      mu[i] += sums[(gsize) j * D + i] / total;
+  /* S_t = Σ_t w_t (x_t − μ)(x_t − μ)ᵀ with w_t = Σ_j γ_tj */
+  for (guint t = 0; t < n; t++) {
+    double wt = 0;
+
+    for (guint j = 0; j < K; j++)
+      wt += gamma[(gsize) t * K + j];
+    wt = sqrt (MAX (wt, 0.0));
+    for (guint i = 0; i < D; i++)
+      xc[(gsize) t * D + i] = wt * (x[(gsize) t * D + i] - mu[i]);
+  }
+  cblas_dsyrk (CblasRowMajor, CblasLower, CblasTrans, (int) D, (int) n, 1.0, xc, (int) D, 0.0,
+      st, (int) D);
+  /* S_b = Σ_j N_j (μ_j − μ)(μ_j − μ)ᵀ, S_w = S_t − S_b */
+  for (guint j = 0; j < K; j++) {
+    if (!(occ[j] > 0))
+      continue;
+    for (guint i = 0; i < D; i++)
+      w[i] = sums[(gsize) j * D + i] / occ[j] - mu[i];
+    cblas_dsyr (CblasRowMajor, CblasLower, (int) D, occ[j], w, 1, sb, (int) D);
+  }
+  for (guint i = 0; i < D; i++)
+    for (guint k = 0; k <= i; k++) {
+      sw[i * D + k] = st[i * D + k] - sb[i * D + k];
+      sw[k * D + i] = sw[i * D + k];
+      sb[k * D + i] = sb[i * D + k];
+    }
+  for (guint i = 0; i < D; i++)
+    tr += sw[i * D + i];
+  for (guint i = 0; i < D; i++)
+    sw[i * D + i] += reg * tr / D + 1e-12 * total;
+  info = LAPACKE_dsygv (LAPACK_ROW_MAJOR, 1, 'V', 'L', (lapack_int) D, sb, (lapack_int) D, sw,
+      (lapack_int) D, w);
+  if (info != 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC,
+        "LDA: the within-class scatter is not positive definite (LAPACK %d)", (int) info);
+    return FALSE;
+  }
+  /* ascending eigenvalues: column D−1−r is the r-th most discriminant; the
+   * eigenvectors are S_w-orthonormal (scaled by 1/N to unit within-class variance) */
+  for (guint r = 0; r < out_dim; r++)
+    for (guint i = 0; i < D; i++)
+      proj[(gsize) r * D + i] = sb[(gsize) i * D + (D - 1 - r)] * sqrt (total);
   return TRUE;
 }

@@ -31,4 +31,15 @@ gboolean vp_remap_gaussians (const double *gamma, guint n, guint K, const double
  * (population); a constant dimension gets std 1 (it is only centred). */
 void vp_zscore_fit (const double *a, guint n, guint V, double *mean, double *std);
 
+/* Linear discriminant analysis of features x (n × D) for K classes with soft
+ * memberships gamma (n × K, e.g. the facial occupancy): the out_dim
+ * directions v maximising vᵀ S_b v / vᵀ S_w v (S_b between-class, S_w
+ * within-class scatter, S_w loaded with reg·tr(S_w)/D), from the generalised
+ * symmetric eigenproblem (LAPACK dsygv), most discriminant first, scaled so
+ * that vᵀ S_w v = 1. proj: out_dim × D, row-major. out_dim ≤ D. FALSE with
+ * VP_ERROR_NUMERIC if S_w is not positive definite. Used to reduce a spliced
+ * context window of voice frames to voice_dims (docs/training.md). */
+gboolean vp_remap_fit_lda (const double *gamma, guint n, guint K, const double *x, guint D,
+                           guint out_dim, double reg, double *proj, GError **error);
+
 G_END_DECLS

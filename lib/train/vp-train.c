@@ -13,6 +13,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "audio/vp-features.h"
+#include "audio/vp-lpc.h"
 #include "core/vp-error.h"
 #include "face/vp-layout.h"
 #include "vp-baumwelch.h"
@@ -194,6 +196,98 @@ vp_train_n_frames (const VpTrain *tr)
       n += s->T - 1;
   }
   return n;
+}
+
+/* ---- the voice config ------------------------------------------------------- */
+
+static int
+cmp_double (const void *a, const void *b)
+{
+  double x = *(const double *) a, y = *(const double *) b;
+
+  return (x > y) - (x < y);
+}
+
+/* The vpfeatures layout the voice features follow, from their kinds and
+ * count: the LPC order (the only vpfeatures setting that changes the
+ * layout, and one the caps do not carry) is the one that gives V
+ * dimensions. *lpc_order is 0 when the kinds do not depend on it. FALSE
+ * when the kinds are not vpfeatures groups (e.g. "builtin") or no setting
+ * gives V dimensions. */
+static gboolean
+voice_layout (const gchar *kinds_str, guint V, GVariant *given, VpFeaturesConfig *fc,
+              guint *lpc_order)
+{
+  guint kinds = 0;
+  guint32 order = 0;
+
+  vp_features_config_init (fc);
+  *lpc_order = 0;
+  if (kinds_str == NULL || *kinds_str == '\0'
+      || !vp_feature_kinds_from_string (kinds_str, &kinds, NULL) || kinds == 0)
+    return FALSE;
+  fc->kinds = kinds;
+  if (!(kinds & (VP_FEATURE_LPC | VP_FEATURE_LPC_CEPSTRA)))
+    return vp_features_config_n_dims (fc) == V;
+  if (g_variant_lookup (given, "lpc-order", "u", &order)) {
+    fc->lpc_order = order;
+    *lpc_order = order;
+    return vp_features_config_n_dims (fc) == V;
+  }
+  for (guint p = 1; p <= VP_LPC_MAX_ORDER; p++) {
+    fc->lpc_order = p;
+    if (vp_features_config_n_dims (fc) == V) {
+      *lpc_order = p;
+      return TRUE;
+    }
+  }
+  return FALSE;
+}
+
+/* The voice config the analyzer (vpviterbi's silence cuts) and the exports
+ * need (docs/model-format.md), completed from the feature layout and the
+ * training voice: `lpc-order` (when the kinds depend on it), `energy-index`
+ * (vpfeatures' bands.E_tot) and `silence-threshold` (z units: the 2 %
+ * quantile of the training energy plus a quarter of its 2–98 % range).
+ * Keys the caller gave are kept. voice: U × V raw features. */
+static GVariant *
+voice_config_complete (const VpTrain *tr, const double *voice, guint U, const double *vmean,
+                       const double *vstd)
+{
+  guint V = tr->cfg.voice_dims;
+  GVariantDict d;
+  VpFeaturesConfig fc;
+  guint lpc_order = 0;
+  gint32 idx = -1;
+  double thr;
+
+  g_variant_dict_init (&d, tr->voice_config);
+  if (voice_layout (tr->voice_kinds, V, tr->voice_config, &fc, &lpc_order)) {
+    VpFeatures *f = vp_features_new (&fc, NULL);
+
+    if (lpc_order > 0 && !g_variant_dict_contains (&d, "lpc-order"))
+      g_variant_dict_insert (&d, "lpc-order", "u", (guint32) lpc_order);
+    if (f != NULL && !g_variant_dict_contains (&d, "energy-index")) {
+      for (guint i = 0; i < V && vp_features_n_dims (f) == V; i++)
+        if (g_strcmp0 (vp_features_dim_name (f, i), "bands.E_tot") == 0)
+          g_variant_dict_insert (&d, "energy-index", "i", (gint32) i);
+    }
+    vp_features_free (f);
+  }
+  if (g_variant_dict_lookup (&d, "energy-index", "i", &idx) && idx >= 0 && (guint) idx < V
+      && !g_variant_dict_contains (&d, "silence-threshold") && U > 0) {
+    g_autofree double *e = g_new (double, U);
+    double lo, hi;
+
+    for (guint t = 0; t < U; t++)
+      e[t] = voice[(gsize) t * V + idx];
+    qsort (e, U, sizeof (double), cmp_double);
+    lo = e[(gsize) floor (0.02 * (U - 1))];
+    hi = e[(gsize) ceil (0.98 * (U - 1))];
+    thr = lo + 0.25 * (hi - lo);
+    g_variant_dict_insert (&d, "silence-threshold", "d", (thr - vmean[idx]) / vstd[idx]);
+  }
+  return g_variant_ref_sink (g_variant_dict_end (&d));
 }
 
 /* ---- one part -------------------------------------------------------------- */
@@ -486,7 +580,37 @@ store_part (const VpTrain *tr, Part *p, VpPuppetPart *pp, const double *zvoice, 
     occ_sum += p->res.stats.occ[j];
   for (guint j = 0; j < K; j++)
     pi[j] = occ_sum > 0.0 ? p->res.stats.occ[j] / occ_sum : 1.0 / K;
-  pp->hmm = vp_hmm_new_dense (K, pi, m->a);
+  {
+    /* A state that training never saw left (typically the silence every
+     * training sentence ends in: each sentence is its own sequence) is
+     * absorbing in the estimate, and would trap a new utterance. Such a
+     * row leaves with the rate at which training sequences ended there,
+     * e_i / N_i, to the start distribution π; other rows keep their
+     * (sparse) estimate. */
+    g_autofree double *a = g_memdup2 (m->a, sizeof (double) * K * K);
+    g_autofree double *ends = g_new0 (double, K);
+    guint row = 0;
+
+    for (guint s = 0; s < tr->seqs->len; s++) {
+      const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+      if (sq->T < 2)
+        continue;
+      row += sq->T - 1;
+      for (guint j = 0; j < K; j++)
+        ends[j] += p->res.stats.gamma[(gsize) (row - 1) * K + j];
+    }
+    for (guint i = 0; i < K; i++) {
+      double occ = p->res.stats.occ[i], leave;
+
+      if (a[i * K + i] < 1.0 - 1e-9 || occ <= 0.0)
+        continue;
+      leave = CLAMP (ends[i] / occ, 1e-3, 1.0);
+      for (guint j = 0; j < K; j++)
+        a[i * K + j] = leave * pi[j] + (j == i ? 1.0 - leave : 0.0);
+    }
+    pp->hmm = vp_hmm_new_dense (K, pi, a);
+  }
 
   for (guint j = 0; j < K; j++) {
     const VpGaussian *g = &m->gauss[j];
@@ -661,9 +785,9 @@ vp_train_run (VpTrain *tr, VpTrainProgressFunc func, gpointer user_data, GError 
     }
   pp->voice_dims = V;
   pp->voice_kinds = g_strdup (tr->voice_kinds);
+  pp->voice_config = voice_config_complete (tr, voice, U, vmean, vstd);
   pp->voice_mean = g_steal_pointer (&vmean);
   pp->voice_std = g_steal_pointer (&vstd);
-  pp->voice_config = g_variant_ref (tr->voice_config);
   vp_puppet_alloc_parts (pp, n_parts);
   for (guint q = 0; q < n_parts; q++)
     if (!store_part (tr, &parts[q], &pp->parts[q], zvoice, U, error))

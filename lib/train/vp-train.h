@@ -35,7 +35,10 @@ typedef struct {
   guint        n_points;        /* P: points per face frame */
   guint        voice_dims;      /* V: features per voice frame */
   const gchar *voice_kinds;     /* feature groups (x-vp-features "kinds"), may be NULL */
-  GVariant    *voice_config;    /* a{sv} front-end settings to store, may be NULL */
+  GVariant    *voice_config;    /* a{sv} front-end settings to store, may be NULL; the puppet
+                                   gets them completed with lpc-order, energy-index and
+                                   silence-threshold where the kinds (vpfeatures groups)
+                                   and V locate the energy (docs/training.md) */
   /* the model */
   guint        n_states;        /* initial states per part (default 40) */
   VpTrainPrior prior;

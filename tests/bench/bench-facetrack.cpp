@@ -16,7 +16,8 @@
  * jitter on a static face with noise σ = 2 (px standard deviation).
  *
  * Usage: bench-facetrack [--frames N] [--static N] [--sizes 640x480,1280x720]
- *                        [--runs R] [--no-facedetect] [--no-dlib]
+ *                        [--runs R] [--no-facedetect] [--no-dlib] [--no-element]
+ * OpenBLAS runs single-threaded, as the plugin sets it.
  * Needs the build's plugin (found through VP_PLUGIN_DIR) and, for the
  * facedetect row, gstreamer1.0-opencv. */
 #include <ctime>
@@ -26,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include <cblas.h>
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
 #include <gst/check/gstharness.h>
@@ -38,17 +40,21 @@
 #include "vp-face-meta.h"
 #include "../lib/vp-test-face.h"
 
-static gint opt_frames = 120, opt_static = 40, opt_runs = 3;
+static gint opt_frames = 120, opt_static = 40, opt_runs = 3, opt_base_runs = 1;
 static gchar *opt_sizes = NULL;
-static gboolean opt_no_facedetect = FALSE, opt_no_dlib = FALSE;
+static gboolean opt_no_facedetect = FALSE, opt_no_dlib = FALSE, opt_no_element = FALSE;
 
 static GOptionEntry entries[] = {
   { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the moving sequence", "N" },
   { "static", 0, 0, G_OPTION_ARG_INT, &opt_static, "frames of the static (jitter) sequence", "N" },
-  { "runs", 0, 0, G_OPTION_ARG_INT, &opt_runs, "timed runs (best is reported)", "R" },
+  { "runs", 0, 0, G_OPTION_ARG_INT, &opt_runs, "timed runs of facetrack (best is reported)", "R" },
+  { "baseline-runs", 0, 0, G_OPTION_ARG_INT, &opt_base_runs,
+    "timed runs of facedetect and dlib (slow; best is reported)", "R" },
   { "sizes", 0, 0, G_OPTION_ARG_STRING, &opt_sizes, "frame sizes, e.g. 640x480,1280x720", "LIST" },
   { "no-facedetect", 0, 0, G_OPTION_ARG_NONE, &opt_no_facedetect, "skip facedetect", NULL },
   { "no-dlib", 0, 0, G_OPTION_ARG_NONE, &opt_no_dlib, "skip per-frame dlib", NULL },
+  { "no-element", 0, 0, G_OPTION_ARG_NONE, &opt_no_element, "skip the facetrack element (core only, "
+    "e.g. for profiling)", NULL },
   { NULL, 0, 0, G_OPTION_ARG_NONE, NULL, NULL, NULL },
 };
 
@@ -60,6 +66,7 @@ struct Sequence {
 };
 
 static VpTestImage *astro;
+static VpCvShapeModel *model;   /* loaded once, shared by every tracker */
 static double src68[136];
 
 static void
@@ -82,7 +89,7 @@ find_landmarks (void)
 
   vp_tracker_config_init (&cfg);
   cfg.cascade = VP_TEST_CASCADE;
-  cfg.predictor = VP_TEST_PREDICTOR;
+  cfg.shape_model = model;
   t = vp_tracker_new (&cfg, NULL);
   g_assert (t != NULL);
   place (&mo, 640, 480, 1, 0, 0, 0);
@@ -225,7 +232,9 @@ run_element (const char *name, const Sequence &seq, std::vector<std::vector<doub
   gchar *caps = g_strdup_printf ("video/x-raw,format=RGB,width=%d,height=%d,framerate=30/1",
       seq.width, seq.height);
 
-  for (gint r = 0; r < opt_runs; r++) {
+  const gint runs = strcmp (name, "facetrack") == 0 ? opt_runs : opt_base_runs;
+
+  for (gint r = 0; r < runs; r++) {
     GstElement *e = gst_element_factory_make (name, NULL);
     GstHarness *h;
     gint64 t0, t1;
@@ -235,6 +244,9 @@ run_element (const char *name, const Sequence &seq, std::vector<std::vector<doub
       g_free (caps);
       return NAN;
     }
+    /* facedetect finds boxes only: Debian's opencv-data has none of the
+     * nose, mouth and eye-pair cascades at its default paths (it says so
+     * on stderr when created) */
     if (g_object_class_find_property (G_OBJECT_GET_CLASS (e), "display"))
       g_object_set (e, "display", FALSE, NULL);
     h = gst_harness_new_with_element (e, "sink", "src");
@@ -290,7 +302,7 @@ run_core (const Sequence &seq, double *cpu_fps)
 
     vp_tracker_config_init (&cfg);
     cfg.cascade = VP_TEST_CASCADE;
-    cfg.predictor = VP_TEST_PREDICTOR;
+    cfg.shape_model = model;
     t = vp_tracker_new (&cfg, NULL);
     for (size_t k = 0; k < seq.frames.size (); k++) {
       GstVideoInfo info;
@@ -331,7 +343,7 @@ run_dlib (const Sequence &seq, std::vector<std::vector<double>> *pts, double *cp
     dlib::deserialize (VP_TEST_PREDICTOR) >> sp;
     loaded = true;
   }
-  for (gint r = 0; r < opt_runs; r++) {
+  for (gint r = 0; r < opt_base_runs; r++) {
     gint64 t0 = g_get_monotonic_time (), t1;
     double c0 = cpu_seconds (), c1;
 
@@ -389,7 +401,7 @@ check_predictor (const Sequence &seq)
 {
   dlib::frontal_face_detector detector = dlib::get_frontal_face_detector ();
   dlib::shape_predictor sp;
-  VpCvLandmarker *lm = vp_cv_landmarker_new (VP_TEST_PREDICTOR, NULL);
+  VpCvLandmarker *lm = vp_cv_landmarker_new (model);
   VpCvGray *g = vp_cv_gray_new ();
   double worst = 0, sum = 0;
   guint n = 0;
@@ -467,6 +479,12 @@ main (int argc, char **argv)
   }
 #endif
   gst_init (&argc, &argv);
+  openblas_set_num_threads (1);
+  model = vp_cv_shape_model_load (VP_TEST_PREDICTOR, &error);
+  if (model == NULL) {
+    g_printerr ("%s (Debian package libdlib-data)\n", error->message);
+    return 1;
+  }
   astro = vp_test_image_load_png (VP_TEST_ASTRONAUT);
   if (astro == NULL) {
     g_printerr ("cannot read %s (Debian package python3-skimage)\n", VP_TEST_ASTRONAUT);
@@ -475,7 +493,8 @@ main (int argc, char **argv)
   find_landmarks ();
   sizes = g_strsplit (opt_sizes ? opt_sizes : "640x480,1280x720", ",", -1);
   g_print ("# facetrack benchmark: %d moving frames (rigid + mouth/brows, noise 1), %d static "
-      "frames (noise 2), best of %d runs, %u CPU threads\n\n", opt_frames, opt_static, opt_runs,
+      "frames (noise 2), best of %d runs (facedetect, dlib: %d), %u CPU threads\n\n", opt_frames,
+      opt_static, opt_runs, opt_base_runs,
       g_get_num_processors ());
   {
     Sequence chk = render_sequence (640, 480, 40, TRUE);
@@ -486,37 +505,43 @@ main (int argc, char **argv)
   g_print ("| size | method | fps (wall) | fps (per CPU second) | landmark error (%% IOD) | "
       "static jitter (px) | frames with a face |\n");
   g_print ("|---|---|---:|---:|---:|---:|---:|\n");
+  struct Row {
+    gint w, h;
+    Result ft, core, fd, dl;
+  };
+  std::vector<Row> rows;
   for (gchar **sz = sizes; *sz; sz++) {
-    gint w = 0, h = 0;
+    Row row;
     Sequence mov, sta;
     std::vector<std::vector<double>> pts;
-    Result ft, fd, dl;
+    gint w = 0, h = 0;
 
     if (sscanf (*sz, "%dx%d", &w, &h) != 2 || w < 64 || h < 64)
       continue;
+    row.w = w;
+    row.h = h;
     mov = render_sequence (w, h, opt_frames, TRUE);
     sta = render_sequence (w, h, opt_static, FALSE);
 
-    ft.fps = run_element ("facetrack", mov, &pts, &ft.cpu_fps);
-    ft.err = mean_error (pts, mov, &ft.found);
-    run_element ("facetrack", sta, &pts, NULL);
-    ft.jitter = jitter_of (pts);
-    g_print ("| %dx%d | facetrack (this project) | %.0f | %.0f | %.2f | %.3f | %u/%d |\n", w, h,
-        ft.fps, ft.cpu_fps, ft.err, ft.jitter, ft.found, opt_frames);
-    {
-      Result core;
-
-      core.fps = run_core (mov, &core.cpu_fps);
-      g_print ("| %dx%d | facetrack's core alone (lib/, no GStreamer) | %.0f | %.0f | | | |\n", w, h,
-          core.fps, core.cpu_fps);
+    Result &ft = row.ft, &core = row.core, &fd = row.fd, &dl = row.dl;
+    if (!opt_no_element) {
+      ft.fps = run_element ("facetrack", mov, &pts, &ft.cpu_fps);
+      ft.err = mean_error (pts, mov, &ft.found);
+      run_element ("facetrack", sta, &pts, NULL);
+      ft.jitter = jitter_of (pts);
+      g_print ("| %dx%d | facetrack (this project) | %.0f | %.0f | %.2f | %.3f | %u/%d |\n", w, h,
+          ft.fps, ft.cpu_fps, ft.err, ft.jitter, ft.found, opt_frames);
     }
+    core.fps = run_core (mov, &core.cpu_fps);
+    g_print ("| %dx%d | facetrack's core alone (lib/, no GStreamer) | %.0f | %.0f | | | |\n", w, h,
+        core.fps, core.cpu_fps);
     if (!opt_no_facedetect) {
       fd.fps = run_element ("facedetect", mov, NULL, &fd.cpu_fps);
       if (std::isnan (fd.fps))
         g_print ("| %dx%d | facedetect (gst-plugins-bad OpenCV) | not installed | | | | |\n", w, h);
       else
-        g_print ("| %dx%d | facedetect (gst-plugins-bad OpenCV; boxes only) | %.1f | %.1f | – | – | – |\n",
-            w, h, fd.fps, fd.cpu_fps);
+        g_print ("| %dx%d | facedetect (gst-plugins-bad OpenCV; boxes only) | %.1f | %.1f | - | - "
+            "| - |\n", w, h, fd.fps, fd.cpu_fps);
     }
     if (!opt_no_dlib) {
       dl.fps = run_dlib (mov, &pts, &dl.cpu_fps);
@@ -526,13 +551,44 @@ main (int argc, char **argv)
       g_print ("| %dx%d | per-frame dlib (HOG detector + shape predictor) | %.1f | %.1f | %.2f | "
           "%.3f | %u/%d |\n", w, h, dl.fps, dl.cpu_fps, dl.err, dl.jitter, dl.found, opt_frames);
     }
-    if (!opt_no_facedetect && !std::isnan (fd.fps) && fd.fps > 0)
-      g_print ("| %dx%d | facetrack ÷ facedetect | %.1f× | %.1f× | | | |\n", w, h,
-          ft.fps / fd.fps, ft.cpu_fps / fd.cpu_fps);
+    rows.push_back (row);
     free_sequence (mov);
     free_sequence (sta);
   }
+
+  /* ratios: the element against the others (NaN when a row was skipped) */
+  g_print ("\n| size | facetrack / facedetect, fps per CPU s (wall) | facetrack / per-frame dlib, "
+      "fps per CPU s (wall) | error, dlib / facetrack | jitter, dlib / facetrack |\n");
+  g_print ("|---|---:|---:|---:|---:|\n");
+  for (const Row &r : rows)
+    g_print ("| %dx%d | %.1fx (%.1fx) | %.1fx (%.1fx) | %.2fx | %.1fx |\n", r.w, r.h,
+        r.ft.cpu_fps / r.fd.cpu_fps, r.ft.fps / r.fd.fps, r.ft.cpu_fps / r.dl.cpu_fps,
+        r.ft.fps / r.dl.fps, r.dl.err / r.ft.err, r.dl.jitter / r.ft.jitter);
+
+  /* the issue's targets, at 640x480 */
+  for (const Row &r : rows) {
+    double fps, ratio;
+    char miss_fps[64], miss_ratio[64];
+
+    if (r.w != 640 || r.h != 480 || opt_no_element)
+      continue;
+    fps = r.ft.cpu_fps;
+    ratio = r.ft.cpu_fps / r.fd.cpu_fps;
+    g_snprintf (miss_fps, sizeof miss_fps, "MISSED by %.0f %%", 100 * (1 - fps / 300));
+    g_snprintf (miss_ratio, sizeof miss_ratio, "MISSED by %.0f %%", 100 * (1 - ratio / 20));
+    g_print ("\nTargets at 640x480 (fps per CPU second):\n");
+    g_print ("- tracking >= 300 fps: %.0f fps, %s\n", fps, fps >= 300 ? "met" : miss_fps);
+    if (!std::isnan (ratio))
+      g_print ("- >= 20x facedetect: %.1fx, %s\n", ratio, ratio >= 20 ? "met" : miss_ratio);
+    if (!std::isnan (r.dl.err)) {
+      g_print ("- accuracy at least per-frame dlib's: %.2f %% vs %.2f %% IOD, %s\n", r.ft.err,
+          r.dl.err, r.ft.err <= r.dl.err ? "met" : "MISSED");
+      g_print ("- lower jitter than per-frame dlib: %.3f px vs %.3f px, %s\n", r.ft.jitter,
+          r.dl.jitter, r.ft.jitter < r.dl.jitter ? "met" : "MISSED");
+    }
+  }
   g_strfreev (sizes);
+  vp_cv_shape_model_unref (model);
   vp_test_image_free (astro);
   g_free (reg);
   return 0;

@@ -45,11 +45,17 @@ endif
 
 # bench-facetrack (issue 5): facetrack against GStreamer's OpenCV facedetect
 # (gstreamer1.0-opencv) and per-frame dlib, fps and accuracy at 640×480 and
-# 1280×720 (docs/benchmarks-facetrack.md). C++: the dlib row calls dlib itself.
+# 1280×720 (docs/benchmarks.md, facetrack). C++: the dlib row calls dlib itself.
 if fs.exists('bench-facetrack.cpp') and vp_have_cv
   executable('bench-facetrack', 'bench-facetrack.cpp',
     dependencies : [vp_elements_dep, gstcheck_dep, cairo_dep, dlib_dep],
     cpp_args : ['-DVP_PLUGIN_DIR="' + meson.project_build_root() / 'plugins' + '"'],
     override_options : ['cpp_std=c++17'],
     install : false)
+endif
+
+# bench-synth (issue 7): end-to-end synthesis speed, × real time, to
+# trajectories (features, analysis, geodesic) and to 720p video (facewarp's warp).
+if fs.exists('bench-synth.c')
+  executable('bench-synth', 'bench-synth.c', dependencies : [vp_lib_dep], install : false)
 endif

@@ -20,16 +20,39 @@ s1=$(grep '^summary' "$dir/r1"); s2=$(grep '^summary' "$dir/r2")
 get() { echo "$s1" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
 check() {  # check 'description' awk-expression
   awk -v ent="$(get err_ent)" -v entv="$(get err_ent_voice)" -v ml="$(get err_ml)" \
-      -v mean="$(get err_mean)" -v oracle="$(get err_oracle)" \
+      -v mlv="$(get err_ml_voice)" -v post="$(get err_post)" -v postv="$(get err_post_voice)" \
+      -v ridge="$(get err_ridge)" -v ridgev="$(get err_ridge_voice)" \
+      -v mean="$(get err_mean)" -v meanv="$(get err_mean_voice)" -v oracle="$(get err_oracle)" \
+      -v oraclev="$(get err_oracle_voice)" \
       -v rent="$(get rate_ent)" -v rml="$(get rate_ml)" "BEGIN { exit !($2) }" \
     || { echo "FAILED: $1"; exit 1; }
   echo "ok: $1"
 }
-check "the mean face scores 1 (eq. 7 baseline)" "mean > 0.999 && mean < 1.001"
-check "the oracle state sequence is far better than voice (the model can represent the face)" "oracle < 0.5 * ent"
-check "voice-driven entropic error far below the mean face" "ent < 0.7 && entv < 0.8"
-check "entropic below the conventional HMM" "ent < ml"
-check "entropy rate entropic below conventional" "rent < rml"
+# What holds on this corpus, with margins (docs/results.md has the numbers
+# and what does not hold: on a corpus this small the ridge regression is
+# still ahead of the HMMs, so "entropic < ridge" is not asserted, and
+# entropic and conventional are within a few per cent of each other, either
+# way round depending on the training details).
+check "the mean face scores 1 on both test sets (eq. 7 baseline)" \
+  "mean > 0.999 && mean < 1.001 && meanv > 0.999 && meanv < 1.001"
+check "the oracle state sequence is far better than voice (the model can represent the face)" \
+  "oracle < 0.25 * ent && oraclev < 0.25 * entv && oracle < 0.5 * ridge"
+check "voice-driven entropic error far below the mean face" "ent < 0.6 && entv < 0.7"
+check "voice-driven baselines far below the mean face" "ml < 0.6 && ridge < 0.6 && ridgev < 0.6"
+check "entropic no worse than the conventional HMM on held-out sentences (within 5 %)" \
+  "ent < 1.05 * ml"
+check "posterior-weighted synthesis no worse than Viterbi (within 5 %)" \
+  "post < 1.05 * ent && postv < 1.05 * entv"
+check "entropy rate entropic below conventional (by 5 %)" "rent < 0.95 * rml"
+
+# the analyzer's spliced-context front end (voice config "context-*") decodes
+# exactly what the plain analyzer decodes on the features projected by vp-eval
+"$eval_bin" "$dir/c" --iterations 10 --context=-4,-2,0,2,4 --lda-dims 20 --diagnose \
+  > /dev/null 2> "$dir/ctx"
+line=$(grep 'context front end in the analyzer' "$dir/ctx") || { echo "FAILED: no context check"; exit 1; }
+echo "$line" | grep -q ': 0 of [1-9][0-9]* frames decode differently' \
+  || { echo "FAILED: $line"; exit 1; }
+echo "ok: the analyzer's context front end matches the projection (${line#diagnose: })"
 
 # the trained puppet loads and drives vpfeatures ! vpviterbi ! vpgeodesic
 wav=$(ls "$dir"/c/*.wav | head -1)

@@ -1,6 +1,8 @@
 /* voicepuppet — the paper's evaluation (§5.1) on a generated corpus (issue 7).
  *
  *   vp-eval CORPUS_DIR [--states N] [--seed N] [--iterations N] [--save-puppet FILE] [--markdown]
+ *           [--diagnose] [--kinds LIST] [--context OFFSETS [--lda-dims N] [--lda-reg R]]
+ *           [--deltas N] [--shrink L] [--ridge-lambda L]
  *
  * Trains an entropic puppet and a conventional (maximum-likelihood) one on
  * the corpus' "train" utterances (ground-truth landmarks + vpfeatures'
@@ -15,7 +17,21 @@
  *   r    correlation of the inner-lip opening (points 62 ↔ 66)
  * and the perplexity, context length and entropy rate of the predicted
  * state paths, and bits per frame of the state track. Uses the library
- * directly (no GStreamer), so it is exactly what the elements compute. */
+ * directly (no GStreamer), so it is exactly what the elements compute.
+ *
+ * Diagnosis and experiments (docs/results.md): --diagnose prints, per
+ * split, how often the voice finds the oracle state (frame-wise argmax of
+ * the voice emissions and the voice Viterbi path) and ln p(voice, path) of
+ * both paths. --context splices the z-scored voice frames at the given
+ * offsets and reduces them by LDA on the oracle state paths of the
+ * training data (vp_remap_fit_lda) before training; the puppets get the
+ * front end in their voice config and the analyzer decodes the raw
+ * features through it (vp-analyzer.h). The trainer and vpviterbi do not
+ * set it up yet (docs/results.md), so --save-puppet then writes a puppet
+ * that the elements cannot use (it wants V_in features, not voice_dims). --deltas appends regression deltas,
+ * --shrink shrinks the voice covariances towards their diagonal, --kinds
+ * picks the vpfeatures groups. The ridge baseline always uses the plain
+ * features of --kinds. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -29,6 +45,7 @@
 #include "model/vp-analyzer.h"
 #include "model/vp-synthesizer.h"
 #include "train/vp-train.h"
+#include "train/vp-remap.h"
 
 #define FPS_N 30000
 #define FPS_D 1001
@@ -40,6 +57,8 @@ typedef struct {
   guint T, V;
   float *points;   /* T × 2NP, normalised frame */
   float *voice;    /* T × V */
+  float *raw;      /* T × Vraw: the front end's features (for the ridge baseline) */
+  guint Vraw;
 } Utt;
 
 /* ---- loading -------------------------------------------------------------- */
@@ -115,6 +134,8 @@ read_face_csv (const char *path, guint *T)
   return (float *) g_array_free (pts, FALSE);
 }
 
+static guint feature_kinds = VP_FEATURE_DEFAULT;
+
 static float *
 compute_features (const float *pcm, guint n, guint rate, guint *T, guint *V, gchar **kinds)
 {
@@ -128,14 +149,17 @@ compute_features (const float *pcm, guint n, guint rate, guint *T, guint *V, gch
   cfg.sample_rate = rate;
   cfg.fps_n = FPS_N;
   cfg.fps_d = FPS_D;
+  cfg.kinds = feature_kinds;
   f = vp_features_new (&cfg, &error);
   if (f == NULL) {
     fprintf (stderr, "vp-eval: %s\n", error->message);
     exit (1);
   }
   *V = vp_features_n_dims (f);
-  if (kinds)
+  if (kinds) {
+    g_free (*kinds);
     *kinds = vp_feature_kinds_to_string (vp_features_get_config (f)->kinds);
+  }
   out = g_array_new (FALSE, FALSE, sizeof (float));
   vp_features_push (f, pcm, n);
   vp_features_flush (f);
@@ -184,12 +208,160 @@ load_corpus (const char *dir, gchar **kinds)
       }
       u->voice = compute_features (pcm, n, rate, &Ta, &u->V, kinds);
       u->T = MIN (Tf, Ta);
+      u->raw = g_memdup2 (u->voice, sizeof (float) * (gsize) Ta * u->V);
+      u->Vraw = u->V;
       g_ptr_array_add (utts, u);
     }
     g_strfreev (f);
   }
   g_strfreev (lines);
   return utts;
+}
+
+static void oracle_states (const VpPuppet *pp, const Utt *u, guint32 *states);
+
+/* ---- experiment knobs (diagnosis, docs/results.md) ------------------------- */
+
+/* Appends regression deltas over ±w frames (HTK formula) to every frame. */
+static void
+add_deltas (Utt *u, guint w)
+{
+  guint V = u->V, T = u->T;
+  float *out = g_new0 (float, (gsize) T * 2 * V);
+  double norm = 0;
+
+  for (guint k = 1; k <= w; k++)
+    norm += 2.0 * k * k;
+  for (guint t = 0; t < T; t++) {
+    memcpy (out + (gsize) t * 2 * V, u->voice + (gsize) t * V, sizeof (float) * V);
+    for (guint i = 0; i < V; i++) {
+      double d = 0;
+
+      for (guint k = 1; k <= w; k++) {
+        guint a = MIN (t + k, T - 1), b = t >= k ? t - k : 0;
+
+        d += k * (u->voice[(gsize) a * V + i] - u->voice[(gsize) b * V + i]);
+      }
+      out[(gsize) t * 2 * V + V + i] = (float) (d / norm);
+    }
+  }
+  g_free (u->voice);
+  u->voice = out;
+  u->V = 2 * V;
+}
+
+/* Experiment: splice the z-scored frames at the given offsets and reduce
+ * them by LDA on the puppet's oracle state paths of the training data to
+ * out_dim dimensions; replaces every utterance's voice. */
+static void
+splice_row (const VpPuppet *pp, const Utt *u, guint t, const gint *off, guint m, double *row)
+{
+  guint V = u->V;
+
+  for (guint k = 0; k < m; k++) {
+    gint tt = CLAMP ((gint) t + off[k], 0, (gint) u->T - 1);
+
+    for (guint d = 0; d < V; d++)
+      row[k * V + d] = (u->voice[(gsize) tt * V + d] - pp->voice_mean[d]) / pp->voice_std[d];
+  }
+}
+
+static double *
+context_lda (const VpPuppet *pp, GPtrArray *utts, const gint *off, guint m, guint out_dim,
+             double reg)
+{
+  guint V = ((Utt *) utts->pdata[0])->V, D = m * V, K = pp->parts[0].hmm->n_states;
+  GArray *X = g_array_new (FALSE, FALSE, sizeof (double));
+  GArray *G = g_array_new (FALSE, FALSE, sizeof (double));
+  g_autofree double *row = g_new (double, D);
+  g_autofree double *grow = g_new0 (double, K);
+  double *proj = g_new (double, (gsize) out_dim * D);
+  g_autoptr (GError) error = NULL;
+
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+    g_autofree guint32 *orc = NULL;
+
+    if (strcmp (u->split, "train") != 0)
+      continue;
+    orc = g_new (guint32, (gsize) u->T * pp->n_parts);
+    oracle_states (pp, u, orc);
+    for (guint t = 0; t < u->T; t++) {
+      splice_row (pp, u, t, off, m, row);
+      g_array_append_vals (X, row, D);
+      grow[orc[(gsize) t * pp->n_parts]] = 1.0;
+      g_array_append_vals (G, grow, K);
+      grow[orc[(gsize) t * pp->n_parts]] = 0.0;
+    }
+  }
+  if (!vp_remap_fit_lda ((double *) G->data, G->len / K, K, (double *) X->data, D, out_dim, reg,
+          proj, &error)) {
+    fprintf (stderr, "vp-eval: %s\n", error->message);
+    exit (1);
+  }
+  g_array_unref (X);
+  g_array_unref (G);
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+    float *nv = g_new (float, (gsize) u->T * out_dim);
+
+    for (guint t = 0; t < u->T; t++) {
+      splice_row (pp, u, t, off, m, row);
+      for (guint r = 0; r < out_dim; r++) {
+        double acc = 0;
+
+        for (guint d = 0; d < D; d++)
+          acc += proj[(gsize) r * D + d] * row[d];
+        nv[(gsize) t * out_dim + r] = (float) acc;
+      }
+    }
+    g_free (u->voice);
+    u->voice = nv;
+    u->V = out_dim;
+  }
+  return proj;
+}
+
+/* Stores the context front end in the puppet's voice config, so that the
+ * analyzer (and a saved puppet) reads raw features (vp-analyzer.h). */
+static void
+attach_context (VpPuppet *pp, const gint *off, guint m, const double *mean, const double *std,
+                guint Vin, const double *proj)
+{
+  GVariantDict d;
+  g_autofree gint32 *o = g_new (gint32, m);
+
+  for (guint k = 0; k < m; k++)
+    o[k] = off[k];
+  g_variant_dict_init (&d, pp->voice_config);
+  g_variant_dict_insert_value (&d, "context-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, o, m, sizeof (gint32)));
+  g_variant_dict_insert_value (&d, "context-mean",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, mean, Vin, sizeof (double)));
+  g_variant_dict_insert_value (&d, "context-std",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, std, Vin, sizeof (double)));
+  g_variant_dict_insert_value (&d, "context-projection",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, proj, (gsize) pp->voice_dims * m * Vin,
+          sizeof (double)));
+  g_clear_pointer (&pp->voice_config, g_variant_unref);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+}
+
+/* Replaces the voice Gaussians' covariances: shrink towards their diagonal
+ * by lambda (1 = diagonal). */
+static void
+shrink_voice (VpPuppet *pp, double lambda)
+{
+  for (guint p = 0; p < pp->n_parts; p++)
+    for (guint j = 0; j < pp->parts[p].hmm->n_states; j++) {
+      VpGaussian *g = &pp->parts[p].voice[j];
+
+      for (guint a = 0; a < g->dim; a++)
+        for (guint b = 0; b < g->dim; b++)
+          if (a != b)
+            g->cov[a * g->dim + b] *= 1.0 - lambda;
+      g_assert (vp_gaussian_prepare (g, NULL));
+    }
 }
 
 /* ---- metrics -------------------------------------------------------------- */
@@ -377,15 +549,22 @@ typedef struct {
 } PathStats;
 
 /* Voice → states with the puppet's analyzer (whole utterance). */
+static double emission_scale = 0.0;   /* 0: the puppet's */
+
 static void
 decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, PathStats *ps)
 {
   VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, TRUE, 0);
   VpFbStats st;
   guint n = 0, nf;
+  /* with the context front end the analyzer reads the raw features */
+  gboolean raw = vp_analyzer_context_lookahead (an) > 0 || vp_analyzer_input_dims (an) != u->V;
 
+  g_assert (vp_analyzer_input_dims (an) == (raw ? u->Vraw : u->V));
+  if (emission_scale > 0)
+    vp_analyzer_set_emission_scale (an, emission_scale);
   for (guint t = 0; t < u->T; t++)
-    vp_analyzer_push (an, u->voice + (gsize) t * u->V);
+    vp_analyzer_push (an, raw ? u->raw + (gsize) t * u->Vraw : u->voice + (gsize) t * u->V);
   vp_analyzer_finish (an);
   while (vp_analyzer_pop (an, states + (gsize) n * pp->n_parts,
           post + (gsize) n * vp_puppet_total_states (pp)))
@@ -446,23 +625,82 @@ oracle_states (const VpPuppet *pp, const Utt *u, guint32 *states)
   }
 }
 
+/* Diagnosis (part 0): how well the voice finds the facial state the true
+ * face is in. Frame-wise argmax of the voice emissions, and the voice
+ * Viterbi path, against the oracle path; and the joint log-likelihood
+ * ln p(voice, path) of both paths (if the oracle path scores lower than
+ * the decoded one, the voice model, not the search, is what fails). */
+static void
+diagnose (const VpPuppet *pp, GPtrArray *utts, const char *split, const char *label)
+{
+  const VpPuppetPart *pt = &pp->parts[0];
+  guint K = pt->hmm->n_states;
+  guint64 n = 0, hit_frame = 0, hit_vit = 0;
+  double ll_or = 0, ll_vit = 0;
+
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+    g_autofree guint32 *orc = NULL;
+    g_autofree double *z = NULL, *logb = NULL, *scratch = NULL;
+    g_autofree guint *path = NULL;
+
+    if (strcmp (u->split, split) != 0)
+      continue;
+    orc = g_new (guint32, (gsize) u->T * pp->n_parts);
+    oracle_states (pp, u, orc);
+    z = g_new (double, u->V);
+    scratch = g_new (double, u->V);
+    logb = g_new (double, (gsize) u->T * K);
+    path = g_new (guint, u->T);
+    for (guint t = 0; t < u->T; t++) {
+      guint best = 0;
+
+      for (guint k = 0; k < u->V; k++)
+        z[k] = (u->voice[(gsize) t * u->V + k] - pp->voice_mean[k]) / pp->voice_std[k];
+      for (guint j = 0; j < K; j++) {
+        logb[(gsize) t * K + j] = (emission_scale > 0 ? emission_scale : 1.0)
+            * vp_gaussian_logpdf (&pt->voice[j], z, scratch);
+        if (logb[(gsize) t * K + j] > logb[(gsize) t * K + best])
+          best = j;
+      }
+      hit_frame += best == orc[(gsize) t * pp->n_parts];
+    }
+    vp_hmm_viterbi (pt->hmm, logb, u->T, path);
+    for (guint t = 0; t < u->T; t++) {
+      guint o = orc[(gsize) t * pp->n_parts];
+
+      hit_vit += path[t] == o;
+      ll_or += logb[(gsize) t * K + o] + log (MAX (1e-300, t == 0 ? pt->hmm->pi[o]
+              : vp_hmm_transition (pt->hmm, orc[(gsize) (t - 1) * pp->n_parts], o)));
+      ll_vit += logb[(gsize) t * K + path[t]] + log (MAX (1e-300, t == 0 ? pt->hmm->pi[path[t]]
+              : vp_hmm_transition (pt->hmm, path[t - 1], path[t])));
+    }
+    n += u->T;
+  }
+  fprintf (stderr, "diagnose %s %s: %u states, frame-wise voice argmax = oracle %.1f %%, "
+      "voice Viterbi = oracle %.1f %%, ln p(voice, path)/frame oracle %.2f vs Viterbi %.2f\n",
+      label, split, K, 100.0 * hit_frame / MAX (n, 1), 100.0 * hit_vit / MAX (n, 1),
+      ll_or / MAX (n, 1), ll_vit / MAX (n, 1));
+}
+
 /* Ridge regression from a ±CTX audio window (z-scored with the puppet's
  * normalisation) to the displacement from the mean face. */
 typedef struct {
   guint in;       /* (2 CTX + 1) V + 1 */
   double *W;      /* in × 2NP */
+  double *mean, *std;   /* V: z-score of the training features */
 } Ridge;
 
 static void
-ridge_row (const VpPuppet *pp, const Utt *u, guint t, double *row)
+ridge_row (const Ridge *r, const Utt *u, guint t, double *row)
 {
-  guint V = u->V, c = 0;
+  guint V = u->Vraw, c = 0;
 
   for (gint o = -CTX; o <= CTX; o++) {
     gint tt = CLAMP ((gint) t + o, 0, (gint) u->T - 1);
 
     for (guint i = 0; i < V; i++)
-      row[c++] = (u->voice[(gsize) tt * V + i] - pp->voice_mean[i]) / pp->voice_std[i];
+      row[c++] = (u->raw[(gsize) tt * V + i] - r->mean[i]) / r->std[i];
   }
   row[c] = 1.0;
 }
@@ -470,11 +708,29 @@ ridge_row (const VpPuppet *pp, const Utt *u, guint t, double *row)
 static Ridge
 ridge_train (const VpPuppet *pp, GPtrArray *utts, double lambda)
 {
-  guint V = ((Utt *) utts->pdata[0])->V;
-  Ridge r = { (2 * CTX + 1) * V + 1, NULL };
+  guint V = ((Utt *) utts->pdata[0])->Vraw;
+  Ridge r = { (2 * CTX + 1) * V + 1, NULL, g_new0 (double, V), g_new0 (double, V) };
   g_autofree double *XtX = g_new0 (double, (gsize) r.in * r.in);
   g_autofree double *row = g_new (double, r.in);
+  guint64 n = 0;
 
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+
+    if (strcmp (u->split, "train") != 0)
+      continue;
+    for (guint t = 0; t < u->T; t++, n++)
+      for (guint k = 0; k < V; k++) {
+        r.mean[k] += u->raw[(gsize) t * V + k];
+        r.std[k] += (double) u->raw[(gsize) t * V + k] * u->raw[(gsize) t * V + k];
+      }
+  }
+  for (guint k = 0; k < V; k++) {
+    r.mean[k] /= MAX (n, 1);
+    r.std[k] = sqrt (MAX (r.std[k] / MAX (n, 1) - r.mean[k] * r.mean[k], 0.0));
+    if (!(r.std[k] > 1e-9))
+      r.std[k] = 1.0;
+  }
   r.W = g_new0 (double, (gsize) r.in * 2 * NP);
   for (guint i = 0; i < utts->len; i++) {
     Utt *u = utts->pdata[i];
@@ -482,7 +738,7 @@ ridge_train (const VpPuppet *pp, GPtrArray *utts, double lambda)
     if (strcmp (u->split, "train") != 0)
       continue;
     for (guint t = 0; t < u->T; t++) {
-      ridge_row (pp, u, t, row);
+      ridge_row (&r, u, t, row);
       for (guint a = 0; a < r.in; a++) {
         for (guint b = 0; b < r.in; b++)
           XtX[(gsize) a * r.in + b] += row[a] * row[b];
@@ -506,7 +762,7 @@ ridge_predict (const Ridge *r, const VpPuppet *pp, const Utt *u)
   g_autofree double *row = g_new (double, r->in);
 
   for (guint t = 0; t < u->T; t++) {
-    ridge_row (pp, u, t, row);
+    ridge_row (r, u, t, row);
     for (guint k = 0; k < 2 * NP; k++) {
       double s = pp->mean_face[k];
 
@@ -532,13 +788,26 @@ main (int argc, char **argv)
 {
   gint states = 40, seed = 1, iters = 60;
   gchar *save = NULL;
-  gboolean markdown = FALSE;
+  gboolean markdown = FALSE, diag = FALSE;
+  gint deltas = 0, lda_dims = 0;
+  gchar *context = NULL, *kinds_opt = NULL;
+  double lda_reg = 1e-3;
+  double shrink = 0.0, ridge_lambda = 10.0;
   GOptionEntry entries[] = {
     { "states", 0, 0, G_OPTION_ARG_INT, &states, "Initial states (default 40)", "N" },
     { "seed", 0, 0, G_OPTION_ARG_INT, &seed, "Training seed (default 1)", "N" },
     { "iterations", 0, 0, G_OPTION_ARG_INT, &iters, "EM iterations (default 60)", "N" },
     { "save-puppet", 0, 0, G_OPTION_ARG_FILENAME, &save, "Write the entropic puppet here", "FILE" },
     { "markdown", 0, 0, G_OPTION_ARG_NONE, &markdown, "Print the tables as Markdown", NULL },
+    { "diagnose", 0, 0, G_OPTION_ARG_NONE, &diag, "State-classification diagnosis on stderr", NULL },
+    { "deltas", 0, 0, G_OPTION_ARG_INT, &deltas, "Experiment: append voice deltas over ±N frames", "N" },
+    { "shrink", 0, 0, G_OPTION_ARG_DOUBLE, &shrink, "Experiment: shrink voice covariances to the diagonal (0..1)", "L" },
+    { "kinds", 0, 0, G_OPTION_ARG_STRING, &kinds_opt, "Feature groups (vpfeatures kinds, default: its default)", "LIST" },
+    { "context", 0, 0, G_OPTION_ARG_STRING, &context, "Experiment: splice voice frames at these offsets (e.g. -6,-3,0,3,6) and reduce by LDA", "LIST" },
+    { "lda-dims", 0, 0, G_OPTION_ARG_INT, &lda_dims, "LDA dimensions (default: the feature dimensions)", "N" },
+    { "lda-reg", 0, 0, G_OPTION_ARG_DOUBLE, &lda_reg, "LDA within-class loading (default 1e-3)", "R" },
+    { "emission-scale", 0, 0, G_OPTION_ARG_DOUBLE, &emission_scale, "Emission weight κ of the analyzer (default: the puppet's)", "K" },
+    { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("CORPUS_DIR - the paper's evaluation");
@@ -558,17 +827,76 @@ main (int argc, char **argv)
     fprintf (stderr, "vp-eval: %s\n", error ? error->message : "give the corpus directory");
     return 2;
   }
+  if (kinds_opt && !vp_feature_kinds_from_string (kinds_opt, &feature_kinds, &error)) {
+    fprintf (stderr, "vp-eval: %s\n", error->message);
+    return 2;
+  }
   utts = load_corpus (argv[1], &kinds);
+  if (deltas > 0)
+    for (guint i = 0; i < utts->len; i++)
+      add_deltas (utts->pdata[i], (guint) deltas);
   for (guint i = 0; i < utts->len; i++)
     if (strcmp (((Utt *) utts->pdata[i])->split, "train") == 0)
       train_frames += ((Utt *) utts->pdata[i])->T;
   ent = train (utts, VP_TRAIN_PRIOR_ENTROPIC, states, seed, iters, kinds, &t_ent);
-  ml = train (utts, VP_TRAIN_PRIOR_ML, states, seed, iters, kinds, &t_ml);
+  if (context != NULL) {
+    gchar **f = g_strsplit (context, ",", -1);
+    guint m = g_strv_length (f), Vin = ((Utt *) utts->pdata[0])->V;
+    g_autofree gint *off = g_new (gint, m);
+    g_autofree double *proj = NULL, *cmean = g_memdup2 (ent->voice_mean, sizeof (double) * Vin);
+    g_autofree double *cstd = g_memdup2 (ent->voice_std, sizeof (double) * Vin);
+    double t0;
+
+    for (guint k = 0; k < m; k++)
+      off[k] = atoi (f[k]);
+    g_strfreev (f);
+    proj = context_lda (ent, utts, off, m, lda_dims > 0 ? (guint) lda_dims : Vin, lda_reg);
+    vp_puppet_free (ent);
+    ent = train (utts, VP_TRAIN_PRIOR_ENTROPIC, states, seed, iters, kinds, &t0);
+    t_ent += t0;
+    ml = train (utts, VP_TRAIN_PRIOR_ML, states, seed, iters, kinds, &t_ml);
+    /* the analyzer's front end on raw features must decode what the
+     * plain analyzer decodes on the features projected here */
+    for (guint i = 0; diag && i < utts->len; i++) {
+      Utt *u = utts->pdata[i];
+      g_autofree guint32 *s0 = g_new (guint32, (gsize) u->T * ent->n_parts);
+      g_autofree guint32 *s1 = g_new (guint32, (gsize) u->T * ent->n_parts);
+      g_autofree float *p0 = g_new (float, (gsize) u->T * vp_puppet_total_states (ent));
+      PathStats dummy = { 0, };
+      guint differ = 0;
+
+      if (strcmp (u->split, "test-sentence") != 0)
+        continue;
+      decode_voice (ent, u, s0, p0, &dummy);
+      attach_context (ent, off, m, cmean, cstd, Vin, proj);
+      decode_voice (ent, u, s1, p0, &dummy);
+      for (guint t = 0; t < u->T; t++)
+        differ += s0[t * ent->n_parts] != s1[t * ent->n_parts];
+      fprintf (stderr, "diagnose: context front end in the analyzer vs projected here: %u of %u "
+          "frames decode differently (%s)\n", differ, u->T, u->id);
+      break;
+    }
+    attach_context (ent, off, m, cmean, cstd, Vin, proj);
+    attach_context (ml, off, m, cmean, cstd, Vin, proj);
+  } else {
+    ml = train (utts, VP_TRAIN_PRIOR_ML, states, seed, iters, kinds, &t_ml);
+  }
   if (save && !vp_puppet_save (ent, save, &error)) {
     fprintf (stderr, "vp-eval: %s\n", error->message);
     return 1;
   }
-  ridge = ridge_train (ent, utts, 10.0);
+  if (shrink > 0) {
+    shrink_voice (ent, shrink);
+    shrink_voice (ml, shrink);
+  }
+  if (diag)
+    for (int sp = 0; sp < 3; sp++) {
+      const char *sn = sp == 0 ? "train" : sp == 1 ? "test-sentence" : "test-voice";
+
+      diagnose (ml, utts, sn, "ML");
+      diagnose (ent, utts, sn, "entropic");
+    }
+  ridge = ridge_train (ent, utts, ridge_lambda);
   memset (ps, 0, sizeof ps);
 
   for (int sp = 0; sp < 2; sp++) {
@@ -618,8 +946,11 @@ main (int argc, char **argv)
       res[sp][m] = score_result (&sc[m]);
   }
 
-  printf ("%s voicepuppet evaluation: %s, %" G_GUINT64_FORMAT " training frames, features \"%s\" (%u dims)\n",
-      markdown ? "####" : "#", argv[1], train_frames, kinds, ((Utt *) utts->pdata[0])->V);
+  printf ("%s voicepuppet evaluation: %s, %" G_GUINT64_FORMAT " training frames, features \"%s\" (%u dims)",
+      markdown ? "####" : "#", argv[1], train_frames, kinds, ((Utt *) utts->pdata[0])->Vraw);
+  if (context != NULL)
+    printf (", spliced at %s and reduced by LDA to %u dims", context, ((Utt *) utts->pdata[0])->V);
+  printf ("\n");
   printf ("\n| model | held-out sentences: Err | RMSE | lip r | held-out voices: Err | RMSE | lip r |\n");
   printf ("|---|---|---|---|---|---|---|\n");
   for (int m = 0; m < N_METHODS; m++)
@@ -662,11 +993,36 @@ main (int argc, char **argv)
   }
   /* machine-readable summary for tests: key=value */
   printf ("\nsummary err_ent=%.5f err_ent_voice=%.5f err_ml=%.5f err_ridge=%.5f err_mean=%.5f "
-      "err_oracle=%.5f rate_ent=%.5f rate_ml=%.5f states_ent=%u states_ml=%u\n",
+      "err_oracle=%.5f rate_ent=%.5f rate_ml=%.5f states_ent=%u states_ml=%u "
+      "err_post=%.5f err_post_voice=%.5f err_ml_voice=%.5f err_ridge_voice=%.5f "
+      "err_mean_voice=%.5f err_oracle_voice=%.5f rate_ent_voice=%.5f rate_ml_voice=%.5f\n",
       res[0][M_ENT].err, res[1][M_ENT].err, res[0][M_ML].err, res[0][M_RIDGE].err,
       res[0][M_MEAN].err, res[0][M_ORACLE].err,
       ps[0][1].frames ? ps[0][1].path_entropy / ps[0][1].frames : 0,
       ps[0][0].frames ? ps[0][0].path_entropy / ps[0][0].frames : 0,
-      ent->parts[0].hmm->n_states, ml->parts[0].hmm->n_states);
+      ent->parts[0].hmm->n_states, ml->parts[0].hmm->n_states,
+      res[0][M_ENT_POST].err, res[1][M_ENT_POST].err, res[1][M_ML].err, res[1][M_RIDGE].err,
+      res[1][M_MEAN].err, res[1][M_ORACLE].err,
+      ps[1][1].frames ? ps[1][1].path_entropy / ps[1][1].frames : 0,
+      ps[1][0].frames ? ps[1][0].path_entropy / ps[1][0].frames : 0);
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+
+    g_free (u->id);
+    g_free (u->split);
+    g_free (u->points);
+    g_free (u->voice);
+    g_free (u->raw);
+    g_free (u);
+  }
+  g_ptr_array_unref (utts);
+  g_free (ridge.W);
+  g_free (ridge.mean);
+  g_free (ridge.std);
+  vp_puppet_free (ent);
+  vp_puppet_free (ml);
+  g_free (save);
+  g_free (context);
+  g_free (kinds_opt);
   return 0;
 }

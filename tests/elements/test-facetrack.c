@@ -16,7 +16,9 @@
 #define FACE_X 224.0
 #define FACE_Y 140.0
 
-static VpCvLandmarker *keeper;   /* the predictor model stays loaded for every test */
+/* A facetrack kept in READY for the whole run: the elements of a process
+ * share one predictor model per file, so the tests load it once. */
+static GstElement *keeper;
 static VpTestImage *astro;
 static double src68[136];        /* the portrait's landmarks, found once */
 static double iod;
@@ -42,8 +44,10 @@ scene_setup (void)
 
   astro = vp_test_image_load_png (VP_TEST_ASTRONAUT);
   g_assert_nonnull (astro);
-  keeper = vp_cv_landmarker_new (VP_TEST_PREDICTOR, NULL);
+  keeper = gst_element_factory_make ("facetrack", NULL);
   g_assert_nonnull (keeper);
+  g_object_set (keeper, "predictor", VP_TEST_PREDICTOR, "cascade", VP_TEST_CASCADE, NULL);
+  g_assert_cmpint (gst_element_set_state (keeper, GST_STATE_READY), ==, GST_STATE_CHANGE_SUCCESS);
   vp_tracker_config_init (&cfg);
   cfg.cascade = VP_TEST_CASCADE;
   cfg.predictor = VP_TEST_PREDICTOR;
@@ -65,7 +69,8 @@ scene_setup (void)
 static void
 scene_teardown (void)
 {
-  vp_cv_landmarker_free (keeper);
+  gst_element_set_state (keeper, GST_STATE_NULL);
+  gst_object_unref (keeper);
   vp_test_image_free (astro);
 }
 

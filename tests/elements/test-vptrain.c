@@ -19,6 +19,7 @@
 #endif
 
 #include "model/vp-geodesic.h"
+#include "vp-common.h"
 
 #define FPS_N 30000
 #define FPS_D 1001
@@ -142,8 +143,16 @@ typedef struct {
   gchar      *dir, *location;
 } Rig;
 
+static void rig_setup_caps (Rig *rig, const gchar *props, const gchar *voice_caps);
+
 static void
 rig_setup (Rig *rig, const gchar *props)
+{
+  rig_setup_caps (rig, props, VOICE_CAPS);
+}
+
+static void
+rig_setup_caps (Rig *rig, const gchar *props, const gchar *voice_caps)
 {
   GError *err = NULL;
 
@@ -162,7 +171,7 @@ rig_setup (Rig *rig, const gchar *props)
     g_strfreev (kv);
   }
   gst_harness_set_src_caps_str (rig->face, FACE_CAPS);
-  gst_harness_set_src_caps_str (rig->voice, VOICE_CAPS);
+  gst_harness_set_src_caps_str (rig->voice, voice_caps);
 }
 
 static void
@@ -331,6 +340,8 @@ GST_START_TEST (test_end_to_end)
   fail_unless_equals_uint64 (frames, T - 1);
   fail_unless_equals_int (seqs, 1);
   fail_unless (s1 >= 2 && s1 <= s0);
+  /* "builtin" features are no vpfeatures layout: no energy to cut utterances at */
+  fail_if (g_variant_lookup (pp->voice_config, "energy-index", "i", NULL));
 
   /* and drives vpviterbi ! vpgeodesic from held-out voice far better than the mean face */
   e = drive_error (rig.location, pp, &ho);
@@ -425,6 +436,109 @@ GST_START_TEST (test_pose_predicted)
   fail_unless (txmax - txmin > 3.0, "tx range %f..%f", txmin, txmax);
   g_ptr_array_unref (out);
   gst_harness_teardown (h);
+  rig_teardown (&rig);
+  data_clear (&d);
+  data_clear (&ho);
+}
+GST_END_TEST;
+
+/* Voice features in vpfeatures' layout for kinds lpc-cepstra,bands at LPC
+ * order 12 (docs/features.md: 12 cepstra, then bands.E_low, E_mid, E_tot,
+ * voicing; 16 dimensions): the built-in voice in the cepstra, speech at
+ * E_tot ≈ −4 (ln power), digital silence at its floor −23.03 in the frames
+ * [p0, p0 + plen) of every period (plen = 0: no pause). */
+static float *
+voice_with_pauses (const Data *d, guint32 seed, guint period, guint p0, guint plen)
+{
+  g_autoptr (GRand) r = g_rand_new_with_seed (seed);
+  float *f = g_new (float, d->T * 16);
+
+  for (guint t = 0; t < d->T; t++) {
+    float *v = f + t * 16;
+    gboolean pause = plen > 0 && t % period >= p0 && t % period < p0 + plen;
+
+    for (guint i = 0; i < 8; i++)
+      v[i] = d->voice[t * 8 + i];
+    for (guint i = 8; i < 12; i++)
+      v[i] = (float) (0.1 * randn (r));
+    v[14] = pause ? (float) (-23.03 + 0.01 * randn (r)) : (float) (-4.0 + randn (r));
+    v[12] = v[14] - 0.5f;
+    v[13] = v[14] - 1.5f;
+    v[15] = pause ? 0.0f : (float) (0.6 + 0.1 * randn (r));
+  }
+  return f;
+}
+
+#define LAYOUT_CAPS "application/x-vp-features,format=F32LE,n-dims=16," \
+  "kinds=(string)\"lpc-cepstra,bands\",framerate=30000/1001"
+
+/* A puppet trained on vpfeatures' layout records what the analyzer needs
+ * for silence cuts: the LPC order the caps imply, where the energy is, and a
+ * silence threshold between the training pauses and speech; vpviterbi
+ * with it cuts new speech into utterances at a pause. */
+GST_START_TEST (test_voice_config_silence_split)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  g_autoptr (VpPuppet) pp = NULL;
+  const guint T = light () ? 360 : 600, H = 300, cut_start = 100, cut_len = 60;
+  g_autofree float *train = NULL, *held = NULL;
+  g_autofree gchar *desc = NULL;
+  GError *err = NULL;
+  Data d, ho;
+  Rig rig;
+  gboolean written, eos;
+  guint n_errors, ends = 0, before_eos;
+  guint32 order = 0;
+  gint32 idx = -1;
+  double thr = NAN, raw;
+  GstHarness *h;
+  GstEvent *ev;
+
+  data_make (src, 41, T, &d);
+  data_make (src, 42, H, &ho);
+  train = voice_with_pauses (&d, 43, 150, 120, 25);
+  held = voice_with_pauses (&ho, 44, H, cut_start, cut_len);
+  rig_setup_caps (&rig, "states=10 max-iterations=20 seed=5", LAYOUT_CAPS);
+  for (guint t = 0; t < T; t++) {
+    fail_unless_equals_int (gst_harness_push (rig.face, face_buffer (d.points + t * 136, 68,
+                TRUE, t)), GST_FLOW_OK);
+    fail_unless_equals_int (gst_harness_push (rig.voice, voice_buffer (train + t * 16, 16, t)),
+        GST_FLOW_OK);
+  }
+  fail_unless (rig_eos (&rig));
+  count_progress (rig.bus, &written, &eos, &n_errors);
+  fail_unless (written && eos);
+  fail_unless_equals_int (n_errors, 0);
+
+  pp = vp_puppet_load (rig.location, &err);
+  fail_unless (pp != NULL, "%s", err ? err->message : "");
+  fail_unless_equals_int (pp->voice_dims, 16);
+  fail_unless (g_variant_lookup (pp->voice_config, "lpc-order", "u", &order));
+  fail_unless_equals_int (order, 12);
+  fail_unless (g_variant_lookup (pp->voice_config, "energy-index", "i", &idx));
+  fail_unless_equals_int (idx, 12 + 2);
+  fail_unless (g_variant_lookup (pp->voice_config, "silence-threshold", "d", &thr));
+  fail_unless (isfinite (thr));
+  raw = pp->voice_mean[idx] + thr * pp->voice_std[idx];
+  GST_INFO ("silence threshold %.3f z = %.2f ln power", thr, raw);
+  fail_unless (raw > -21.0 && raw < -8.0, "threshold %.2f is not between pause and speech", raw);
+
+  /* new speech with one pause of 60 frames: 1000 ms = 30 frames of it end an utterance */
+  desc = g_strdup_printf ("vpviterbi puppet=%s silence=1000", rig.location);
+  h = gst_harness_new_parse (desc);
+  gst_harness_set_src_caps_str (h, LAYOUT_CAPS);
+  fail_unless_equals_int (vp_test_push_frames (h, held, H, 16, FPS_N, FPS_D), GST_FLOW_OK);
+  before_eos = gst_harness_buffers_received (h);
+  fail_unless_equals_int (before_eos, cut_start + 30);
+  while ((ev = gst_harness_try_pull_event (h)) != NULL) {
+    ends += vp_event_is_utterance_end (ev);
+    gst_event_unref (ev);
+  }
+  fail_unless_equals_int (ends, 1);
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  fail_unless_equals_int (gst_harness_buffers_received (h), H);
+  gst_harness_teardown (h);
+
   rig_teardown (&rig);
   data_clear (&d);
   data_clear (&ho);
@@ -567,6 +681,7 @@ vptrain_suite (void)
   tcase_add_test (tc, test_gaps_and_segments_split);
   tcase_add_test (tc, test_end_to_end);
   tcase_add_test (tc, test_pose_predicted);
+  tcase_add_test (tc, test_voice_config_silence_split);
   return s;
 }
 

@@ -24,7 +24,7 @@ typedef struct {
   guint  frames;         /* sequence length */
 } Scene;
 
-static VpCvLandmarker *keeper;   /* keeps the predictor model loaded for the whole run */
+static VpCvShapeModel *model;    /* the predictor, loaded once and shared by every tracker */
 static VpTestImage *astro;
 static Scene scene;
 
@@ -41,6 +41,7 @@ new_tracker (const VpTrackerConfig *cfg_in)
     vp_tracker_config_init (&cfg);
     cfg.cascade = VP_TEST_CASCADE;
     cfg.predictor = VP_TEST_PREDICTOR;
+    cfg.shape_model = model;
   }
   t = vp_tracker_new (&cfg, &error);
   g_assert_no_error (error);
@@ -82,7 +83,7 @@ scene_init (void)
 
   astro = vp_test_image_load_png (VP_TEST_ASTRONAUT);
   g_assert_nonnull (astro);
-  keeper = vp_cv_landmarker_new (VP_TEST_PREDICTOR, &error);
+  model = vp_cv_shape_model_load (VP_TEST_PREDICTOR, &error);
   g_assert_no_error (error);
   scene.width = light ? 320 : 640;
   scene.height = light ? 240 : 480;
@@ -394,14 +395,19 @@ test_recovery (void)
       g_assert_cmpfloat (res.confidence, ==, 0.0);
       continue;
     }
-    if (k >= before && recovered_at == G_MAXUINT && (res.flags & VP_TRACK_FOUND))
-      recovered_at = k - before - blank;
-    if (k < before || recovered_at == G_MAXUINT)
+    if (k < before) {
+      /* tracked before the face goes */
+      g_assert_true (res.flags & VP_TRACK_FOUND);
       continue;
+    }
+    if (recovered_at == G_MAXUINT && (res.flags & VP_TRACK_FOUND))
+      recovered_at = k - before - blank;
+    if (recovered_at == G_MAXUINT)
+      continue;
+    /* once back, it stays found and on the face */
+    g_assert_true (res.flags & VP_TRACK_FOUND);
     vp_test_motion_forward (&mo, scene.src68, NULL, 68, truth);
     err_after = MAX (err_after, vp_test_mean_error (res.image_points, truth, 68));
-    if (k < before)
-      g_assert_true (res.flags & VP_TRACK_FOUND);
   }
   g_test_message ("after %u blank frames: face found again on frame %u of its return, then "
       "error at most %.2f%% IOD", blank, recovered_at, 100 * err_after / scene.iod);
@@ -458,7 +464,7 @@ test_face_count (void)
 
     vp_tracker_config_init (&cfg);
     cfg.cascade = VP_TEST_CASCADE;
-    cfg.predictor = VP_TEST_PREDICTOR;
+    cfg.shape_model = model;
     cfg.face_index = which;
     cfg.min_face_size = 20;
     t = new_tracker (&cfg);
@@ -637,6 +643,50 @@ test_resize (void)
   g_assert_cmpfloat (vp_test_mean_error (res.image_points, truth, 68), <, 0.05 * scene.iod);
 }
 
+/* A loaded predictor is shared: trackers hold their own reference (the
+ * caller may drop its own at once), and give the same points as a tracker
+ * that loads the file itself. */
+static void
+test_shared_model (void)
+{
+  g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (VpTracker) by_path = NULL;
+  VpTracker *shared[2];
+  VpTrackerConfig cfg;
+  VpTestMotion mo;
+  double truth[136], pts[3][136];
+
+  vp_tracker_config_init (&cfg);
+  cfg.cascade = VP_TEST_CASCADE;
+  cfg.shape_model = vp_cv_shape_model_ref (model);
+  shared[0] = new_tracker (&cfg);
+  shared[1] = new_tracker (&cfg);
+  vp_cv_shape_model_unref (cfg.shape_model);
+  g_assert_cmpstr (vp_cv_shape_model_path (model), ==, VP_TEST_PREDICTOR);
+  g_assert_cmpuint (vp_cv_shape_model_n_points (model), ==, 68);
+  cfg.shape_model = NULL;
+  cfg.predictor = VP_TEST_PREDICTOR;
+  by_path = new_tracker (&cfg);
+
+  place (&mo, 0.95, 0.04, 4, -3);
+  vp_test_render (astro, &mo, 1, im);
+  vp_test_motion_forward (&mo, scene.src68, NULL, 68, truth);
+  for (guint k = 0; k < 3; k++) {
+    VpTrackResult res;
+
+    process (k < 2 ? shared[k] : by_path, im, VP_CV_PIXELS_RGB, &res);
+    g_assert_true (res.flags & VP_TRACK_FOUND);
+    memcpy (pts[k], res.image_points, sizeof pts[k]);
+    if (k < 2)
+      vp_tracker_free (shared[k]);
+  }
+  for (guint i = 0; i < 136; i++) {
+    g_assert_cmpfloat (pts[0][i], ==, pts[1][i]);
+    g_assert_cmpfloat (pts[0][i], ==, pts[2][i]);
+  }
+  g_assert_cmpfloat (vp_test_mean_error (pts[0], truth, 68), <, 0.02 * scene.iod);
+}
+
 /* Points for the first frame: all 68 from a file, or a creature's own. */
 static void
 test_init_points (void)
@@ -674,7 +724,7 @@ test_init_points (void)
     vp_tracker_config_init (&cfg);
     cfg.cascade = VP_TEST_CASCADE;
     if (mode == 0) {
-      cfg.predictor = VP_TEST_PREDICTOR;
+      cfg.shape_model = model;
       cfg.init_points = pts;
       cfg.n_init_points = n;
     } else {
@@ -733,7 +783,7 @@ test_layout (void)
 
   vp_tracker_config_init (&cfg);
   cfg.cascade = VP_TEST_CASCADE;
-  cfg.predictor = VP_TEST_PREDICTOR;
+  cfg.shape_model = model;
   cfg.ids = ids;
   cfg.n_ids = n;
   t = new_tracker (&cfg);
@@ -793,7 +843,7 @@ test_errors (void)
   g_assert_nonnull (strstr (error->message, "init-points"));
   g_clear_error (&error);
 
-  cfg.predictor = VP_TEST_PREDICTOR;
+  cfg.shape_model = model;
   cfg.ids = ids;
   cfg.n_ids = 2;
   g_assert_null (vp_tracker_new (&cfg, &error));
@@ -830,10 +880,11 @@ main (int argc, char **argv)
   g_test_add_func ("/face/tracker/pixel-layouts", test_pixel_layouts);
   g_test_add_func ("/face/tracker/resize", test_resize);
   g_test_add_func ("/face/tracker/init-points", test_init_points);
+  g_test_add_func ("/face/tracker/shared-model", test_shared_model);
   g_test_add_func ("/face/tracker/layout", test_layout);
   g_test_add_func ("/face/tracker/errors", test_errors);
   ret = g_test_run ();
-  vp_cv_landmarker_free (keeper);
+  vp_cv_shape_model_unref (model);
   vp_test_image_free (astro);
   return ret;
 }

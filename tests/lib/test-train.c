@@ -20,6 +20,7 @@
 #endif
 
 #include "core/vp-error.h"
+#include "export/vp-controls.h"
 #include "model/vp-geodesic.h"
 #include "model/vp-hmm.h"
 #include "model/vp-puppet.h"
@@ -397,63 +398,112 @@ f8_walk (const VpBwModel *m, guint T, gboolean *both_lobes)
   return (double) near / T;
 }
 
+typedef struct {
+  F8Stats ent, ml;
+  guint   trimmed_ent, trimmed_ml, pinched;
+  double  near_e;
+  gboolean lobes_e;
+} F8Run;
+
+/* Entropic (Z = 1) and ML (Z = 0) training from one k-means++ start (init_seed). */
 static void
-test_figure_eight (void)
+f8_run (guint K0, guint S, guint T, guint32 init_seed, gboolean walk, F8Run *out)
 {
-  gboolean lt = light ();
-  guint K0 = lt ? 16 : 30, S = lt ? 2 : 4, T = lt ? 200 : 500;
   g_autoptr (VpBwData) d = figure_eight_data (42, S, T, 0.3, 0.1);
-  g_autoptr (VpBwModel) init = vp_bw_model_init (d, K0, 7, NULL);
+  g_autoptr (VpBwModel) init = vp_bw_model_init (d, K0, init_seed, NULL);
   VpBwModel *ent = vp_bw_model_copy (init), *ml = vp_bw_model_copy (init);
   VpBwConfig ce, cm;
   VpBwResult re = { 0 }, rm = { 0 };
-  F8Stats fe, fm;
-  double near_e, near_m;
-  gboolean lobes_e, lobes_m;
 
   vp_bw_config_init (&ce, 1.0);
   vp_bw_config_init (&cm, 0.0);
   ce.max_iterations = cm.max_iterations = 200;
   g_assert_true (vp_bw_train (&ent, d, &ce, NULL, NULL, &re, NULL));
   g_assert_true (vp_bw_train (&ml, d, &cm, NULL, NULL, &rm, NULL));
-  f8_stats (ent, d, &re, &fe);
-  f8_stats (ml, d, &rm, &fm);
-  near_e = f8_walk (ent, 1000, &lobes_e);
-  near_m = f8_walk (ml, 1000, &lobes_m);
-  g_test_message ("figure eight, %u frames, %u initial states:", S * T, K0);
-  g_test_message ("  entropic: %u states, %u transitions, perplexity %.3f (H %.3f bits), "
-      "sum of row entropies %.2f nats, path entropy %.4f nats/frame, ln L %.1f, walk on curve %.1f%%",
-      fe.states, fe.nnz, fe.perplexity, fe.entropy_bits, fe.total_entropy,
-      fe.path_entropy_rate, fe.loglik, 100 * near_e);
-  g_test_message ("  ML:       %u states, %u transitions, perplexity %.3f (H %.3f bits), "
-      "sum of row entropies %.2f nats, path entropy %.4f nats/frame, ln L %.1f, walk on curve %.1f%%",
-      fm.states, fm.nnz, fm.perplexity, fm.entropy_bits, fm.total_entropy,
-      fm.path_entropy_rate, fm.loglik, 100 * near_m);
+  f8_stats (ent, d, &re, &out->ent);
+  f8_stats (ml, d, &rm, &out->ml);
+  out->trimmed_ent = re.transitions_trimmed;
+  out->trimmed_ml = rm.transitions_trimmed;
+  out->pinched = re.states_pinched;
+  out->near_e = walk ? f8_walk (ent, 1000, &out->lobes_e) : 0.0;
+  if (walk) {
+    gboolean lobes_m;
+    double near_m = f8_walk (ml, 1000, &lobes_m);
+
+    g_test_message ("  random-walk geodesic on the curve: entropic %.1f%%, ML %.1f%%",
+        100 * out->near_e, 100 * near_m);
+  }
+  g_test_message ("figure eight, %u frames, %u initial states, k-means++ seed %u:", S * T, K0,
+      init_seed);
+  for (guint k = 0; k < 2; k++) {
+    const F8Stats *f = k == 0 ? &out->ent : &out->ml;
+
+    g_test_message ("  %s %u states, %u transitions, perplexity %.3f (H %.3f bits), "
+        "sum of row entropies %.2f nats, path entropy %.4f nats/frame, ln L %.1f",
+        k == 0 ? "entropic:" : "ML:      ", f->states, f->nnz, f->perplexity, f->entropy_bits,
+        f->total_entropy, f->path_entropy_rate, f->loglik);
+  }
   if (g_getenv ("VP_TEST_VERBOSE"))
-    g_printerr ("entropic %u %u %.4f %.4f %.3f %.5f %.1f | ML %u %u %.4f %.4f %.3f %.5f %.1f\n",
-        fe.states, fe.nnz, fe.perplexity, fe.entropy_bits, fe.total_entropy, fe.path_entropy_rate,
-        100 * near_e, fm.states, fm.nnz, fm.perplexity, fm.entropy_bits, fm.total_entropy,
-        fm.path_entropy_rate, 100 * near_m);
-
-  g_assert_true (fe.monotone);
-  g_assert_true (fm.monotone);
-  /* the contrasts of Brand's fig. 4, with margins measured on this data */
-  g_assert_cmpuint (fm.states, ==, K0);                 /* ML prunes nothing */
-  g_assert_cmpuint (fe.states, <, K0);                  /* extinction */
-  g_assert_cmpuint (fe.nnz * 3, <, fm.nnz);             /* a sparse machine */
-  g_assert_cmpfloat (fe.perplexity, <, 0.95 * fm.perplexity);
-  g_assert_cmpfloat (fe.total_entropy, <, 0.9 * fm.total_entropy);
-  g_assert_cmpfloat (fe.path_entropy_rate, <, 0.97 * fm.path_entropy_rate);
-  g_assert_cmpuint (re.transitions_trimmed, >, 0);
-  g_assert_cmpuint (rm.transitions_trimmed, ==, 0);
-  /* the geodesic through a random walk traces the figure eight */
-  g_assert_true (lobes_e);
-  g_assert_cmpfloat (near_e, >, 0.9);
-
+    g_printerr ("seed %u: entropic %u %u %.4f %.4f %.3f %.5f %.1f | ML %u %u %.4f %.4f %.3f %.5f\n",
+        init_seed, out->ent.states, out->ent.nnz, out->ent.perplexity, out->ent.entropy_bits,
+        out->ent.total_entropy, out->ent.path_entropy_rate, 100 * out->near_e, out->ml.states,
+        out->ml.nnz, out->ml.perplexity, out->ml.entropy_bits, out->ml.total_entropy,
+        out->ml.path_entropy_rate);
+  g_assert_true (out->ent.monotone);
+  g_assert_true (out->ml.monotone);
   vp_bw_result_clear (&re);
   vp_bw_result_clear (&rm);
   vp_bw_model_free (ent);
   vp_bw_model_free (ml);
+}
+
+static void
+test_figure_eight (void)
+{
+  gboolean lt = light ();
+  guint K0 = lt ? 16 : 30;
+  F8Run r;
+  const F8Stats *fe = &r.ent, *fm = &r.ml;
+
+  f8_run (K0, lt ? 2 : 4, lt ? 200 : 500, 7, TRUE, &r);
+  /* the contrasts of Brand's fig. 4, with margins measured on this data
+   * (docs/benchmarks.md: entropic 26 states, 88 transitions, perplexity
+   * 2.24, row entropies 20.8 nats; ML 30, 479, 2.69, 30.2) */
+  g_assert_cmpuint (fm->states, ==, K0);                 /* ML prunes nothing */
+  g_assert_cmpuint (fe->states + 2, <=, K0);             /* extinction */
+  g_assert_cmpuint (r.pinched, >=, 1);                   /* by extinction trials too */
+  g_assert_cmpuint (fe->nnz * 4, <, fm->nnz);            /* a sparse machine */
+  g_assert_cmpfloat (fe->perplexity, <, 0.9 * fm->perplexity);
+  g_assert_cmpfloat (fe->total_entropy, <, 0.8 * fm->total_entropy);
+  g_assert_cmpfloat (fe->path_entropy_rate, <, 0.97 * fm->path_entropy_rate);
+  g_assert_cmpuint (r.trimmed_ent, >, 0);
+  g_assert_cmpuint (r.trimmed_ml, ==, 0);
+  /* the geodesic through a random walk traces the figure eight */
+  g_assert_true (r.lobes_e);
+  g_assert_cmpfloat (r.near_e, >, 0.9);
+}
+
+/* The same from other starts: the k-means++ seeds on which the contrasts
+ * were weakest when measured (docs/benchmarks.md), with looser margins. */
+static void
+test_figure_eight_seeds (void)
+{
+  static const guint32 seeds[] = { 3, 23, 29 };
+
+  if (light ()) {
+    g_test_skip ("light mode (valgrind): the full-size runs take minutes there");
+    return;
+  }
+  for (guint i = 0; i < G_N_ELEMENTS (seeds); i++) {
+    F8Run r;
+
+    f8_run (30, 4, 500, seeds[i], FALSE, &r);
+    g_assert_cmpuint (r.ml.states, ==, 30);
+    g_assert_cmpuint (r.ent.states, <, 30);
+    g_assert_cmpuint (r.ent.nnz * 4, <, r.ml.nnz);
+    g_assert_cmpfloat (r.ent.perplexity, <, 0.95 * r.ml.perplexity);
+    g_assert_cmpfloat (r.ent.total_entropy, <, 0.9 * r.ml.total_entropy);
+  }
 }
 
 /* ---- monotone log posterior, determinism ---------------------------------------- */
@@ -859,6 +909,119 @@ test_puppet_builtin (void)
   synthetic_clear (&ho);
 }
 
+/* The voice config of a trained puppet: what the analyzer's silence cuts
+ * need, from the feature layout (docs/features.md: groups in the order lpc,
+ * lpc-cepstra, rasta-plp, plp, formants, bands; lpc p + 1, lpc-cepstra p,
+ * rasta-plp 13, formants 7, bands E_low, E_mid, E_tot, voicing), and a
+ * silence threshold that separates the training pauses from the speech. */
+typedef struct {
+  const char *kinds;
+  guint       V;
+  gint        energy;     /* expected energy-index, −1: none */
+  guint       lpc_order;  /* expected lpc-order, 0: none */
+} LayoutCase;
+
+static void
+test_puppet_voice_config (void)
+{
+  static const LayoutCase cases[] = {
+    { "lpc-cepstra,rasta-plp,formants,bands", 42, 18 + 13 + 7 + 2, 18 },   /* the default */
+    { "lpc,bands", 17, 13 + 2, 12 },
+    { "bands", 4, 2, 0 },
+    { "rasta-plp,formants", 20, -1, 0 },          /* no energy group */
+    { "bands", 5, -1, 0 },                        /* not a vpfeatures vector of that length */
+    { "builtin", 8, -1, 0 },
+  };
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  const guint T = 300;
+  Synthetic syn;
+
+  synthetic_builtin (src, 61, T, &syn);
+  for (guint c = 0; c <= G_N_ELEMENTS (cases); c++) {
+    /* the last round: a config given by the caller is kept */
+    const LayoutCase *lc = &cases[MIN (c, G_N_ELEMENTS (cases) - 1)];
+    gboolean given = c == G_N_ELEMENTS (cases);
+    guint V = given ? 4 : lc->V;
+    g_autoptr (GRand) r = g_rand_new_with_seed (62 + c);
+    g_autofree float *voice = g_new (float, T * V);
+    g_autoptr (VpPuppet) pp = NULL;
+    g_autoptr (GError) err = NULL;
+    VpTrainConfig cfg;
+    Synthetic seq = syn;
+    gint32 idx = -1;
+    guint32 order = 0;
+    double thr = NAN;
+    guint silent_pauses = 0, silent_speech = 0, n_pause = 0;
+
+    for (guint t = 0; t < T; t++) {
+      gboolean pause = t % 100 >= 80;
+
+      for (guint i = 0; i < V; i++)
+        voice[t * V + i] = (float) (syn.voice[t * 8 + i % 8] + 0.1 * randn (r));
+      if (lc->energy >= 0 || given) {
+        guint e = given ? 1 : (guint) lc->energy;
+
+        voice[t * V + e] = pause ? (float) (-23.03 + 0.01 * randn (r)) : (float) (-4 + randn (r));
+      }
+    }
+    vp_train_config_init (&cfg);
+    cfg.n_points = src->n_points;
+    cfg.voice_dims = V;
+    cfg.voice_kinds = given ? "bands" : lc->kinds;
+    if (given)
+      cfg.voice_config = g_variant_new_parsed ("{'energy-index': <int32 1>, "
+          "'silence-threshold': <-0.25>, 'lpc-order': <uint32 7>}");
+    cfg.n_states = 6;
+    cfg.max_iterations = 3;
+    cfg.seed = 1;
+    seq.voice = voice;
+    pp = train_on (&cfg, &seq, 1, &err);
+    g_assert_no_error (err);
+    if (given) {
+      g_assert_true (g_variant_lookup (pp->voice_config, "energy-index", "i", &idx));
+      g_assert_cmpint (idx, ==, 1);
+      g_assert_true (g_variant_lookup (pp->voice_config, "silence-threshold", "d", &thr));
+      g_assert_cmpfloat (thr, ==, -0.25);
+      g_assert_true (g_variant_lookup (pp->voice_config, "lpc-order", "u", &order));
+      g_assert_cmpuint (order, ==, 7);
+      continue;
+    }
+    {
+      g_autofree gchar *txt = g_variant_print (pp->voice_config, TRUE);
+
+      g_test_message ("%s, %u dims: %s", lc->kinds, V, txt);
+    }
+    if (lc->lpc_order > 0) {
+      g_assert_true (g_variant_lookup (pp->voice_config, "lpc-order", "u", &order));
+      g_assert_cmpuint (order, ==, lc->lpc_order);
+    } else {
+      g_assert_false (g_variant_lookup (pp->voice_config, "lpc-order", "u", &order));
+    }
+    if (lc->energy < 0) {
+      g_assert_false (g_variant_lookup (pp->voice_config, "energy-index", "i", &idx));
+      g_assert_false (g_variant_lookup (pp->voice_config, "silence-threshold", "d", &thr));
+      continue;
+    }
+    g_assert_true (g_variant_lookup (pp->voice_config, "energy-index", "i", &idx));
+    g_assert_cmpint (idx, ==, lc->energy);
+    g_assert_true (g_variant_lookup (pp->voice_config, "silence-threshold", "d", &thr));
+    g_assert_true (isfinite (thr));
+    /* the exports' silence rule with it: every pause frame silent, (nearly) no speech frame */
+    for (guint t = 1; t < T; t++) {
+      gboolean pause = t % 100 >= 80;
+      guint8 sil = vp_puppet_frame_silent (pp, voice + t * V);
+
+      g_assert_cmpuint (sil, <=, 1);
+      n_pause += pause;
+      silent_pauses += pause && sil;
+      silent_speech += !pause && sil;
+    }
+    g_assert_cmpuint (silent_pauses, ==, n_pause);
+    g_assert_cmpuint (silent_speech, ==, 0);
+  }
+  synthetic_clear (&syn);
+}
+
 static void
 test_puppet_deterministic (void)
 {
@@ -1045,12 +1208,14 @@ main (int argc, char **argv)
   g_test_add_func ("/train/estep/brute", test_estep_brute);
   g_test_add_func ("/train/mstep/brute", test_mstep_brute);
   g_test_add_func ("/train/figure-eight", test_figure_eight);
+  g_test_add_func ("/train/figure-eight/seeds", test_figure_eight_seeds);
   g_test_add_func ("/train/monotone", test_monotone);
   g_test_add_func ("/train/cancel-anneal", test_cancel_and_annealing);
   g_test_add_func ("/train/deterministic", test_bw_deterministic);
   g_test_add_func ("/train/remap", test_remap);
   g_test_add_func ("/train/puppet/builtin", test_puppet_builtin);
   g_test_add_func ("/train/puppet/deterministic", test_puppet_deterministic);
+  g_test_add_func ("/train/puppet/voice-config", test_puppet_voice_config);
   g_test_add_func ("/train/puppet/split-pose", test_puppet_split_pose);
   g_test_add_func ("/train/puppet/errors", test_puppet_errors);
   g_test_add_func ("/train/puppet/cancel", test_puppet_cancel);

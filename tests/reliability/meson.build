@@ -9,13 +9,12 @@
 # until it is fixed and then as an unexpected pass (move it to 'general').
 vp_rel_tests = ['bad-puppets', 'streams', 'load', 'live', 'memory', 'train-faults', 'portraits']
 vp_rel_known_bugs = {
-  'train-faults' : ['bug-train-after-error'],
 }
 # Bugs found here and fixed since: their tcases now run as ordinary tests.
 vp_rel_fixed_bugs = {
   'bad-puppets' : ['bug-path-twice', 'bug-unset-puppet-message'],
   'streams' : ['bug-confidence-range', 'bug-discont-lost', 'bug-geodesic-grid'],
-  'portraits' : ['bug-opencv-message'],
+  'portraits' : ['bug-opencv-message', 'bug-not-regular-file'],
 }
 # Wall-clock checks (a live source against a clocked sink) are only meaningful
 # on an otherwise idle machine: suite 'slow', left out of tools/test.sh.

@@ -9,6 +9,10 @@
  * (valgrind and ASan runs of this suite check the last two). */
 #include "vp-rel-util.h"
 
+#include <errno.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+
 #include "core/vp-error.h"
 
 static gchar *tmpdir;
@@ -246,6 +250,9 @@ typedef enum {
   MAKE_NONE,        /* a path that does not exist */
   MAKE_BYTES,       /* bytes from make() */
   MAKE_DIR,         /* a directory */
+  MAKE_FIFO,        /* a named pipe nobody writes to (reading it would block) */
+  MAKE_DEV_ZERO,    /* a symbolic link to /dev/zero (reading it never ends) */
+  MAKE_SPARSE,      /* a sparse regular file of 2 GiB (larger than a puppet can be) */
 } Kind;
 
 typedef struct {
@@ -423,6 +430,11 @@ static GBytes *c_basis_not_orthonormal (void) { return mutated (1, m_basis_not_o
 static const Case cases[] = {
   { "missing", MAKE_NONE, NULL, GST_RESOURCE_ERROR_NOT_FOUND, "Could not find the puppet file" },
   { "directory", MAKE_DIR, NULL, OPEN, "Is a directory" },
+  { "fifo", MAKE_FIFO, NULL, OPEN, "is not a regular file (a FIFO, a device or a socket)" },
+  { "dev-zero", MAKE_DEV_ZERO, NULL, OPEN,
+    "is not a regular file (a FIFO, a device or a socket)" },
+  { "sparse-2GiB", MAKE_SPARSE, NULL, OPEN,
+    "the file has 2147483648 bytes, more than the 1073741824 a puppet file can have" },
   { "empty", MAKE_BYTES, c_empty, OPEN, "truncated: the file is empty" },
   { "cut-in-magic", MAKE_BYTES, c_cut_4, OPEN, TRUNC_HDR " 4 bytes, the header alone needs 56" },
   { "cut-after-magic", MAKE_BYTES, c_cut_magic, OPEN, TRUNC_HDR " 8 bytes" },
@@ -501,6 +513,20 @@ make_case (const Case *c)
     case MAKE_DIR:
       fail_unless (g_mkdir (path, 0755) == 0);
       break;
+    case MAKE_FIFO:
+      fail_unless (mkfifo (path, 0644) == 0, "mkfifo %s: %s", path, g_strerror (errno));
+      break;
+    case MAKE_DEV_ZERO:
+      fail_unless (symlink ("/dev/zero", path) == 0, "symlink: %s", g_strerror (errno));
+      break;
+    case MAKE_SPARSE:{
+      FILE *f = g_fopen (path, "wb");
+
+      fail_unless (f != NULL);
+      fclose (f);
+      fail_unless (truncate (path, (off_t) 2 << 30) == 0, "truncate: %s", g_strerror (errno));
+      break;
+    }
     case MAKE_BYTES:{
       GBytes *b = c->make ();
 
@@ -568,6 +594,9 @@ GST_START_TEST (test_bad_puppet_library_codes)
   static const struct { const gchar *name; GQuark (*domain) (void); gint code; } expect[] = {
     { "missing", g_file_error_quark, G_FILE_ERROR_NOENT },
     { "directory", g_file_error_quark, G_FILE_ERROR_ISDIR },
+    { "fifo", g_file_error_quark, G_FILE_ERROR_INVAL },
+    { "dev-zero", g_file_error_quark, G_FILE_ERROR_INVAL },
+    { "sparse-2GiB", vp_error_quark, VP_ERROR_CORRUPT },
     { "empty", vp_error_quark, VP_ERROR_TRUNCATED },
     { "cut-in-checksum", vp_error_quark, VP_ERROR_TRUNCATED },
     { "cut-in-parts", vp_error_quark, VP_ERROR_TRUNCATED },

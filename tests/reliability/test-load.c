@@ -3,6 +3,7 @@
  * the puppet file replaced under a running pipeline (issue 9,
  * docs/reliability.md "Faults and load"). */
 #include "vp-rel-util.h"
+#include "vp-face-meta.h"
 
 static gchar *tmpdir, *puppet_path, *wav_path;
 
@@ -456,6 +457,43 @@ teardown (void)
   g_clear_pointer (&wav_path, g_free);
 }
 
+/* A program that links the static elements library (as these tests do) next
+ * to the loaded plugin has two copies of vp_face_meta_register(): the second
+ * must reuse the registered VpFaceMeta, not register it again (that was a
+ * GLib critical, "cannot register existing type", fatal under the tests'
+ * G_DEBUG=fatal-criticals), and metas set by either copy read back. */
+GST_START_TEST (test_face_meta_two_copies)
+{
+  GstElement *warp = gst_element_factory_make ("facewarp", NULL);
+  GstBuffer *b = gst_buffer_new ();
+  VpFaceMetaInfo in = { 0 }, out;
+  gfloat pts[6] = { 0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f }, img[6] = { 1, 2, 3, 4, 5, 6 };
+
+  /* the plugin's copy registered the meta when facewarp was registered */
+  fail_unless (warp != NULL);
+  fail_unless (gst_meta_get_info (VP_FACE_META_NAME) != NULL);
+  /* this program's copy: must not register it a second time */
+  vp_face_meta_register ();
+  in.n_points = 3;
+  in.layout = "test3";
+  in.header.flags = VP_FACE_FLAG_FOUND;
+  in.header.confidence = 0.75f;
+  in.points = pts;
+  in.image_points = img;
+  in.box_w = 10;
+  vp_face_meta_set (b, &in);
+  fail_unless (vp_face_meta_get (b, &out));
+  fail_unless_equals_int (out.n_points, 3);
+  fail_unless_equals_string (out.layout, "test3");
+  fail_unless_equals_float (out.header.confidence, 0.75f);
+  fail_unless (memcmp (out.points, pts, sizeof pts) == 0);
+  fail_unless (memcmp (out.image_points, img, sizeof img) == 0);
+  fail_unless_equals_int (out.box_w, 10);
+  gst_buffer_unref (b);
+  gst_object_unref (warp);
+}
+GST_END_TEST;
+
 static Suite *
 load_suite (void)
 {
@@ -473,6 +511,7 @@ load_suite (void)
   tcase_add_test (tc, test_many_elements_one_puppet);
   tcase_add_test (tc, test_parallel_loads);
   tcase_add_test (tc, test_puppet_overwritten_while_running);
+  tcase_add_test (tc, test_face_meta_two_copies);
   return s;
 }
 

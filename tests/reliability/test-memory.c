@@ -18,6 +18,20 @@
 #endif
 #endif
 
+/* Under valgrind (meson test --setup valgrind) RSS is valgrind's own
+ * allocator and translation cache: like ASan's quarantine, it says nothing
+ * about our memory (measured: +12 MB in a minute of segment mode). Leaks are
+ * what valgrind itself checks there. */
+#if defined(__has_include)
+#if __has_include(<valgrind/valgrind.h>)
+#include <valgrind/valgrind.h>
+#define VP_REL_UNDER_VALGRIND() RUNNING_ON_VALGRIND
+#endif
+#endif
+#ifndef VP_REL_UNDER_VALGRIND
+#define VP_REL_UNDER_VALGRIND() 0
+#endif
+
 static gchar *tmpdir, *puppet_path;
 
 static double
@@ -53,7 +67,10 @@ soak_case (const gchar *what, const gchar *chain, gboolean pauses, gboolean face
   /* ASan keeps freed blocks in quarantine (256 MB): RSS says nothing here */
   g_print ("  (AddressSanitizer build: the RSS bound is not checked)\n");
 #else
-  fail_unless (growth < 1024, "%s: RSS grew %zd KiB after the warm-up", what, growth);
+  if (VP_REL_UNDER_VALGRIND ())
+    g_print ("  (under valgrind: the RSS bound is not checked)\n");
+  else
+    fail_unless (growth < 1024, "%s: RSS grew %zd KiB after the warm-up", what, growth);
 #endif
   g_array_unref (s);
 }

@@ -5,6 +5,10 @@
  * allocates the gigabytes a forged image header asks for. */
 #include "vp-rel-util.h"
 
+#include <errno.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+
 #include "cv/vp-cv-image.h"
 
 #define ASTRONAUT "/usr/lib/python3/dist-packages/skimage/data/astronaut.png"
@@ -276,6 +280,77 @@ GST_START_TEST (test_bug_opencv_message)
 }
 GST_END_TEST;
 
+/* Known bug (lib/cv/vp-cv-image.cpp vp_cv_image_load(), lib/face/vp-mesh.c
+ * vp_mesh_points_load(): both read with g_file_get_contents() before looking
+ * at the file): a FIFO nobody writes to, given as the portrait or as the
+ * image points, blocks NULL→READY forever. It must be refused as not a
+ * regular file, like the puppet loader does (RESOURCE / OPEN_READ, naming
+ * the file). So that the bug cannot hang the test, a helper opens and closes
+ * the FIFO's write end after 2 s: the blocked reader then sees an empty file
+ * and the message is the wrong one. (/dev/zero is not tried: it is read
+ * until memory runs out.) */
+typedef struct {
+  const gchar *path;
+  gint stop;
+} Unblocker;
+
+static gpointer
+unblock_fifo (gpointer data)
+{
+  Unblocker *u = data;
+
+  g_usleep (2 * G_USEC_PER_SEC);
+  /* O_NONBLOCK: fails (ENXIO) while nobody reads, so this never blocks */
+  while (!g_atomic_int_get (&u->stop)) {
+    int fd = open (u->path, O_WRONLY | O_NONBLOCK);
+
+    if (fd >= 0) {
+      close (fd);
+      g_usleep (50 * 1000);
+    } else {
+      g_usleep (20 * 1000);
+    }
+  }
+  return NULL;
+}
+
+static gchar *
+refuse_fifo (const gchar *fifo, const gchar *props)
+{
+  Unblocker u = { fifo, 0 };
+  GThread *t = g_thread_new ("unblock", unblock_fifo, &u);
+  gchar *msg;
+  gint64 us;
+
+  raw_messages = TRUE;
+  msg = refuse (props, OPEN, "portrait.fifo", &us);
+  raw_messages = FALSE;
+  g_atomic_int_set (&u.stop, 1);
+  g_thread_join (t);
+  return msg;
+}
+
+GST_START_TEST (test_bug_not_regular_file)
+{
+  g_autofree gchar *fifo = g_build_filename (tmpdir, "portrait.fifo", NULL);
+  g_autofree gchar *props = NULL, *m1 = NULL, *m2 = NULL;
+
+  fail_unless (mkfifo (fifo, 0644) == 0, "mkfifo: %s", g_strerror (errno));
+  props = g_strdup_printf ("image=%s image-points=%s", fifo, points_file);
+  m1 = refuse_fifo (fifo, props);
+  g_print ("  %-22s %s\n", "portrait FIFO", m1);
+  g_free (props);
+  props = g_strdup_printf ("image=%s image-points=%s", ASTRONAUT, fifo);
+  m2 = refuse_fifo (fifo, props);
+  g_print ("  %-22s %s\n", "image-points FIFO", m2);
+  g_unlink (fifo);
+  /* a failing check skips the teardown: leave nothing in /tmp */
+  vp_rel_rmtree (tmpdir);
+  fail_unless (strstr (m1, "is not a regular file") != NULL, "portrait FIFO: %s", m1);
+  fail_unless (strstr (m2, "is not a regular file") != NULL, "image-points FIFO: %s", m2);
+}
+GST_END_TEST;
+
 static void
 setup (void)
 {
@@ -307,6 +382,12 @@ portraits_suite (void)
   tc = tcase_create ("bug-opencv-message");
   tcase_add_checked_fixture (tc, setup, teardown);
   tcase_add_test (tc, test_bug_opencv_message);
+  suite_add_tcase (s, tc);
+
+  tc = tcase_create ("bug-not-regular-file");
+  tcase_add_checked_fixture (tc, setup, teardown);
+  tcase_set_timeout (tc, 60);
+  tcase_add_test (tc, test_bug_not_regular_file);
   suite_add_tcase (s, tc);
   return s;
 }

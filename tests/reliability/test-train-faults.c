@@ -273,8 +273,8 @@ GST_START_TEST (test_stopped_before_eos)
 GST_END_TEST;
 
 /* vptrain's own input fails (a torn voice frame): a STREAM error; the EOS
- * that a source sends after a flow error must not train on what is left.
- * Known bug (tcase bug-train-after-error): it trains and replaces the file. */
+ * that a source sends after a flow error must not train on what is left
+ * (it once did, and replaced the file). */
 GST_START_TEST (test_error_then_eos)
 {
   Target tg;
@@ -301,6 +301,7 @@ GST_START_TEST (test_error_then_eos)
   gst_harness_push_event (rig.voice, gst_event_new_eos ());
   rig_messages (&rig, &written, &errors);
   g_print ("  after the error and EOS: %u puppet(s) written\n", written);
+  fail_unless_equals_int (written, 0);
   rig_clear (&rig);
   target_check (&tg, NULL);
   data_clear (&d);
@@ -760,11 +761,7 @@ train_faults_suite (void)
   tcase_add_test (tc, test_unwritable_location);
   tcase_add_test (tc, test_sigint_during_training);
   tcase_add_test (tc, test_sigkill_during_training);
-
-  tc = tcase_create ("bug-train-after-error");
-  tcase_add_checked_fixture (tc, setup, teardown);
   tcase_add_test (tc, test_error_then_eos);
-  suite_add_tcase (s, tc);
   return s;
 }
 
