@@ -485,7 +485,7 @@ test_voice_fit (void)
 
     g_assert_cmpuint (vp_puppet_frame_silent (b, f), ==, 2);
     g_assert_cmpint (vp_puppet_energy_index (b), ==, -1);
-    /* no energy-index recorded (as vptrain writes today): found from the kinds */
+    /* no energy-index recorded (puppets trained before vptrain stored it): found from the kinds */
     g_free (b->voice_kinds);
     b->voice_kinds = g_strdup ("lpc-cepstra,bands");
     g_assert_cmpint (vp_puppet_energy_index (b), ==, -1);   /* 18 + 4 ≠ 8 dimensions */
