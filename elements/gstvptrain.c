@@ -54,6 +54,8 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_train_debug);
 #define DEFAULT_SPLIT           FALSE
 #define DEFAULT_POSE            FALSE
 #define DEFAULT_ANNEAL          FALSE
+#define DEFAULT_CONTEXT         "-4,-2,0,2,4"
+#define DEFAULT_CONTEXT_DIMS    20
 
 enum {
   PROP_0,
@@ -67,6 +69,8 @@ enum {
   PROP_SPLIT,
   PROP_POSE,
   PROP_ANNEAL,
+  PROP_CONTEXT,
+  PROP_CONTEXT_DIMS,
 };
 
 static GstStaticPadTemplate face_template = GST_STATIC_PAD_TEMPLATE ("face",
@@ -168,6 +172,17 @@ gst_vp_train_class_init (GstVpTrainClass *klass)
           "Anneal the entropic prior from a maximum-entropy start (slower; may find better models)",
           DEFAULT_ANNEAL,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_CONTEXT,
+      g_param_spec_string ("context", "Context",
+          "Voice frame offsets spliced around each frame (comma-separated, e.g. \"-4,-2,0,2,4\"; "
+          "empty: off) and reduced by LDA on the facial states to context-dims features; "
+          "vpviterbi then decides each frame the largest offset later", DEFAULT_CONTEXT,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_CONTEXT_DIMS,
+      g_param_spec_uint ("context-dims", "Context dimensions",
+          "Features the spliced voice context is reduced to (at most the offsets times the voice "
+          "features)", 1, 1024, DEFAULT_CONTEXT_DIMS,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
 
   gst_element_class_add_static_pad_template (element_class, &face_template);
   gst_element_class_add_static_pad_template (element_class, &voice_template);
@@ -245,6 +260,8 @@ gst_vp_train_init (GstVpTrain *self)
   self->split = DEFAULT_SPLIT;
   self->pose = DEFAULT_POSE;
   self->anneal = DEFAULT_ANNEAL;
+  self->context = g_strdup (DEFAULT_CONTEXT);
+  self->context_dims = DEFAULT_CONTEXT_DIMS;
   vp_face_info_init (&self->face_info);
   vp_features_info_init (&self->voice_info);
   stream_init (&self->face, TRUE);
@@ -259,6 +276,7 @@ gst_vp_train_finalize (GObject *object)
   GstVpTrain *self = GST_VP_TRAIN (object);
 
   g_free (self->location);
+  g_free (self->context);
   vp_face_info_clear (&self->face_info);
   vp_features_info_clear (&self->voice_info);
   stream_clear (&self->face);
@@ -305,6 +323,13 @@ gst_vp_train_set_property (GObject *object, guint prop_id, const GValue *value,
     case PROP_ANNEAL:
       self->anneal = g_value_get_boolean (value);
       break;
+    case PROP_CONTEXT:
+      g_free (self->context);
+      self->context = g_value_dup_string (value);
+      break;
+    case PROP_CONTEXT_DIMS:
+      self->context_dims = g_value_get_uint (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -348,6 +373,12 @@ gst_vp_train_get_property (GObject *object, guint prop_id, GValue *value, GParam
       break;
     case PROP_ANNEAL:
       g_value_set_boolean (value, self->anneal);
+      break;
+    case PROP_CONTEXT:
+      g_value_set_string (value, self->context);
+      break;
+    case PROP_CONTEXT_DIMS:
+      g_value_set_uint (value, self->context_dims);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -696,7 +727,7 @@ gst_vp_train_train (GstVpTrain *self)
   g_autoptr (VpTrain) tr = NULL;
   g_autoptr (VpPuppet) pp = NULL;
   g_autoptr (GError) error = NULL;
-  g_autofree gchar *location = NULL, *layout = NULL, *kinds = NULL;
+  g_autofree gchar *location = NULL, *layout = NULL, *kinds = NULL, *context = NULL;
   ProgressCtx pctx = { self, 0 };
   guint P, V, n_seq = 0;
   gint fps_n, fps_d;
@@ -714,6 +745,8 @@ gst_vp_train_train (GstVpTrain *self)
   cfg.split = self->split;
   cfg.pose = self->pose;
   cfg.anneal = self->anneal;
+  context = g_strdup (self->context);
+  cfg.context_dims = self->context_dims;
   P = (guint) self->face_info.n_points;
   V = (guint) self->voice_info.n_dims;
   fps_n = self->face_info.fps_n;
@@ -742,6 +775,11 @@ gst_vp_train_train (GstVpTrain *self)
   cfg.n_points = P;
   cfg.voice_dims = V;
   cfg.voice_kinds = kinds;
+  if (!vp_train_config_set_context (&cfg, context, &error)) {
+    GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
+        ("The 'context' property is not a list of frame offsets: %s.", error->message), (NULL));
+    return FALSE;
+  }
   tr = vp_train_new (&cfg, &error);
   if (tr == NULL)
     goto failed;

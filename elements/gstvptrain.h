@@ -50,6 +50,8 @@ struct _GstVpTrain {
   gboolean        split;
   gboolean        pose;
   gboolean        anneal;
+  gchar          *context;
+  guint           context_dims;
 
   /* negotiated formats and the EOS bookkeeping, under the object lock */
   VpFaceInfo      face_info;

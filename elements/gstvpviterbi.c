@@ -14,6 +14,12 @@
  * `latency` ms of later audio have arrived, and the delay is reported in
  * LATENCY queries.
  *
+ * A puppet trained with a spliced-context voice front end (#GstVpTrain:context,
+ * voice config `context-*`) reads the voice features vptrain was given, not
+ * its voice_dims, and sees a few frames ahead: in fixed-lag mode a frame is
+ * then decided `latency` ms plus that look-ahead later, and LATENCY queries
+ * include it. Such a puppet does not split utterances at silences.
+ *
  * ## Example launch line
  * |[
  * gst-launch-1.0 filesrc location=voice.f32 blocksize=32 ! \
@@ -218,8 +224,16 @@ gst_vp_viterbi_open (GstVpViterbi *self)
   GST_OBJECT_UNLOCK (self);
 
   self->puppet = vp_element_load_puppet (location, &error);
-  if (self->puppet == NULL)
+  if (self->puppet == NULL) {
     vp_element_post_puppet_error (GST_ELEMENT (self), location, error);
+  } else {
+    /* what its analyzer reads: the context front end changes both */
+    VpAnalyzer *an = vp_analyzer_new (self->puppet, VP_DECODER_WHOLE, FALSE, 0);
+
+    self->input_dims = vp_analyzer_input_dims (an);
+    self->lookahead = vp_analyzer_context_lookahead (an);
+    vp_analyzer_free (an);
+  }
   g_free (location);
   return self->puppet != NULL;
 }
@@ -285,7 +299,8 @@ gst_vp_viterbi_change_state (GstElement *element, GstStateChange transition)
 
 /* ---- caps ------------------------------------------------------------------ */
 
-/* What the loaded puppet accepts: its voice dimension at its training rate. */
+/* What the loaded puppet accepts: its analyzer's input dimension (voice_dims,
+ * or the raw features of a context front end) at its training rate. */
 static GstCaps *
 gst_vp_viterbi_puppet_sink_caps (GstVpViterbi *self)
 {
@@ -294,7 +309,7 @@ gst_vp_viterbi_puppet_sink_caps (GstVpViterbi *self)
   if (self->puppet == NULL)
     return gst_pad_get_pad_template_caps (self->sinkpad);
   vp_features_info_init (&info);
-  info.n_dims = (gint) self->puppet->voice_dims;
+  info.n_dims = (gint) self->input_dims;
   info.fps_n = self->puppet->fps_n;
   info.fps_d = self->puppet->fps_d;
   return vp_features_info_to_caps (&info);
@@ -315,10 +330,10 @@ gst_vp_viterbi_set_caps (GstVpViterbi *self, GstCaps *caps)
         ("The input is not usable voice feature frames."), ("caps %" GST_PTR_FORMAT, caps));
     return FALSE;
   }
-  if ((guint) self->in_info.n_dims != pp->voice_dims) {
+  if ((guint) self->in_info.n_dims != self->input_dims) {
     GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
         ("The puppet expects %u voice features per frame, but the stream has %d.",
-            pp->voice_dims, self->in_info.n_dims),
+            self->input_dims, self->in_info.n_dims),
         ("caps %" GST_PTR_FORMAT, caps));
     return FALSE;
   }
@@ -629,11 +644,16 @@ gst_vp_viterbi_src_query (GstPad *pad, GstObject *parent, GstQuery *query)
       latency_ms = self->latency_ms;
       GST_OBJECT_UNLOCK (self);
       if (latency_ms > 0) {
-        ours = (GstClockTime) latency_ms * GST_MSECOND;
-        /* the decoder decides in whole frames */
+        /* the decoder decides in whole frames, after the context front
+         * end's look-ahead (frames at the puppet's rate) */
         if (self->negotiated && self->lag != VP_DECODER_WHOLE)
-          ours = gst_util_uint64_scale (self->lag, (guint64) self->in_info.fps_d * GST_SECOND,
-              self->in_info.fps_n);
+          ours = gst_util_uint64_scale (self->lag + self->lookahead,
+              (guint64) self->in_info.fps_d * GST_SECOND, self->in_info.fps_n);
+        else if (self->puppet != NULL)
+          ours = (GstClockTime) latency_ms * GST_MSECOND + gst_util_uint64_scale (self->lookahead,
+              (guint64) self->puppet->fps_d * GST_SECOND, self->puppet->fps_n);
+        else
+          ours = (GstClockTime) latency_ms * GST_MSECOND;
       }
       min += ours;
       if (GST_CLOCK_TIME_IS_VALID (max))

@@ -25,6 +25,8 @@ struct _GstVpViterbi {
   /* streaming state, under the stream lock */
   VpPuppet      *puppet;
   VpAnalyzer    *analyzer;
+  guint          input_dims;     /* features per frame the puppet's analyzer reads */
+  guint          lookahead;      /* frames of its context front end's look-ahead */
   VpFeaturesInfo in_info;
   VpStatesInfo   out_info;
   gboolean       negotiated;

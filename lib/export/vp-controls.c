@@ -165,8 +165,14 @@ vp_puppet_energy_index (const VpPuppet *puppet)
   gint off = -1;
 
   if (puppet->voice_config != NULL
-      && g_variant_lookup (puppet->voice_config, "energy-index", "i", &idx))
-    return idx >= 0 && (guint) idx < puppet->voice_dims ? idx : -1;
+      && g_variant_lookup (puppet->voice_config, "energy-index", "i", &idx)) {
+    g_autoptr (GVariant) cm = g_variant_lookup_value (puppet->voice_config, "context-mean",
+        G_VARIANT_TYPE ("ad"));
+    /* with the context front end it indexes the raw features (context-mean/std) */
+    guint n = cm != NULL ? (guint) g_variant_n_children (cm) : puppet->voice_dims;
+
+    return idx >= 0 && (guint) idx < n ? idx : -1;
+  }
   /* not recorded: the total energy of vpfeatures' bands group, when the kinds say where it is */
   if (puppet->voice_kinds == NULL || !vp_feature_kinds_from_string (puppet->voice_kinds, &kinds, NULL)
       || !(kinds & VP_FEATURE_BANDS))
@@ -196,6 +202,20 @@ vp_puppet_frame_silent (const VpPuppet *puppet, const float *features)
   if (puppet->voice_config == NULL
       || !g_variant_lookup (puppet->voice_config, "silence-threshold", "d", &thr) || !isfinite (thr))
     thr = -1.0;
-  z = (features[idx] - puppet->voice_mean[idx]) / puppet->voice_std[idx];
+  {
+    g_autoptr (GVariant) cm = g_variant_lookup_value (puppet->voice_config, "context-mean",
+        G_VARIANT_TYPE ("ad"));
+    g_autoptr (GVariant) cs = g_variant_lookup_value (puppet->voice_config, "context-std",
+        G_VARIANT_TYPE ("ad"));
+
+    if (cm != NULL && cs != NULL && g_variant_n_children (cs) == g_variant_n_children (cm)) {
+      const double *m = g_variant_get_fixed_array (cm, NULL, sizeof (double));
+      const double *sd = g_variant_get_fixed_array (cs, NULL, sizeof (double));
+
+      z = (features[idx] - m[idx]) / sd[idx];
+    } else {
+      z = (features[idx] - puppet->voice_mean[idx]) / puppet->voice_std[idx];
+    }
+  }
   return z < thr ? 1 : 0;
 }

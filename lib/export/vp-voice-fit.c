@@ -151,6 +151,11 @@ vp_puppet_fit_voice_by_energy (VpPuppet *puppet, const float *features, guint T,
   puppet->voice_kinds = g_strdup (kinds ? kinds : "");
 
   g_variant_dict_init (&cfg, puppet->voice_config);
+  /* the new voice side reads the plain features: no context front end */
+  g_variant_dict_remove (&cfg, "context-offsets");
+  g_variant_dict_remove (&cfg, "context-mean");
+  g_variant_dict_remove (&cfg, "context-std");
+  g_variant_dict_remove (&cfg, "context-projection");
   g_variant_dict_insert (&cfg, "energy-index", "i", (gint32) energy_index);
   g_variant_dict_insert (&cfg, "silence-threshold", "d",
       (thr_raw - puppet->voice_mean[energy_index]) / puppet->voice_std[energy_index]);

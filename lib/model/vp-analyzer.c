@@ -157,8 +157,10 @@ vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint s
   an->in_dims = an->dims;
   if (puppet->voice_config != NULL)
     context_init (an, puppet->voice_config);
-  if (an->n_off > 0)
-    an->energy_index = -1;   /* the energy dimension is not among the projected features */
+  /* with the context front end the energy index and threshold refer to the
+   * raw input features, z-scored with context-mean/std */
+  if (an->n_off > 0 && an->energy_index >= 0 && (guint) an->energy_index >= an->in_dims)
+    an->energy_index = -1;
   an->silence_frames = an->energy_index >= 0 ? silence_frames : 0;
   return an;
 }
@@ -286,6 +288,7 @@ vp_analyzer_push (VpAnalyzer *an, const float *features)
 {
   const VpPuppet *pp = an->puppet;
   guint flags = 0;
+  double energy;
 
   if (an->n_off > 0) {
     double *slot = an->ring + (gsize) (an->n_in % an->span) * an->in_dims;
@@ -305,24 +308,25 @@ vp_analyzer_push (VpAnalyzer *an, const float *features)
     /* frame t needs t + max_off; the ring still holds t + min_off */
     while (an->n_out + an->max_off < an->n_in)
       emit_context (an, an->n_in - 1);
-    return flags;
-  }
+    energy = an->silence_frames > 0 ? slot[an->energy_index] : 0.0;
+  } else {
+    for (guint i = 0; i < an->dims; i++) {
+      double v = features[i];
 
-  for (guint i = 0; i < an->dims; i++) {
-    double v = features[i];
-
-    if (!isfinite (v)) {
-      an->z[i] = 0.0;   /* the training mean */
-      flags |= VP_ANALYZER_BAD_INPUT;
-    } else {
-      an->z[i] = (v - pp->voice_mean[i]) / pp->voice_std[i];
+      if (!isfinite (v)) {
+        an->z[i] = 0.0;   /* the training mean */
+        flags |= VP_ANALYZER_BAD_INPUT;
+      } else {
+        an->z[i] = (v - pp->voice_mean[i]) / pp->voice_std[i];
+      }
     }
+    emit (an);
+    an->in_utterance = TRUE;
+    energy = an->silence_frames > 0 ? an->z[an->energy_index] : 0.0;
   }
-  emit (an);
-  an->in_utterance = TRUE;
 
   if (an->silence_frames > 0) {
-    if (an->z[an->energy_index] < an->silence_threshold) {
+    if (energy < an->silence_threshold) {
       an->silent_run++;
     } else {
       an->silent_run = 0;

@@ -14,7 +14,11 @@
  * projection · [z_{t+o_1}; …; z_{t+o_m}] (neighbours clamped to the
  * utterance's first and last frames), then z-scored with the puppet's
  * voice_mean/std as usual. Frame t is decided max(o) frames later than
- * without it (vp_analyzer_context_lookahead()); silence splitting is off. */
+ * without it (vp_analyzer_context_lookahead()). The voice config's
+ * energy-index and silence-threshold then refer to the raw input features
+ * (z-scored with context-mean/std); finishing an utterance (a silence cut,
+ * vp_analyzer_finish()) clamps its last frames' neighbours to its last frame,
+ * as training clamps at the ends of its sequences. */
 #pragma once
 
 #include <glib.h>

@@ -12,6 +12,7 @@
 
 #include <math.h>
 #include <string.h>
+#include <cblas.h>
 
 #include "audio/vp-features.h"
 #include "audio/vp-lpc.h"
@@ -66,7 +67,49 @@ vp_train_config_init (VpTrainConfig *cfg)
     .pca_max = 20,
     .cov_prior = 1e-3,
     .voice_loading = 1e-3,
+    .context_offsets = { -4, -2, 0, 2, 4 },
+    .n_context = 5,
+    .context_dims = 20,
+    .context_reg = 1e-3,
   };
+}
+
+gboolean
+vp_train_config_set_context (VpTrainConfig *cfg, const gchar *offsets, GError **error)
+{
+  gint off[VP_TRAIN_MAX_CONTEXT];
+  guint n = 0;
+  g_auto (GStrv) f = g_strsplit (offsets != NULL ? offsets : "", ",", -1);
+
+  for (guint k = 0; f[k] != NULL; k++) {
+    gchar *s = g_strstrip (f[k]), *end = NULL;
+    gint64 v;
+
+    if (*s == '\0' && f[1] == NULL)
+      break;   /* "" */
+    v = g_ascii_strtoll (s, &end, 10);
+    if (*s == '\0' || end == NULL || *end != '\0' || v < -100 || v > 100) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "context offsets must be comma-separated frame offsets in [-100, 100] "
+          "(e.g. \"-4,-2,0,2,4\"), not \"%s\"", offsets);
+      return FALSE;
+    }
+    if (n == VP_TRAIN_MAX_CONTEXT) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "at most %d context offsets, not \"%s\"",
+          VP_TRAIN_MAX_CONTEXT, offsets);
+      return FALSE;
+    }
+    for (guint l = 0; l < n; l++)
+      if (off[l] == (gint) v) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+            "context offset %d is given twice in \"%s\"", (gint) v, offsets);
+        return FALSE;
+      }
+    off[n++] = (gint) v;
+  }
+  memcpy (cfg->context_offsets, off, sizeof (gint) * n);
+  cfg->n_context = n;
+  return TRUE;
 }
 
 VpTrain *
@@ -95,6 +138,29 @@ vp_train_new (const VpTrainConfig *cfg, GError **error)
   if (cfg->pca_components == 0 && !(cfg->pca_variance > 0.0 && cfg->pca_variance <= 1.0)) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
         "the PCA variance fraction must be in (0, 1], not %g", cfg->pca_variance);
+    return NULL;
+  }
+  if (cfg->n_context > VP_TRAIN_MAX_CONTEXT) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "at most %d context offsets, not %u",
+        VP_TRAIN_MAX_CONTEXT, cfg->n_context);
+    return NULL;
+  }
+  for (guint k = 0; k < cfg->n_context; k++) {
+    if (cfg->context_offsets[k] < -100 || cfg->context_offsets[k] > 100) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "context offset %d is outside [-100, 100] frames", cfg->context_offsets[k]);
+      return NULL;
+    }
+    for (guint l = 0; l < k; l++)
+      if (cfg->context_offsets[l] == cfg->context_offsets[k]) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "context offset %d is given twice",
+            cfg->context_offsets[k]);
+        return NULL;
+      }
+  }
+  if (cfg->n_context > 0 && (cfg->context_dims == 0 || !(cfg->context_reg >= 0.0))) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the context front end needs at least one dimension and a non-negative LDA loading");
     return NULL;
   }
   tr = g_new0 (VpTrain, 1);
@@ -561,10 +627,10 @@ train_part (VpTrain *tr, Part *p, guint index, ProgressFwd *fwd, GError **error)
 /* Stores part p (trained) into the puppet part pp. */
 static gboolean
 store_part (const VpTrain *tr, Part *p, VpPuppetPart *pp, const double *zvoice, guint U,
-            GError **error)
+            guint V, GError **error)
 {
   const VpBwModel *m = p->model;
-  guint K = m->n_states, D = p->D, V = tr->cfg.voice_dims, len = 2 * p->n_points;
+  guint K = m->n_states, D = p->D, len = 2 * p->n_points;
   g_autofree double *pi = g_new (double, K);
   VpRemapConfig rc;
   double occ_sum = 0.0;
@@ -665,6 +731,85 @@ part_metadata (const Part *p)
   g_variant_dict_insert (&d, "pca-components", "u", p->C);
   g_variant_dict_insert (&d, "pca-variance", "d", p->pca->kept_fraction);
   return g_variant_dict_end (&d);
+}
+
+/* The spliced-context front end (VpTrainConfig.context_*): row t of the
+ * used frames gets [z_{t+o_1}; …; z_{t+o_m}], z the voice z-scored with
+ * vmean/vstd and neighbours clamped to the sequence's frames 0..T−1 —
+ * exactly what vp_analyzer computes at run time on an utterance. LDA on the
+ * facial occupancy of all parts (their γ side by side), the projected
+ * features z-scored into the puppet's voice_mean/std and *zvoice (replaced,
+ * U × context dims), the voice config given the "context-*" keys. The
+ * energy index and silence threshold keep referring to the raw features
+ * (z-scored with context-mean/std = vmean/vstd), as the analyzer reads them. */
+static gboolean
+context_front_end (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
+                   const double *vmean, const double *vstd, VpPuppet *pp, double **zvoice,
+                   GError **error)
+{
+  const VpTrainConfig *cfg = &tr->cfg;
+  guint V = cfg->voice_dims, m = cfg->n_context, D = m * V, Kt = 0, od, row = 0;
+  g_autofree double *x = NULL, *g = NULL, *proj = NULL, *y = NULL, *pmean = NULL, *pstd = NULL;
+  g_autofree gint32 *o = g_new (gint32, m);
+  GVariantDict d;
+
+  od = MIN (cfg->context_dims, D);
+  for (guint q = 0; q < n_parts; q++)
+    Kt += parts[q].model->n_states;
+  x = g_new (double, (gsize) U * D);
+  for (guint s = 0; s < tr->seqs->len; s++) {
+    const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+    for (guint t = 1; t < sq->T; t++, row++)
+      for (guint k = 0; k < m; k++) {
+        gint64 tt = CLAMP ((gint64) t + cfg->context_offsets[k], 0, (gint64) sq->T - 1);
+
+        for (guint i = 0; i < V; i++)
+          x[(gsize) row * D + k * V + i] = (sq->voice[(gsize) tt * V + i] - vmean[i]) / vstd[i];
+      }
+  }
+  g_assert (row == U);
+  g = g_new (double, (gsize) U * Kt);
+  for (guint t = 0, off = 0; t < U; t++, off = 0)
+    for (guint q = 0; q < n_parts; q++) {
+      guint K = parts[q].model->n_states;
+
+      memcpy (g + (gsize) t * Kt + off, parts[q].res.stats.gamma + (gsize) t * K,
+          sizeof (double) * K);
+      off += K;
+    }
+  proj = g_new (double, (gsize) od * D);
+  if (!vp_remap_fit_lda (g, U, Kt, x, D, od, cfg->context_reg, proj, error))
+    return FALSE;
+  y = g_new (double, (gsize) U * od);
+  cblas_dgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) U, (int) od, (int) D, 1.0, x,
+      (int) D, proj, (int) D, 0.0, y, (int) od);
+  pmean = g_new (double, od);
+  pstd = g_new (double, od);
+  vp_zscore_fit (y, U, od, pmean, pstd);
+  for (guint t = 0; t < U; t++)
+    for (guint i = 0; i < od; i++)
+      y[(gsize) t * od + i] = (y[(gsize) t * od + i] - pmean[i]) / pstd[i];
+
+  for (guint k = 0; k < m; k++)
+    o[k] = cfg->context_offsets[k];
+  g_variant_dict_init (&d, pp->voice_config);
+  g_variant_dict_insert_value (&d, "context-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, o, m, sizeof (gint32)));
+  g_variant_dict_insert_value (&d, "context-mean",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, vmean, V, sizeof (double)));
+  g_variant_dict_insert_value (&d, "context-std",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, vstd, V, sizeof (double)));
+  g_variant_dict_insert_value (&d, "context-projection",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, proj, (gsize) od * D, sizeof (double)));
+  g_clear_pointer (&pp->voice_config, g_variant_unref);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  pp->voice_dims = od;
+  pp->voice_mean = g_steal_pointer (&pmean);
+  pp->voice_std = g_steal_pointer (&pstd);
+  g_free (*zvoice);
+  *zvoice = g_steal_pointer (&y);
+  return TRUE;
 }
 
 VpPuppet *
@@ -786,11 +931,16 @@ vp_train_run (VpTrain *tr, VpTrainProgressFunc func, gpointer user_data, GError 
   pp->voice_dims = V;
   pp->voice_kinds = g_strdup (tr->voice_kinds);
   pp->voice_config = voice_config_complete (tr, voice, U, vmean, vstd);
-  pp->voice_mean = g_steal_pointer (&vmean);
-  pp->voice_std = g_steal_pointer (&vstd);
+  if (cfg->n_context > 0) {
+    if (!context_front_end (tr, parts, n_parts, U, vmean, vstd, pp, &zvoice, error))
+      goto out;
+  } else {
+    pp->voice_mean = g_steal_pointer (&vmean);
+    pp->voice_std = g_steal_pointer (&vstd);
+  }
   vp_puppet_alloc_parts (pp, n_parts);
   for (guint q = 0; q < n_parts; q++)
-    if (!store_part (tr, &parts[q], &pp->parts[q], zvoice, U, error))
+    if (!store_part (tr, &parts[q], &pp->parts[q], zvoice, U, pp->voice_dims, error))
       goto out;
 
   {

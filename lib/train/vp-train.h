@@ -27,6 +27,8 @@ typedef enum {
   VP_TRAIN_PRIOR_ML,         /* conventional maximum-likelihood Baum–Welch, same code with z = 0 */
 } VpTrainPrior;
 
+#define VP_TRAIN_MAX_CONTEXT 16
+
 typedef struct {
   /* the streams */
   gint         fps_n, fps_d;    /* frame rate of both streams */
@@ -54,9 +56,27 @@ typedef struct {
   gboolean     anneal;          /* anneal z from z − 2 (ALGORITHMS §1.2) */
   double       cov_prior;       /* covariance floor ε (default 1e-3) */
   double       voice_loading;   /* diagonal loading of the voice covariances (default 1e-3) */
+  /* spliced-context voice front end (docs/training.md, vp-analyzer.h):
+   * after the face model of each part is trained, the z-scored voice is
+   * spliced at these frame offsets (clamped to each sequence's frames),
+   * reduced by LDA on the facial occupancy γ (of all parts together) to
+   * context_dims dimensions, and the voice Gaussians are remapped on that;
+   * the puppet stores the projection in its voice config ("context-*") and
+   * has voice_dims = context_dims. n_context = 0 turns it off. Default
+   * -4, -2, 0, 2, 4 and 20 dims (at most n_context · V). */
+  gint         context_offsets[VP_TRAIN_MAX_CONTEXT];   /* each in [−100, 100] */
+  guint        n_context;
+  guint        context_dims;
+  double       context_reg;     /* LDA within-class loading (default 1e-3) */
 } VpTrainConfig;
 
 void vp_train_config_init (VpTrainConfig *config);
+
+/* Parses comma-separated context offsets ("-4,-2,0,2,4"; "" or NULL: none)
+ * into config->context_offsets / n_context. FALSE with VP_ERROR_INVALID_ARG
+ * (config unchanged) for something that is not a list of at most
+ * VP_TRAIN_MAX_CONTEXT distinct integers in [−100, 100]. */
+gboolean vp_train_config_set_context (VpTrainConfig *config, const gchar *offsets, GError **error);
 
 typedef struct _VpTrain VpTrain;
 

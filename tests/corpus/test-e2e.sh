@@ -3,19 +3,28 @@
 # conventional puppets from ground-truth landmarks + vpfeatures' features,
 # evaluate on held-out sentences and voices, check the ranking the paper
 # reports where it holds here, determinism, and that the puppet drives the
-# GStreamer synthesis chain.
+# GStreamer synthesis chain. The puppets use the trainer's default voice
+# front end: the spliced context (-4,-2,0,2,4, LDA to 20 dims; VpTrainConfig
+# context_*), which vp-eval sets through the training config.
 set -eu
 corpus_bin="$1"; eval_bin="$2"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 export GST_REGISTRY="$dir/registry.bin"
 
-"$corpus_bin" -o "$dir/c" --seed 3 --voices 4 --sentences 10 > /dev/null
-"$eval_bin" "$dir/c" --iterations 30 --save-puppet "$dir/p.puppet" > "$dir/r1" 2> /dev/null
+# 20 sentences: with 10 (1 400 training frames) the 20-dim context model
+# over-fits the few training sentences (docs/results.md)
+"$corpus_bin" -o "$dir/c" --seed 3 --voices 4 --sentences 20 > /dev/null
+"$eval_bin" "$dir/c" --iterations 30 --train-context=-4,-2,0,2,4 --train-context-dims 20 \
+  --save-puppet "$dir/p.puppet" > "$dir/r1" 2> /dev/null
 "$eval_bin" "$dir/c" --iterations 30 > "$dir/r2" 2> /dev/null
+"$eval_bin" "$dir/c" --iterations 30 --train-context= > "$dir/r0" 2> /dev/null
 cat "$dir/r1"
-s1=$(grep '^summary' "$dir/r1"); s2=$(grep '^summary' "$dir/r2")
-[ "$s1" = "$s2" ] || { echo "same seed gave different numbers:"; echo "$s1"; echo "$s2"; exit 1; }
+grep -q "the trainer's context front end (20 dims)" "$dir/r1" \
+  || { echo "FAILED: the trainer did not build its context front end"; exit 1; }
+s1=$(grep '^summary' "$dir/r1"); s2=$(grep '^summary' "$dir/r2"); s0=$(grep '^summary' "$dir/r0")
+[ "$s1" = "$s2" ] || { echo "same seed gave different numbers (or the default is not the context front end):"; echo "$s1"; echo "$s2"; exit 1; }
+echo "plain front end: $s0"
 
 get() { echo "$s1" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
 check() {  # check 'description' awk-expression
@@ -24,7 +33,8 @@ check() {  # check 'description' awk-expression
       -v ridge="$(get err_ridge)" -v ridgev="$(get err_ridge_voice)" \
       -v mean="$(get err_mean)" -v meanv="$(get err_mean_voice)" -v oracle="$(get err_oracle)" \
       -v oraclev="$(get err_oracle_voice)" \
-      -v rent="$(get rate_ent)" -v rml="$(get rate_ml)" "BEGIN { exit !($2) }" \
+      -v rent="$(get rate_ent)" -v rml="$(get rate_ml)" \
+      -v postv0="$(echo "$s0" | tr ' ' '\n' | sed -n 's/^err_post_voice=//p')" "BEGIN { exit !($2) }" \
     || { echo "FAILED: $1"; exit 1; }
   echo "ok: $1"
 }
@@ -44,6 +54,7 @@ check "entropic no worse than the conventional HMM on held-out sentences (within
 check "posterior-weighted synthesis no worse than Viterbi (within 5 %)" \
   "post < 1.05 * ent && postv < 1.05 * entv"
 check "entropy rate entropic below conventional (by 5 %)" "rent < 0.95 * rml"
+check "the context front end beats the plain one on held-out voices (by 10 %)" "postv < 0.9 * postv0"
 
 # the analyzer's spliced-context front end (voice config "context-*") decodes
 # exactly what the plain analyzer decodes on the features projected by vp-eval
@@ -54,7 +65,8 @@ echo "$line" | grep -q ': 0 of [1-9][0-9]* frames decode differently' \
   || { echo "FAILED: $line"; exit 1; }
 echo "ok: the analyzer's context front end matches the projection (${line#diagnose: })"
 
-# the trained puppet loads and drives vpfeatures ! vpviterbi ! vpgeodesic
+# the trained puppet (context front end: vpviterbi takes vpfeatures' 42
+# features, not the puppet's 20) loads and drives vpfeatures ! vpviterbi ! vpgeodesic
 wav=$(ls "$dir"/c/*.wav | head -1)
 gst-launch-1.0 -q filesrc location="$wav" ! wavparse ! audioconvert ! audioresample ! vpfeatures \
   ! vpviterbi puppet="$dir/p.puppet" ! vpgeodesic puppet="$dir/p.puppet" ! filesink location="$dir/face.f32"

@@ -2,6 +2,7 @@
  *
  *   vp-eval CORPUS_DIR [--states N] [--seed N] [--iterations N] [--save-puppet FILE] [--markdown]
  *           [--diagnose] [--kinds LIST] [--context OFFSETS [--lda-dims N] [--lda-reg R]]
+ *           [--train-context OFFSETS] [--train-context-dims N]
  *           [--deltas N] [--shrink L] [--ridge-lambda L]
  *
  * Trains an entropic puppet and a conventional (maximum-likelihood) one on
@@ -26,9 +27,10 @@
  * offsets and reduces them by LDA on the oracle state paths of the
  * training data (vp_remap_fit_lda) before training; the puppets get the
  * front end in their voice config and the analyzer decodes the raw
- * features through it (vp-analyzer.h). The trainer and vpviterbi do not
- * set it up yet (docs/results.md), so --save-puppet then writes a puppet
- * that the elements cannot use (it wants V_in features, not voice_dims). --deltas appends regression deltas,
+ * features through it (vp-analyzer.h). --train-context sets the trainer's
+ * own front end (VpTrainConfig.context_*: LDA on the facial occupancy,
+ * default -4,-2,0,2,4 and 20 dims; --train-context= turns it off); the
+ * --context experiment turns the trainer's off. --deltas appends regression deltas,
  * --shrink shrinks the voice covariances towards their diagonal, --kinds
  * picks the vpfeatures groups. The ridge baseline always uses the plain
  * features of --kinds. */
@@ -458,6 +460,15 @@ show_progress (const VpTrainProgress *p, gpointer user_data)
   return TRUE;
 }
 
+/* The trainer's spliced-context front end (VpTrainConfig.context_*):
+ * train_ctx_n < 0 leaves the trainer's default. */
+static gint train_ctx_off[VP_TRAIN_MAX_CONTEXT];
+static gint train_ctx_n = -1;
+static gint train_ctx_dims = 0;
+static double train_ctx_reg = -1;   /* < 0: the trainer's default */
+/* --context experiment: u->voice holds the features projected here */
+static gboolean voice_projected = FALSE;
+
 static VpPuppet *
 train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint iters,
        const gchar *kinds, double *secs)
@@ -479,6 +490,14 @@ train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint it
   cfg.prior = prior;
   cfg.seed = seed;
   cfg.max_iterations = iters;
+  if (train_ctx_n >= 0) {
+    cfg.n_context = (guint) train_ctx_n;
+    memcpy (cfg.context_offsets, train_ctx_off, sizeof (gint) * (gsize) train_ctx_n);
+  }
+  if (train_ctx_dims > 0)
+    cfg.context_dims = (guint) train_ctx_dims;
+  if (train_ctx_reg >= 0)
+    cfg.context_reg = train_ctx_reg;
   tr = vp_train_new (&cfg, &error);
   for (guint i = 0; tr && i < utts->len; i++) {
     Utt *u = utts->pdata[i];
@@ -557,8 +576,10 @@ decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, Pa
   VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, TRUE, 0);
   VpFbStats st;
   guint n = 0, nf;
-  /* with the context front end the analyzer reads the raw features */
-  gboolean raw = vp_analyzer_context_lookahead (an) > 0 || vp_analyzer_input_dims (an) != u->V;
+  /* with the --context experiment's front end the analyzer reads the raw
+   * features; with the trainer's it reads what the trainer was given */
+  gboolean raw = voice_projected
+      && (vp_analyzer_context_lookahead (an) > 0 || vp_analyzer_input_dims (an) != u->V);
 
   g_assert (vp_analyzer_input_dims (an) == (raw ? u->Vraw : u->V));
   if (emission_scale > 0)
@@ -637,6 +658,15 @@ diagnose (const VpPuppet *pp, GPtrArray *utts, const char *split, const char *la
   guint K = pt->hmm->n_states;
   guint64 n = 0, hit_frame = 0, hit_vit = 0;
   double ll_or = 0, ll_vit = 0;
+
+  g_autoptr (GVariant) ctx_off = pp->voice_config != NULL
+      ? g_variant_lookup_value (pp->voice_config, "context-offsets", NULL) : NULL;
+
+  if (!voice_projected && ctx_off != NULL) {
+    fprintf (stderr, "diagnose %s %s: skipped (the trainer's context front end; use "
+        "--train-context=)\n", split, label);
+    return;
+  }
 
   for (guint i = 0; i < utts->len; i++) {
     Utt *u = utts->pdata[i];
@@ -790,7 +820,7 @@ main (int argc, char **argv)
   gchar *save = NULL;
   gboolean markdown = FALSE, diag = FALSE;
   gint deltas = 0, lda_dims = 0;
-  gchar *context = NULL, *kinds_opt = NULL;
+  gchar *context = NULL, *kinds_opt = NULL, *train_context = NULL;
   double lda_reg = 1e-3;
   double shrink = 0.0, ridge_lambda = 10.0;
   GOptionEntry entries[] = {
@@ -805,6 +835,9 @@ main (int argc, char **argv)
     { "kinds", 0, 0, G_OPTION_ARG_STRING, &kinds_opt, "Feature groups (vpfeatures kinds, default: its default)", "LIST" },
     { "context", 0, 0, G_OPTION_ARG_STRING, &context, "Experiment: splice voice frames at these offsets (e.g. -6,-3,0,3,6) and reduce by LDA", "LIST" },
     { "lda-dims", 0, 0, G_OPTION_ARG_INT, &lda_dims, "LDA dimensions (default: the feature dimensions)", "N" },
+    { "train-context", 0, 0, G_OPTION_ARG_STRING, &train_context, "The trainer's context offsets (default: its default -4,-2,0,2,4; empty: off)", "LIST" },
+    { "train-context-dims", 0, 0, G_OPTION_ARG_INT, &train_ctx_dims, "The trainer's context dimensions (default: its default, 20)", "N" },
+    { "train-context-reg", 0, 0, G_OPTION_ARG_DOUBLE, &train_ctx_reg, "The trainer's LDA within-class loading (default: its default, 1e-3)", "R" },
     { "lda-reg", 0, 0, G_OPTION_ARG_DOUBLE, &lda_reg, "LDA within-class loading (default 1e-3)", "R" },
     { "emission-scale", 0, 0, G_OPTION_ARG_DOUBLE, &emission_scale, "Emission weight κ of the analyzer (default: the puppet's)", "K" },
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
@@ -831,6 +864,19 @@ main (int argc, char **argv)
     fprintf (stderr, "vp-eval: %s\n", error->message);
     return 2;
   }
+  if (train_context != NULL) {
+    VpTrainConfig tc;
+
+    vp_train_config_init (&tc);
+    if (!vp_train_config_set_context (&tc, train_context, &error)) {
+      fprintf (stderr, "vp-eval: %s\n", error->message);
+      return 2;
+    }
+    train_ctx_n = (gint) tc.n_context;
+    memcpy (train_ctx_off, tc.context_offsets, sizeof (gint) * tc.n_context);
+  }
+  if (context != NULL)
+    train_ctx_n = 0;   /* the experiment replaces the trainer's front end */
   utts = load_corpus (argv[1], &kinds);
   if (deltas > 0)
     for (guint i = 0; i < utts->len; i++)
@@ -851,6 +897,7 @@ main (int argc, char **argv)
       off[k] = atoi (f[k]);
     g_strfreev (f);
     proj = context_lda (ent, utts, off, m, lda_dims > 0 ? (guint) lda_dims : Vin, lda_reg);
+    voice_projected = TRUE;
     vp_puppet_free (ent);
     ent = train (utts, VP_TRAIN_PRIOR_ENTROPIC, states, seed, iters, kinds, &t0);
     t_ent += t0;
@@ -950,6 +997,8 @@ main (int argc, char **argv)
       markdown ? "####" : "#", argv[1], train_frames, kinds, ((Utt *) utts->pdata[0])->Vraw);
   if (context != NULL)
     printf (", spliced at %s and reduced by LDA to %u dims", context, ((Utt *) utts->pdata[0])->V);
+  else if (ent->voice_dims != ((Utt *) utts->pdata[0])->V)
+    printf (", the trainer's context front end (%u dims)", ent->voice_dims);
   printf ("\n");
   printf ("\n| model | held-out sentences: Err | RMSE | lip r | held-out voices: Err | RMSE | lip r |\n");
   printf ("|---|---|---|---|---|---|---|\n");
@@ -1023,6 +1072,7 @@ main (int argc, char **argv)
   vp_puppet_free (ml);
   g_free (save);
   g_free (context);
+  g_free (train_context);
   g_free (kinds_opt);
   return 0;
 }

@@ -2,7 +2,9 @@
  * from the built-in puppet go in through two harnesses on the one element,
  * a puppet file comes out, loads, validates and drives vpviterbi !
  * vpgeodesic better than the mean face; GAPs and segments split sequences;
- * errors leave an existing file untouched.
+ * errors leave an existing file untouched. Puppets get the spliced-context
+ * voice front end by default (#GstVpTrain:context): 20 model features from
+ * the stream's 8 or 16, which vpviterbi reads raw.
  *
  * VP_TEST_LIGHT=1 (automatic under valgrind) shrinks the data. */
 #include "vp-test-util.h"
@@ -329,7 +331,21 @@ GST_START_TEST (test_end_to_end)
   fail_unless (pp != NULL, "%s", err ? err->message : "");
   fail_unless_equals_int (pp->n_parts, 1);
   fail_unless_equals_int (pp->n_points, 68);
-  fail_unless_equals_int (pp->voice_dims, 8);
+  /* the default context front end: 5 offsets × 8 features reduced to 20 */
+  fail_unless_equals_int (pp->voice_dims, 20);
+  {
+    g_autoptr (GVariant) vo = g_variant_lookup_value (pp->voice_config, "context-offsets",
+        G_VARIANT_TYPE ("ai"));
+    g_autoptr (GVariant) vm = g_variant_lookup_value (pp->voice_config, "context-mean",
+        G_VARIANT_TYPE ("ad"));
+    g_autoptr (GVariant) vp = g_variant_lookup_value (pp->voice_config, "context-projection",
+        G_VARIANT_TYPE ("ad"));
+
+    fail_unless (vo != NULL && vm != NULL && vp != NULL);
+    fail_unless_equals_int (g_variant_n_children (vo), 5);
+    fail_unless_equals_int (g_variant_n_children (vm), 8);
+    fail_unless_equals_int (g_variant_n_children (vp), 20 * 5 * 8);
+  }
   fail_unless_equals_string (pp->voice_kinds, "builtin");
   fail_unless_equals_int (pp->fps_n, FPS_N);
   fail_unless_equals_int (pp->fps_d, FPS_D);
@@ -343,7 +359,8 @@ GST_START_TEST (test_end_to_end)
   /* "builtin" features are no vpfeatures layout: no energy to cut utterances at */
   fail_if (g_variant_lookup (pp->voice_config, "energy-index", "i", NULL));
 
-  /* and drives vpviterbi ! vpgeodesic from held-out voice far better than the mean face */
+  /* and drives vpviterbi ! vpgeodesic (fed the 8 raw features) from held-out
+   * voice far better than the mean face */
   e = drive_error (rig.location, pp, &ho);
   GST_INFO ("held-out Err through vpviterbi ! vpgeodesic: %.4f", e);
   fail_unless (e < 0.5, "held-out error %.3f (mean face: 1)", e);
@@ -512,14 +529,28 @@ GST_START_TEST (test_voice_config_silence_split)
 
   pp = vp_puppet_load (rig.location, &err);
   fail_unless (pp != NULL, "%s", err ? err->message : "");
-  fail_unless_equals_int (pp->voice_dims, 16);
+  fail_unless_equals_int (pp->voice_dims, 20);   /* the default context front end */
   fail_unless (g_variant_lookup (pp->voice_config, "lpc-order", "u", &order));
   fail_unless_equals_int (order, 12);
   fail_unless (g_variant_lookup (pp->voice_config, "energy-index", "i", &idx));
   fail_unless_equals_int (idx, 12 + 2);
   fail_unless (g_variant_lookup (pp->voice_config, "silence-threshold", "d", &thr));
   fail_unless (isfinite (thr));
-  raw = pp->voice_mean[idx] + thr * pp->voice_std[idx];
+  /* with the context front end the threshold is in z units of the raw features */
+  {
+    g_autoptr (GVariant) cm = g_variant_lookup_value (pp->voice_config, "context-mean",
+        G_VARIANT_TYPE ("ad"));
+    g_autoptr (GVariant) cs = g_variant_lookup_value (pp->voice_config, "context-std",
+        G_VARIANT_TYPE ("ad"));
+    gsize n;
+    const double *m, *sd;
+
+    fail_unless (cm != NULL && cs != NULL);
+    m = g_variant_get_fixed_array (cm, &n, sizeof (double));
+    fail_unless_equals_int (n, 16);
+    sd = g_variant_get_fixed_array (cs, &n, sizeof (double));
+    raw = m[idx] + thr * sd[idx];
+  }
   GST_INFO ("silence threshold %.3f z = %.2f ln power", thr, raw);
   fail_unless (raw > -21.0 && raw < -8.0, "threshold %.2f is not between pause and speech", raw);
 
@@ -619,6 +650,57 @@ GST_START_TEST (test_errors_keep_existing_file)
 }
 GST_END_TEST;
 
+/* context="" trains the plain front end (the puppet reads its 8 features
+ * as its model features); other offsets and dims are used; a context that is
+ * no list of offsets is an error that leaves an existing file alone. */
+GST_START_TEST (test_context_property)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  const guint T = 200;
+  Data d;
+
+  data_make (src, 51, T, &d);
+  for (guint c = 0; c < 3; c++) {
+    static const char *const ctx[] = { "", "-1,0,1", "-1,oops" };
+    g_autoptr (VpPuppet) pp = NULL;
+    g_autoptr (GVariant) vo = NULL;
+    Rig rig;
+    GError *err = NULL;
+
+    rig_setup (&rig, "states=6 max-iterations=5 seed=2");
+    g_object_set (rig.face->element, "context", ctx[c], "context-dims", 12, NULL);
+    if (c == 2)
+      write_sentinel (rig.location);
+    rig_push (&rig, &d, 0, T, 0, NULL, 0);
+    if (c == 2) {
+      fail_if (rig_eos (&rig));
+      err = vp_test_pop_error (rig.bus);
+      fail_unless (err != NULL);
+      fail_unless (g_error_matches (err, GST_RESOURCE_ERROR, GST_RESOURCE_ERROR_SETTINGS));
+      fail_unless (strstr (err->message, "context") != NULL, "%s", err->message);
+      g_error_free (err);
+      check_sentinel (rig.location);
+      rig_teardown (&rig);
+      continue;
+    }
+    fail_unless (rig_eos (&rig));
+    pp = vp_puppet_load (rig.location, &err);
+    fail_unless (pp != NULL, "%s", err ? err->message : "");
+    vo = g_variant_lookup_value (pp->voice_config, "context-offsets", G_VARIANT_TYPE ("ai"));
+    if (c == 0) {
+      fail_unless_equals_int (pp->voice_dims, 8);
+      fail_unless (vo == NULL);
+    } else {
+      fail_unless_equals_int (pp->voice_dims, 12);
+      fail_unless (vo != NULL);
+      fail_unless_equals_int (g_variant_n_children (vo), 3);
+    }
+    rig_teardown (&rig);
+  }
+  data_clear (&d);
+}
+GST_END_TEST;
+
 GST_START_TEST (test_framerate_mismatch)
 {
   GstHarness *hf = gst_harness_new_with_padnames ("vptrain", "face", NULL);
@@ -659,6 +741,14 @@ GST_START_TEST (test_properties)
   fail_unless_equals_float (var, 0.97);
   fail_if (split);
   fail_if (pose);
+  {
+    g_autofree gchar *ctx = NULL;
+    guint dims;
+
+    g_object_get (e, "context", &ctx, "context-dims", &dims, NULL);
+    fail_unless_equals_string (ctx, "-4,-2,0,2,4");
+    fail_unless_equals_int (dims, 20);
+  }
   gst_util_set_object_arg (G_OBJECT (e), "prior", "ml");
   g_object_get (e, "prior", &prior, NULL);
   fail_unless_equals_int (prior, 1);
@@ -677,6 +767,7 @@ vptrain_suite (void)
   suite_add_tcase (s, tc);
   tcase_add_test (tc, test_properties);
   tcase_add_test (tc, test_framerate_mismatch);
+  tcase_add_test (tc, test_context_property);
   tcase_add_test (tc, test_errors_keep_existing_file);
   tcase_add_test (tc, test_gaps_and_segments_split);
   tcase_add_test (tc, test_end_to_end);

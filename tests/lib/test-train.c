@@ -3,7 +3,7 @@
  * the log posterior never decreasing, bit-identical results for a seed, the
  * paper's figure-eight experiment (Brand 1999 §4.2.1, fig. 4) with the
  * entropic-vs-ML contrasts, and whole puppets trained on data drawn from the
- * built-in puppet.
+ * built-in puppet, with and without the spliced-context voice front end.
  *
  * VP_TEST_LIGHT=1 (automatic under valgrind) shrinks the data sets. */
 #include <math.h>
@@ -22,6 +22,7 @@
 #include "core/vp-error.h"
 #include "export/vp-controls.h"
 #include "model/vp-geodesic.h"
+#include "model/vp-analyzer.h"
 #include "model/vp-hmm.h"
 #include "model/vp-puppet.h"
 #include "model/vp-sample.h"
@@ -748,6 +749,7 @@ train_config (VpTrainConfig *cfg, const VpPuppet *pp)
   cfg->n_states = light () ? 10 : 16;
   cfg->max_iterations = light () ? 15 : 60;
   cfg->seed = 1;
+  cfg->n_context = 0;   /* the plain front end; test_puppet_context has the other */
 }
 
 static VpPuppet *
@@ -766,25 +768,37 @@ train_on (const VpTrainConfig *cfg, Synthetic *seqs, guint n_seqs, GError **erro
 /* Eq. 7 (ratio of sums) of the points predicted from held-out voice, as
  * displacements from the trained mean face: Viterbi on the voice, geodesic,
  * points. */
+static double path_error (const VpPuppet *pp, const Synthetic *ho, const guint *path);
+
 static double
 held_out_error (const VpPuppet *pp, const Synthetic *ho)
 {
   const VpPuppetPart *part = &pp->parts[0];
-  guint T = ho->T, V = pp->voice_dims, K = part->n_states, D = vp_puppet_part_dim (part);
-  guint P = pp->n_points;
+  guint T = ho->T, V = pp->voice_dims, K = part->n_states;
   g_autofree double *z = g_new (double, T * V), *logb = g_new (double, T * K);
-  g_autofree double *means = g_new (double, K * 2 * D), *covs = g_new (double, K * 4 * D * D);
-  g_autofree double *y = g_new (double, T * D);
   g_autofree guint *path = g_new (guint, T);
-  g_autofree float *pts = g_new (float, 2 * P);
-  g_autoptr (VpSynth) synth = NULL;
-  double num = 0.0, den = 0.0;
 
   for (guint t = 0; t < T; t++)
     for (guint i = 0; i < V; i++)
       z[t * V + i] = (ho->voice[t * V + i] - pp->voice_mean[i]) / pp->voice_std[i];
   vp_gaussian_logpdf_frames (part->voice, K, z, T, logb);
   g_assert_cmpfloat (vp_hmm_viterbi (part->hmm, logb, T, path), >, -INFINITY);
+  return path_error (pp, ho, path);
+}
+
+/* Eq. 7 of the points synthesised along a state path of part 0 (whole-face puppets). */
+static double
+path_error (const VpPuppet *pp, const Synthetic *ho, const guint *path)
+{
+  const VpPuppetPart *part = &pp->parts[0];
+  guint T = ho->T, K = part->n_states, D = vp_puppet_part_dim (part);
+  guint P = pp->n_points;
+  g_autofree double *means = g_new (double, K * 2 * D), *covs = g_new (double, K * 4 * D * D);
+  g_autofree double *y = g_new (double, T * D);
+  g_autofree float *pts = g_new (float, 2 * P);
+  g_autoptr (VpSynth) synth = NULL;
+  double num = 0.0, den = 0.0;
+
   for (guint j = 0; j < K; j++) {
     memcpy (means + j * 2 * D, part->face[j].mean, sizeof (double) * 2 * D);
     memcpy (covs + j * 4 * D * D, part->face[j].cov, sizeof (double) * 4 * D * D);
@@ -974,6 +988,7 @@ test_puppet_voice_config (void)
     cfg.n_states = 6;
     cfg.max_iterations = 3;
     cfg.seed = 1;
+    cfg.n_context = 0;   /* with it the energy is no model feature (test_puppet_context) */
     seq.voice = voice;
     pp = train_on (&cfg, &seq, 1, &err);
     g_assert_no_error (err);
@@ -1094,6 +1109,265 @@ test_puppet_split_pose (void)
   }
   for (guint s = 0; s < 2; s++)
     synthetic_clear (&seqs[s]);
+}
+
+/* The model features of the context front end computed here from the
+ * definition (vp-analyzer.h, VpTrainConfig.context_*): z-scored with
+ * context-mean/std, spliced at the offsets with neighbours clamped to the
+ * sequence, projected (T × dims, before the puppet's voice z-score). */
+static double *
+context_features (const VpPuppet *pp, const Synthetic *sq)
+{
+  g_autoptr (GVariant) vo = g_variant_lookup_value (pp->voice_config, "context-offsets", G_VARIANT_TYPE ("ai"));
+  g_autoptr (GVariant) vm = g_variant_lookup_value (pp->voice_config, "context-mean", G_VARIANT_TYPE ("ad"));
+  g_autoptr (GVariant) vs = g_variant_lookup_value (pp->voice_config, "context-std", G_VARIANT_TYPE ("ad"));
+  g_autoptr (GVariant) vp = g_variant_lookup_value (pp->voice_config, "context-projection", G_VARIANT_TYPE ("ad"));
+  gsize m, V, np, ns;
+  const gint32 *off = g_variant_get_fixed_array (vo, &m, sizeof (gint32));
+  const double *mean = g_variant_get_fixed_array (vm, &V, sizeof (double));
+  const double *sd = g_variant_get_fixed_array (vs, &ns, sizeof (double));
+  const double *proj = g_variant_get_fixed_array (vp, &np, sizeof (double));
+  guint od = pp->voice_dims, D = (guint) (m * V);
+  double *out = g_new0 (double, (gsize) sq->T * od);
+
+  g_assert_cmpuint (ns, ==, V);
+  g_assert_cmpuint (np, ==, (gsize) od * D);
+  for (guint t = 0; t < sq->T; t++)
+    for (guint r = 0; r < od; r++) {
+      double acc = 0;
+
+      for (guint k = 0; k < m; k++) {
+        gint tt = CLAMP ((gint) t + off[k], 0, (gint) sq->T - 1);
+
+        for (guint i = 0; i < V; i++)
+          acc += proj[(gsize) r * D + k * V + i] * (sq->voice[(gsize) tt * V + i] - mean[i]) / sd[i];
+      }
+      out[(gsize) t * od + r] = acc;
+    }
+  return out;
+}
+
+/* Frames pushed before the first frame is decided, fixed lag. */
+static guint
+first_decision (const VpPuppet *pp, const Synthetic *sq, guint lag)
+{
+  VpAnalyzer *an = vp_analyzer_new (pp, lag, FALSE, 0);
+  guint32 st[2];
+  guint n = 0;
+
+  while (n < sq->T) {
+    vp_analyzer_push (an, sq->voice + (gsize) n * vp_analyzer_input_dims (an));
+    n++;
+    if (vp_analyzer_pop (an, st, NULL))
+      break;
+  }
+  vp_analyzer_free (an);
+  return n;
+}
+
+/* The trainer's spliced-context front end (the default): consistent
+ * "context-*" keys, train/test agreement, decoding through vp_analyzer, the
+ * look-ahead, split puppets. */
+static void
+test_puppet_context (void)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  guint T = light () ? 300 : 900, V = src->voice_dims, U = 0;
+  Synthetic seqs[3], ho;
+  VpTrainConfig cfg, def;
+  g_autoptr (VpPuppet) pp = NULL, plain = NULL;
+  g_autoptr (GError) err = NULL;
+  static const gint want[] = { -4, -2, 0, 2, 4 };
+
+  for (guint s = 0; s < 3; s++)
+    synthetic_builtin (src, 100 + s, T / 3, &seqs[s]);
+  synthetic_builtin (src, 999, light () ? 200 : 400, &ho);
+  vp_train_config_init (&def);
+  train_config (&cfg, src);
+  /* the default: offsets −4, −2, 0, 2, 4 and 20 dims */
+  g_assert_cmpuint (def.n_context, ==, 5);
+  g_assert_cmpuint (def.context_dims, ==, 20);
+  g_assert_true (vp_train_config_set_context (&cfg, "-4, -2,0,2,4", &err));
+  g_assert_no_error (err);
+  g_assert_cmpuint (cfg.n_context, ==, 5);
+  for (guint k = 0; k < 5; k++)
+    g_assert_cmpint (cfg.context_offsets[k], ==, def.context_offsets[k]);
+  cfg.context_dims = 20;   /* ≤ 5 · V = 40 */
+  pp = train_on (&cfg, seqs, 3, &err);
+  g_assert_no_error (err);
+  g_assert_true (vp_puppet_validate (pp, NULL));
+  g_assert_cmpuint (pp->voice_dims, ==, 20);
+  g_assert_cmpuint (pp->parts[0].voice[0].dim, ==, 20);
+  {
+    g_autoptr (GVariant) vo = g_variant_lookup_value (pp->voice_config, "context-offsets", G_VARIANT_TYPE ("ai"));
+    g_autoptr (GVariant) vm = g_variant_lookup_value (pp->voice_config, "context-mean", G_VARIANT_TYPE ("ad"));
+    g_autoptr (GVariant) vs = g_variant_lookup_value (pp->voice_config, "context-std", G_VARIANT_TYPE ("ad"));
+    g_autoptr (GVariant) vp = g_variant_lookup_value (pp->voice_config, "context-projection", G_VARIANT_TYPE ("ad"));
+    gsize n;
+    const gint32 *o;
+    const double *m, *sd;
+    g_autofree double *sum = g_new0 (double, V), *sq = g_new0 (double, V);
+
+    g_assert_nonnull (vo);
+    g_assert_nonnull (vm);
+    g_assert_nonnull (vs);
+    g_assert_nonnull (vp);
+    o = g_variant_get_fixed_array (vo, &n, sizeof (gint32));
+    g_assert_cmpuint (n, ==, 5);
+    for (guint k = 0; k < 5; k++)
+      g_assert_cmpint (o[k], ==, want[k]);
+    g_assert_cmpuint (g_variant_n_children (vp), ==, 20 * 5 * V);
+    /* context-mean/std: the z-score of the raw training voice (frames t ≥ 1) */
+    m = g_variant_get_fixed_array (vm, &n, sizeof (double));
+    g_assert_cmpuint (n, ==, V);
+    sd = g_variant_get_fixed_array (vs, &n, sizeof (double));
+    g_assert_cmpuint (n, ==, V);
+    for (guint s = 0; s < 3; s++)
+      for (guint t = 1; t < seqs[s].T; t++)
+        for (guint i = 0; i < V; i++) {
+          sum[i] += seqs[s].voice[t * V + i];
+          sq[i] += (double) seqs[s].voice[t * V + i] * seqs[s].voice[t * V + i];
+        }
+    for (guint s = 0; s < 3; s++)
+      U += seqs[s].T - 1;
+    for (guint i = 0; i < V; i++) {
+      double mu = sum[i] / U, var = sq[i] / U - mu * mu;
+
+      g_assert_cmpfloat_with_epsilon (m[i], mu, 1e-6 * (1 + fabs (mu)));
+      g_assert_cmpfloat_with_epsilon (sd[i], sqrt (var), 1e-5 * sqrt (var));
+    }
+  }
+  /* no energy dimension among the model features: no silence keys */
+  g_assert_false (has_key (pp->voice_config, "energy-index", "i"));
+  g_assert_false (has_key (pp->voice_config, "silence-threshold", "d"));
+  /* the puppet's voice normalisation is that of the projected training
+   * features computed here from the definition: train and run time agree */
+  {
+    g_autofree double *sum = g_new0 (double, 20), *sq = g_new0 (double, 20);
+
+    for (guint s = 0; s < 3; s++) {
+      g_autofree double *f = context_features (pp, &seqs[s]);
+
+      for (guint t = 1; t < seqs[s].T; t++)
+        for (guint r = 0; r < 20; r++) {
+          sum[r] += f[t * 20 + r];
+          sq[r] += f[t * 20 + r] * f[t * 20 + r];
+        }
+    }
+    for (guint r = 0; r < 20; r++) {
+      double mu = sum[r] / U, sdv = sqrt (sq[r] / U - mu * mu);
+
+      g_assert_cmpfloat_with_epsilon (pp->voice_mean[r], mu, 1e-6 * (1 + fabs (mu)));
+      g_assert_cmpfloat_with_epsilon (pp->voice_std[r], sdv, 1e-6 * sdv);
+    }
+  }
+  /* the analyzer reads the V raw features and decodes a training sequence
+   * (whole utterance) as Viterbi on the features computed here */
+  {
+    const Synthetic *sq = &seqs[0];
+    guint K = pp->parts[0].n_states, differ = 0, n = 0;
+    VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, FALSE, 0);
+    g_autofree double *f = context_features (pp, sq), *logb = g_new (double, sq->T * K);
+    g_autofree guint *path = g_new (guint, sq->T), *got = g_new (guint, sq->T);
+    guint32 st;
+
+    g_assert_cmpuint (vp_analyzer_input_dims (an), ==, V);
+    g_assert_cmpuint (vp_analyzer_context_lookahead (an), ==, 4);
+    g_assert_false (vp_analyzer_can_split (an));
+    for (guint t = 0; t < sq->T; t++)
+      for (guint r = 0; r < 20; r++)
+        f[t * 20 + r] = (f[t * 20 + r] - pp->voice_mean[r]) / pp->voice_std[r];
+    vp_gaussian_logpdf_frames (pp->parts[0].voice, K, f, sq->T, logb);
+    g_assert_cmpfloat (vp_hmm_viterbi (pp->parts[0].hmm, logb, sq->T, path), >, -INFINITY);
+    for (guint t = 0; t < sq->T; t++)
+      vp_analyzer_push (an, sq->voice + t * V);
+    vp_analyzer_finish (an);
+    while (vp_analyzer_pop (an, &st, NULL)) {
+      g_assert_cmpuint (n, <, sq->T);
+      got[n] = st;
+      differ += st != path[n];
+      n++;
+    }
+    g_assert_cmpuint (n, ==, sq->T);
+    vp_analyzer_free (an);
+    g_test_message ("context analyzer vs Viterbi on the definition: %u of %u frames differ",
+        differ, sq->T);
+    g_assert_cmpuint (differ, <=, sq->T / 100);
+    /* and the decoded training sequence gives its face back */
+    g_assert_cmpfloat (path_error (pp, sq, got), <, 0.5);
+  }
+  /* held-out voice through the analyzer: far better than the mean face */
+  {
+    VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, FALSE, 0);
+    g_autofree guint *got = g_new (guint, ho.T);
+    guint32 st;
+    guint n = 0;
+    double e;
+
+    for (guint t = 0; t < ho.T; t++)
+      vp_analyzer_push (an, ho.voice + t * V);
+    vp_analyzer_finish (an);
+    while (n < ho.T && vp_analyzer_pop (an, &st, NULL))
+      got[n++] = st;
+    g_assert_cmpuint (n, ==, ho.T);
+    vp_analyzer_free (an);
+    e = path_error (pp, &ho, got);
+    g_test_message ("held-out Err (eq. 7) from voice, context front end: %.4f", e);
+    g_assert_cmpfloat (e, <, 0.5);
+  }
+  /* fixed lag: the first frame is decided exactly the look-ahead later
+   * than with the plain front end */
+  cfg.n_context = 0;
+  plain = train_on (&cfg, seqs, 3, &err);
+  g_assert_no_error (err);
+  for (guint lag = 1; lag <= 6; lag += 5)
+    g_assert_cmpuint (first_decision (pp, &seqs[0], lag), ==,
+        first_decision (plain, &seqs[0], lag) + 4);
+  /* bad settings */
+  g_assert_false (vp_train_config_set_context (&cfg, "-4,x", &err));
+  g_assert_error (err, VP_ERROR, VP_ERROR_INVALID_ARG);
+  g_clear_error (&err);
+  g_assert_false (vp_train_config_set_context (&cfg, "1,1", &err));
+  g_clear_error (&err);
+  g_assert_false (vp_train_config_set_context (&cfg, "101", &err));
+  g_clear_error (&err);
+  g_assert_true (vp_train_config_set_context (&cfg, "", &err));
+  g_assert_cmpuint (cfg.n_context, ==, 0);
+  /* a split puppet: one projection, both parts' voice Gaussians on it */
+  {
+    g_autoptr (VpPuppet) sp = NULL;
+    VpAnalyzer *an;
+    guint32 st[2];
+    guint n = 0;
+
+    train_config (&cfg, src);
+    g_assert_true (vp_train_config_set_context (&cfg, "-2,0,3", NULL));
+    cfg.context_dims = 100;   /* more than 3 · V: clamped to 24 */
+    cfg.split = TRUE;
+    cfg.n_states = 8;
+    cfg.max_iterations = light () ? 8 : 20;
+    sp = train_on (&cfg, seqs, 3, &err);
+    g_assert_no_error (err);
+    g_assert_cmpuint (sp->n_parts, ==, 2);
+    g_assert_cmpuint (sp->voice_dims, ==, 3 * V);
+    g_assert_cmpuint (sp->parts[1].voice[0].dim, ==, 3 * V);
+    an = vp_analyzer_new (sp, VP_DECODER_WHOLE, FALSE, 0);
+    g_assert_cmpuint (vp_analyzer_input_dims (an), ==, V);
+    g_assert_cmpuint (vp_analyzer_context_lookahead (an), ==, 3);
+    for (guint t = 0; t < seqs[1].T; t++)
+      vp_analyzer_push (an, seqs[1].voice + t * V);
+    vp_analyzer_finish (an);
+    while (vp_analyzer_pop (an, st, NULL)) {
+      g_assert_cmpuint (st[0], <, sp->parts[0].n_states);
+      g_assert_cmpuint (st[1], >=, sp->parts[0].n_states);
+      n++;
+    }
+    g_assert_cmpuint (n, ==, seqs[1].T);
+    vp_analyzer_free (an);
+  }
+  for (guint s = 0; s < 3; s++)
+    synthetic_clear (&seqs[s]);
+  synthetic_clear (&ho);
 }
 
 static void
@@ -1217,6 +1491,7 @@ main (int argc, char **argv)
   g_test_add_func ("/train/puppet/deterministic", test_puppet_deterministic);
   g_test_add_func ("/train/puppet/voice-config", test_puppet_voice_config);
   g_test_add_func ("/train/puppet/split-pose", test_puppet_split_pose);
+  g_test_add_func ("/train/puppet/context", test_puppet_context);
   g_test_add_func ("/train/puppet/errors", test_puppet_errors);
   g_test_add_func ("/train/puppet/cancel", test_puppet_cancel);
   return g_test_run ();
