@@ -2,6 +2,7 @@
 #include "vp-test-util.h"
 
 #include <math.h>
+#include <string.h>
 #include <glib/gstdio.h>
 
 #include "vp-common.h"
@@ -184,6 +185,136 @@ GST_START_TEST (test_fixed_lag_streams_and_reports_latency)
   gst_harness_push_event (h, gst_event_new_eos ());
   fail_unless_equals_int (gst_harness_buffers_received (h), T);
   gst_harness_teardown (h);
+}
+GST_END_TEST;
+
+/* A puppet with a spliced-context voice front end (voice config
+ * "context-*", vp-analyzer.h) built so that its model features are known:
+ * 16 raw features per frame (the built-in puppet's 8, then 8 distractors),
+ * offsets −2, 0, 3, identity z-score, and a projection that picks the first
+ * 8 features of offset 0. The built-in normalisation is the identity, so it
+ * must decode the first 8 features exactly as the built-in puppet does,
+ * decided 3 frames later in fixed-lag mode. */
+static gchar *
+context_puppet_file (gchar **dir)
+{
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const gint32 off[3] = { -2, 0, 3 };
+  double mean[16], sd[16], proj[8 * 3 * 16];
+  GVariantDict d;
+  gchar *path;
+
+  for (guint i = 0; i < 8; i++)
+    fail_unless (pp->voice_mean[i] == 0.0 && pp->voice_std[i] == 1.0);
+  for (guint i = 0; i < 16; i++) {
+    mean[i] = 0.0;
+    sd[i] = 1.0;
+  }
+  memset (proj, 0, sizeof proj);
+  for (guint r = 0; r < 8; r++)
+    proj[r * 48 + 16 + r] = 1.0;
+  g_variant_dict_init (&d, pp->voice_config);
+  g_variant_dict_insert_value (&d, "context-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, off, 3, sizeof (gint32)));
+  g_variant_dict_insert_value (&d, "context-mean",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, mean, 16, sizeof (double)));
+  g_variant_dict_insert_value (&d, "context-std",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, sd, 16, sizeof (double)));
+  g_variant_dict_insert_value (&d, "context-projection",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, proj, 8 * 48, sizeof (double)));
+  g_clear_pointer (&pp->voice_config, g_variant_unref);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  *dir = g_dir_make_tmp ("vp-vpviterbi-XXXXXX", NULL);
+  fail_unless (*dir != NULL);
+  path = g_build_filename (*dir, "context.puppet", NULL);
+  fail_unless (vp_puppet_save (pp, path, NULL));
+  return path;
+}
+
+#define CONTEXT_CAPS "application/x-vp-features,format=F32LE,n-dims=16,framerate=30000/1001"
+
+GST_START_TEST (test_context_puppet)
+{
+  g_autoptr (VpPuppet) pp = builtin (1);
+  g_autofree gchar *dir = NULL, *path = context_puppet_file (&dir);
+  const guint T = 300;
+  g_autofree float *feat = g_new (float, T * 8), *wide = g_new (float, T * 16);
+  guint lag = (guint) ceil (0.5 * FPS_N / FPS_D);   /* 15 frames */
+  g_autoptr (GRand) r = g_rand_new_with_seed (9);
+
+  vp_puppet_sample_voice (pp, 21, T, feat, NULL);
+  for (guint t = 0; t < T; t++)
+    for (guint i = 0; i < 16; i++)
+      wide[t * 16 + i] = i < 8 ? feat[t * 8 + i] : (float) g_rand_double_range (r, -50, 50);
+  for (guint mode = 0; mode < 2; mode++) {
+    g_autofree gchar *desc = g_strdup_printf ("vpviterbi puppet=%s %s", path,
+        mode ? "latency=500" : "");
+    GstHarness *h = gst_harness_new_parse (desc);
+    GPtrArray *out, *plain = run_viterbi (mode ? "latency=500" : "", feat, T);
+    GstCaps *caps;
+    GstStructure *st;
+    gint dims = 0;
+
+    /* it asks for the 16 raw features, not its 8 model features */
+    caps = gst_pad_peer_query_caps (h->srcpad, NULL);
+    st = gst_caps_get_structure (caps, 0);
+    fail_unless (gst_structure_get_int (st, "n-dims", &dims));
+    fail_unless_equals_int (dims, 16);
+    gst_caps_unref (caps);
+    gst_harness_set_src_caps_str (h, CONTEXT_CAPS);
+    fail_unless_equals_int (vp_test_push_frames (h, wide, T, 16, FPS_N, FPS_D), GST_FLOW_OK);
+    if (mode == 1) {
+      GstQuery *q = gst_query_new_latency ();
+      GstClockTime min, max;
+      gboolean live;
+
+      /* the look-ahead of offset +3 on top of the 15 frames of latency */
+      fail_unless_equals_int (gst_harness_buffers_received (h), T - lag - 3);
+      fail_unless (gst_pad_peer_query (h->sinkpad, q));
+      gst_query_parse_latency (q, &live, &min, &max);
+      fail_unless_equals_uint64 (min, vp_frame_to_time (lag + 3, FPS_N, FPS_D));
+      gst_query_unref (q);
+    } else {
+      fail_unless_equals_int (gst_harness_buffers_received (h), 0);
+    }
+    fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+    out = vp_test_pull_all (h);
+    fail_unless_equals_int (out->len, T);
+    fail_unless_equals_int (plain->len, T);
+    for (guint t = 0; t < T; t++) {
+      GstBuffer *a = g_ptr_array_index (out, t), *b = g_ptr_array_index (plain, t);
+
+      fail_unless_equals_int (vp_test_buffer_state (a, 0), vp_test_buffer_state (b, 0));
+      fail_unless_equals_uint64 (GST_BUFFER_PTS (a), GST_BUFFER_PTS (b));
+    }
+    g_ptr_array_unref (out);
+    g_ptr_array_unref (plain);
+    gst_harness_teardown (h);
+  }
+  /* the 8 model features are refused, with the count it wants */
+  {
+    GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+    GstHarness *h;
+    GstBus *bus;
+    GError *err;
+
+    g_object_set (e, "puppet", path, NULL);
+    h = gst_harness_new_with_element (e, "sink", "src");
+    bus = vp_test_attach_bus (e);
+    gst_harness_play (h);
+    gst_harness_push_event (h, gst_event_new_stream_start ("test"));
+    gst_harness_push_event (h, gst_event_new_caps (gst_caps_from_string (FEATURE_CAPS)));
+    err = vp_test_pop_error (bus);
+    fail_unless (err != NULL);
+    fail_unless (strstr (err->message, "expects 16 voice features") != NULL, "%s", err->message);
+    g_error_free (err);
+    gst_element_set_bus (e, NULL);
+    gst_object_unref (bus);
+    gst_object_unref (e);
+    gst_harness_teardown (h);
+  }
+  g_remove (path);
+  g_rmdir (dir);
 }
 GST_END_TEST;
 
@@ -493,6 +624,7 @@ vpviterbi_suite (void)
   tcase_add_test (tc, test_output_caps);
   tcase_add_test (tc, test_fixed_lag_matches_segment);
   tcase_add_test (tc, test_fixed_lag_streams_and_reports_latency);
+  tcase_add_test (tc, test_context_puppet);
   tcase_add_test (tc, test_wrong_dims_fails_negotiation);
   tcase_add_test (tc, test_wrong_framerate_fails_negotiation);
   tcase_add_test (tc, test_caps_query_offers_puppet_format);
