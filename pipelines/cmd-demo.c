@@ -12,6 +12,7 @@
 #include <gst/app/gstappsink.h>
 
 #include "export/vp-voice-fit.h"
+#include "model/vp-analyzer.h"
 #include "model/vp-puppet.h"
 #include "model/vp-sample.h"
 #include "vp-caps.h"
@@ -129,6 +130,13 @@ cmd_demo (int argc, char **argv)
   puppet = vp_element_load_puppet (puppet_loc, &error);
   if (puppet == NULL) {
     fprintf (stderr, "voicepuppet demo: cannot load puppet %s: %s\n", puppet_loc, error->message);
+    return 1;
+  }
+  if (vp_puppet_input_dims (puppet) != puppet->voice_dims) {
+    fprintf (stderr, "voicepuppet demo: the puppet %s reads its voice through a spliced-context "
+        "front end, so the demo cannot feed it voice sampled from its model; drive it from audio "
+        "with 'voicepuppet synth' instead\n", puppet_loc);
+    vp_puppet_free (puppet);
     return 1;
   }
   T = (guint) (seconds * puppet->fps_n / puppet->fps_d + 0.5);

@@ -7,6 +7,7 @@
 
 #include "export/vp-cues.h"
 #include "export/vp-track.h"
+#include "model/vp-analyzer.h"
 #include "model/vp-hmm.h"
 #include "vp-cli-draw.h"
 #include "vp-cli-synth.h"
@@ -64,8 +65,9 @@ summary (const VpPuppet *puppet, const char *location, const VpMouthShape *shape
     print_number (s, md_perp);
     g_string_append_printf (s, ", \"iterations\": %u},\n",
         logpost ? (guint) g_variant_n_children (logpost) : 0);
-    g_string_append_printf (s, "  \"voice\": {\"dims\": %u, \"kinds\": %s, \"energy-index\": %d, "
-        "\"silence-threshold\": ", puppet->voice_dims, kinds_q, energy);
+    g_string_append_printf (s, "  \"voice\": {\"dims\": %u, \"model-dims\": %u, \"kinds\": %s, "
+        "\"energy-index\": %d, \"silence-threshold\": ", vp_puppet_input_dims (puppet),
+        puppet->voice_dims, kinds_q, energy);
     print_number (s, thr);
     g_string_append (s, "},\n  \"parts\": [");
   } else {
@@ -87,8 +89,11 @@ summary (const VpPuppet *puppet, const char *location, const VpMouthShape *shape
     if (isfinite (md_perp))
       g_string_append_printf (s, ", perplexity %.3f", md_perp);
     g_string_append (s, "\n");
-    g_string_append_printf (s, "  voice: %u features, kinds %s", puppet->voice_dims,
+    g_string_append_printf (s, "  voice: %u features, kinds %s", vp_puppet_input_dims (puppet),
         puppet->voice_kinds && *puppet->voice_kinds ? puppet->voice_kinds : "(unnamed)");
+    if (vp_puppet_input_dims (puppet) != puppet->voice_dims)
+      g_string_append_printf (s, "; spliced context reduced to %u model features",
+          puppet->voice_dims);
     if (energy >= 0)
       g_string_append_printf (s, "; energy in dimension %d, silence below %.3g z", energy,
           isfinite (thr) ? thr : -1.0);

@@ -9,6 +9,7 @@
 
 #include "export/vp-controls.h"
 #include "face/vp-layout.h"
+#include "model/vp-analyzer.h"
 #include "vp-caps.h"
 
 void
@@ -114,6 +115,7 @@ vp_cli_face_sink_attach (VpCliFaceSink *fs, GstElement *appsink, const VpPuppet 
 
 typedef struct {
   const VpPuppet *puppet;
+  guint input_dims;        /* features per frame vpfeatures sends (vp_puppet_input_dims) */
   VpStateTrack *track;
   GArray *silent;          /* guint8 per feature frame */
 } Collect;
@@ -172,7 +174,7 @@ static void
 features_from_buffer (GstPad *pad, GstBuffer *buf, Collect *c)
 {
   GstMapInfo map;
-  gsize fsize = sizeof (float) * c->puppet->voice_dims;
+  gsize fsize = sizeof (float) * c->input_dims;
 
   if (gst_buffer_map (buf, &map, GST_MAP_READ)) {
     for (gsize off = 0; off + fsize <= map.size; off += fsize) {
@@ -254,6 +256,7 @@ vp_cli_synth_from_audio (VpCliSynth *s, const char *input)
     return VP_EXIT_FAILURE;
 
   c.puppet = s->puppet;
+  c.input_dims = vp_puppet_input_dims (s->puppet);
   c.silent = g_array_new (FALSE, FALSE, sizeof (guint8));
   add_probe (pipeline, "viterbi", states_probe, &c);
   add_probe (pipeline, "features", features_probe, &c);

@@ -11,6 +11,7 @@
 #include <glib/gstdio.h>
 
 #include "audio/vp-features.h"
+#include "model/vp-analyzer.h"
 #include "vp-common.h"
 
 void
@@ -204,10 +205,12 @@ vp_cli_features_props (const VpPuppet *puppet, gchar **props, GError **error)
     else if (g_variant_lookup (puppet->voice_config, "lpc-order", "i", &iorder) && iorder > 0)
       cfg.lpc_order = (guint) iorder;
   }
-  if (vp_features_config_n_dims (&cfg) != puppet->voice_dims) {
+  /* a spliced-context front end reads the raw features, not voice_dims */
+  if (vp_features_config_n_dims (&cfg) != vp_puppet_input_dims (puppet)) {
     g_set_error (error, G_OPTION_ERROR, G_OPTION_ERROR_FAILED,
         "the puppet expects %u voice features of kinds '%s', but vpfeatures makes %u with "
-        "those settings", puppet->voice_dims, puppet->voice_kinds, vp_features_config_n_dims (&cfg));
+        "those settings", vp_puppet_input_dims (puppet), puppet->voice_kinds,
+        vp_features_config_n_dims (&cfg));
     return FALSE;
   }
   s = g_string_new ("kinds=");

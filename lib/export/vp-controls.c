@@ -209,8 +209,9 @@ vp_puppet_frame_silent (const VpPuppet *puppet, const float *features)
         G_VARIANT_TYPE ("ad"));
 
     if (cm != NULL && cs != NULL && g_variant_n_children (cs) == g_variant_n_children (cm)) {
-      const double *m = g_variant_get_fixed_array (cm, NULL, sizeof (double));
-      const double *sd = g_variant_get_fixed_array (cs, NULL, sizeof (double));
+      gsize nm, ns;
+      const double *m = g_variant_get_fixed_array (cm, &nm, sizeof (double));
+      const double *sd = g_variant_get_fixed_array (cs, &ns, sizeof (double));
 
       z = (features[idx] - m[idx]) / sd[idx];
     } else {

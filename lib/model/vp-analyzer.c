@@ -401,6 +401,16 @@ vp_analyzer_input_dims (const VpAnalyzer *an)
 }
 
 guint
+vp_puppet_input_dims (const VpPuppet *puppet)
+{
+  VpAnalyzer *an = vp_analyzer_new (puppet, VP_DECODER_WHOLE, FALSE, 0);
+  guint d = an->in_dims;
+
+  vp_analyzer_free (an);
+  return d;
+}
+
+guint
 vp_analyzer_context_lookahead (const VpAnalyzer *an)
 {
   return an->n_off > 0 ? (guint) an->max_off : 0;

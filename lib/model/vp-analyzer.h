@@ -51,6 +51,9 @@ gboolean vp_analyzer_can_split (const VpAnalyzer *an);
 guint vp_analyzer_input_dims (const VpAnalyzer *an);
 /* Extra frames of look-ahead of the context front end (0 without it). */
 guint vp_analyzer_context_lookahead (const VpAnalyzer *an);
+/* vp_analyzer_input_dims() of an analyzer of this (validated) puppet: the
+ * raw features per frame it must be fed (what vpfeatures must produce). */
+guint vp_puppet_input_dims (const VpPuppet *puppet);
 
 /* One frame of vp_analyzer_input_dims() raw (un-normalised) features. Returns VpAnalyzerPushFlags. */
 guint vp_analyzer_push (VpAnalyzer *an, const float *features);
