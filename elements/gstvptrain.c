@@ -22,7 +22,10 @@
  * why and leaves the file alone; so does an input that failed (a torn frame,
  * unusable caps): the EOS after such a flow error does not train. The
  * puppet's voice config records where the voice features' energy is when
- * they follow vpfeatures' layout, for vpviterbi's silence cuts. See
+ * they follow vpfeatures' layout, for vpviterbi's silence cuts. By default
+ * the voice model reads a spliced context of voice frames
+ * (#GstVpTrain:context, reduced by LDA to #GstVpTrain:context-dims), which
+ * vpviterbi applies to the same raw features at run time. See
  * docs/training.md.
  *
  * ## Example launch line

@@ -297,13 +297,15 @@ GST_START_TEST (test_context_puppet)
     GstHarness *h;
     GstBus *bus;
     GError *err;
+    GstCaps *caps = gst_caps_from_string (FEATURE_CAPS);
 
     g_object_set (e, "puppet", path, NULL);
     h = gst_harness_new_with_element (e, "sink", "src");
     bus = vp_test_attach_bus (e);
     gst_harness_play (h);
     gst_harness_push_event (h, gst_event_new_stream_start ("test"));
-    gst_harness_push_event (h, gst_event_new_caps (gst_caps_from_string (FEATURE_CAPS)));
+    gst_harness_push_event (h, gst_event_new_caps (caps));
+    gst_caps_unref (caps);
     err = vp_test_pop_error (bus);
     fail_unless (err != NULL);
     fail_unless (strstr (err->message, "expects 16 voice features") != NULL, "%s", err->message);
