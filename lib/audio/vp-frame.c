@@ -233,9 +233,10 @@ bessel_i0 (double x)
   return sum;
 }
 
-/* The continuous kernel at u input samples from the output time. */
+/* The continuous kernel at u input samples from the output time;
+ * i0_beta = bessel_i0 (beta), computed once by the caller. */
 static double
-rs_kernel (double u, double fc, double hw, double beta)
+rs_kernel (double u, double fc, double hw, double beta, double i0_beta)
 {
   double x, s, r;
 
@@ -244,21 +245,23 @@ rs_kernel (double u, double fc, double hw, double beta)
   x = 2.0 * fc * u;
   s = fabs (x) < 1e-12 ? 1.0 : sin (G_PI * x) / (G_PI * x);
   r = u / hw;
-  return 2.0 * fc * s * bessel_i0 (beta * sqrt (1.0 - r * r)) / bessel_i0 (beta);
+  return 2.0 * fc * s * bessel_i0 (beta * sqrt (1.0 - r * r)) / i0_beta;
 }
 
-/* Coefficients for taps j = −hw+1..hw at fractional position frac, unit sum. */
+/* Coefficients for taps j = −hw+1..hw at fractional position frac, unit
+ * sum; k: 2·hw doubles of scratch (each kernel value is computed once). */
 static void
-rs_fill_exact (const VpResampler *r, double frac, double fc, double beta, float *c)
+rs_fill_exact (const VpResampler *r, double frac, double fc, double beta, double i0_beta,
+               double *k, float *c)
 {
   double sum = 0.0;
 
-  for (guint t = 0; t < 2 * r->hw; t++)
-    sum += rs_kernel ((gint) t - (gint) r->hw + 1 - frac, fc, r->hw, beta);
-  for (guint t = 0; t < r->ntaps; t++) {
-    gint j = (gint) t - (gint) r->hw + 1;
-    c[t] = t < 2 * r->hw ? (float) (rs_kernel (j - frac, fc, r->hw, beta) / sum) : 0.0f;
+  for (guint t = 0; t < 2 * r->hw; t++) {
+    k[t] = rs_kernel ((gint) t - (gint) r->hw + 1 - frac, fc, r->hw, beta, i0_beta);
+    sum += k[t];
   }
+  for (guint t = 0; t < r->ntaps; t++)
+    c[t] = t < 2 * r->hw ? (float) (k[t] / sum) : 0.0f;
 }
 
 static void
@@ -286,7 +289,7 @@ VpResampler *
 vp_resampler_new (guint in_rate, guint out_rate)
 {
   VpResampler *r;
-  double nyq_low, fc, beta, len_s;
+  double nyq_low, fc, beta, len_s, i0_beta;
   guint64 g;
 
   g_return_val_if_fail (in_rate > 0 && out_rate > 0, NULL);
@@ -306,16 +309,20 @@ vp_resampler_new (guint in_rate, guint out_rate)
   r->hw = MAX (2u, (guint) ceil (0.5 * len_s * in_rate));
   r->ntaps = (2 * r->hw + 7) & ~7u;
   r->edge = g_new0 (float, r->ntaps);
+  i0_beta = bessel_i0 (beta);
   if (r->up <= RS_MAX_PHASES) {
+    double *k = g_new (double, 2 * r->hw);
+
     r->table = g_new (float, r->up * r->ntaps);
     for (guint64 p = 0; p < r->up; p++)
-      rs_fill_exact (r, (double) p / r->up, fc, beta, r->table + p * r->ntaps);
+      rs_fill_exact (r, (double) p / r->up, fc, beta, i0_beta, k, r->table + p * r->ntaps);
+    g_free (k);
   } else {
     guint n = 2 * r->hw * RS_DENSE_OVERSAMPLE + 1;
 
     r->dense = g_new (double, n);
     for (guint i = 0; i < n; i++)
-      r->dense[i] = rs_kernel ((double) i / RS_DENSE_OVERSAMPLE - r->hw, fc, r->hw, beta);
+      r->dense[i] = rs_kernel ((double) i / RS_DENSE_OVERSAMPLE - r->hw, fc, r->hw, beta, i0_beta);
     r->coef = g_new0 (float, r->ntaps);
   }
   return r;

@@ -200,7 +200,7 @@ vp_hmm_forward_backward (const VpHmm *hmm, const double *logb, guint T,
                          double *gamma, VpFbStats *stats, GError **error)
 {
   guint K;
-  double *alpha, *b, *c, *buf, *beta, *beta_next, *bb;
+  double *alpha, *b, *c, *buf, *beta, *beta_next, *bb, *log_bb;
   double loglik = 0.0, h_path = 0.0, h_marg = 0.0;
   gboolean ok = TRUE;
 
@@ -218,10 +218,11 @@ vp_hmm_forward_backward (const VpHmm *hmm, const double *logb, guint T,
   alpha = gamma != NULL ? gamma : g_new (double, (gsize) T * K);
   b = g_new (double, (gsize) T * K);
   c = g_new (double, T);
-  buf = g_new (double, 3 * (gsize) K);
+  buf = g_new (double, 4 * (gsize) K);
   beta = buf;
   beta_next = buf + K;
   bb = buf + 2 * K;
+  log_bb = buf + 3 * K;
 
   for (guint t = 0; t < T; t++) {
     double m;
@@ -239,7 +240,9 @@ vp_hmm_forward_backward (const VpHmm *hmm, const double *logb, guint T,
   /* Backward pass, turning α into γ and accumulating the entropies:
    * H(S|X) = H(γ_1) + Σ_t Σ_ij ξ_t(i,j) (−ln P(s_{t+1}=j | s_t=i, X)), with
    * w_ij = A_ij B_{t+1}(j) β_{t+1}(j) / c_{t+1}, β_t(i) = Σ_j w_ij,
-   * ξ_t(i,j) = α_t(i) w_ij and P(j | i, X) = w_ij / β_t(i). */
+   * ξ_t(i,j) = α_t(i) w_ij and P(j | i, X) = w_ij / β_t(i).
+   * ln w_ij = ln A_ij + ln bb_j − ln β_t(i): 2K logarithms per frame
+   * instead of nnz. */
   for (guint j = 0; j < K; j++)
     beta_next[j] = 1.0;
   h_marg = entropy_nats (alpha + (gsize) (T - 1) * K, K);  /* γ_T = α_T */
@@ -248,8 +251,10 @@ vp_hmm_forward_backward (const VpHmm *hmm, const double *logb, guint T,
     double *g = alpha + (gsize) (t - 1) * K;
     double *tmp;
 
-    for (guint j = 0; j < K; j++)
+    for (guint j = 0; j < K; j++) {
       bb[j] = bn[j] * beta_next[j] / c[t];
+      log_bb[j] = bb[j] > 0.0 ? log (bb[j]) : -INFINITY;
+    }
     /* β is renormalised every frame (its scale cancels in γ, ξ and
      * P(j | i, X)): with peaked emissions an unnormalised β_t(i) can reach
      * 1/α_t(i) and overflow for states the filter has all but ruled out. */
@@ -271,13 +276,14 @@ vp_hmm_forward_backward (const VpHmm *hmm, const double *logb, guint T,
         double a = g[i], s = beta[i];
 
         if (a > 0.0 && s > 0.0 && z > 0.0) {
-          double hrow = 0.0;   /* H(s_{t+1} | s_t = i, X) */
+          double hrow = 0.0, log_s = log (s);   /* H(s_{t+1} | s_t = i, X) */
 
           for (guint k = k0; k < k1; k++) {
-            double w = hmm->val[k] * bb[hmm->col[k]] / s;
+            guint j = hmm->col[k];
+            double w = hmm->val[k] * bb[j] / s;
 
             if (w > 0.0)
-              hrow -= w * log (w);
+              hrow -= w * (hmm->log_val[k] + log_bb[j] - log_s);
           }
           h_path += a * s / z * hrow;
         }
