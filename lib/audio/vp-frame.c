@@ -369,6 +369,51 @@ rs_dot (const float *restrict x, const float *restrict c, gsize n)
   return ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
 }
 
+/* Four rs_dot()s at once: the same sums in the same order, bit for bit
+ * (lanes l of lo and hi are rs_dot's acc[l] and acc[4 + l]), but four
+ * independent dependency chains instead of one. GCC vector extensions of
+ * SSE width, so that the accumulators stay in registers. */
+typedef float VpRsVec __attribute__ ((vector_size (16)));
+
+static inline float
+rs_vec_sum (VpRsVec lo, VpRsVec hi)
+{
+  return ((lo[0] + hi[0]) + (lo[1] + hi[1])) + ((lo[2] + hi[2]) + (lo[3] + hi[3]));
+}
+
+static inline VpRsVec
+rs_load (const float *p)
+{
+  VpRsVec v;
+
+  memcpy (&v, p, sizeof v);
+  return v;
+}
+
+static inline void
+rs_dot4 (const float *const x[4], const float *const c[4], gsize n, float *out)
+{
+  const float *x0 = x[0], *x1 = x[1], *x2 = x[2], *x3 = x[3];
+  const float *c0 = c[0], *c1 = c[1], *c2 = c[2], *c3 = c[3];
+  VpRsVec l0 = { 0 }, h0 = { 0 }, l1 = { 0 }, h1 = { 0 };
+  VpRsVec l2 = { 0 }, h2 = { 0 }, l3 = { 0 }, h3 = { 0 };
+
+  for (gsize i = 0; i < n; i += 8) {
+    l0 += rs_load (x0 + i) * rs_load (c0 + i);
+    h0 += rs_load (x0 + i + 4) * rs_load (c0 + i + 4);
+    l1 += rs_load (x1 + i) * rs_load (c1 + i);
+    h1 += rs_load (x1 + i + 4) * rs_load (c1 + i + 4);
+    l2 += rs_load (x2 + i) * rs_load (c2 + i);
+    h2 += rs_load (x2 + i + 4) * rs_load (c2 + i + 4);
+    l3 += rs_load (x3 + i) * rs_load (c3 + i);
+    h3 += rs_load (x3 + i + 4) * rs_load (c3 + i + 4);
+  }
+  out[0] = rs_vec_sum (l0, h0);
+  out[1] = rs_vec_sum (l1, h1);
+  out[2] = rs_vec_sum (l2, h2);
+  out[3] = rs_vec_sum (l3, h3);
+}
+
 /* Produce outputs m_next .. while their support is inside [0, avail_end),
  * or up to m_end when flushing (zeros past the input end). */
 static void
@@ -384,6 +429,43 @@ rs_produce (VpResampler *r, VpSampleQueue *out, gboolean flushing)
     /* output m_next sits at input position n0 + phase/up */
     gint64 lo = (gint64) r->n0 - (gint64) r->hw + 1;
     const float *x, *c;
+
+    /* four outputs at once while all of them are inside the stored input */
+    if (r->table && r->m_next + 4 <= m_end && nbuf + 4 <= G_N_ELEMENTS (buf)
+        && lo >= (gint64) r->in.first) {
+      const float *x4[4], *c4[4];
+      guint64 n0 = r->n0, ph = r->phase;
+      gboolean inside = TRUE;
+
+      for (guint u = 0; u < 4; u++) {
+        gint64 l = (gint64) n0 - (gint64) r->hw + 1;
+
+        if ((guint64) l + r->ntaps > in_end) {
+          inside = FALSE;
+          break;
+        }
+        x4[u] = vp_sample_queue_peek (&r->in, (guint64) l);
+        c4[u] = r->table + ph * r->ntaps;
+        n0 += step_q;
+        ph += step_r;
+        if (ph >= r->up) {
+          ph -= r->up;
+          n0++;
+        }
+      }
+      if (inside) {
+        rs_dot4 (x4, c4, r->ntaps, buf + nbuf);
+        nbuf += 4;
+        if (nbuf == G_N_ELEMENTS (buf)) {
+          vp_sample_queue_append (out, buf, nbuf);
+          nbuf = 0;
+        }
+        r->m_next += 4;
+        r->n0 = n0;
+        r->phase = ph;
+        continue;
+      }
+    }
 
     if (!flushing && lo + (gint64) r->ntaps > (gint64) in_end)
       break;
