@@ -4,6 +4,9 @@
 #include <math.h>
 #include <string.h>
 #include <fftw3.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 void
 vp_window_fill (VpWindowType type, double *w, guint n)
@@ -174,11 +177,21 @@ vp_sample_queue_copy (const VpSampleQueue *q, gint64 start, gsize n, double *out
   if (hi > lo) {
     const float *src;
     double *dst = out + (lo - start);
-    gsize cnt = (gsize) (hi - lo);
+    gsize cnt = (gsize) (hi - lo), i = 0;
 
     g_assert (lo >= (gint64) q->first);
     src = q->data + q->offset + (lo - (gint64) q->first);
-    for (gsize i = 0; i < cnt; i++)
+#ifdef __SSE2__
+    /* four at a time (exact conversions; GCC's -O2 vectoriser leaves the
+     * plain loop scalar) */
+    for (; i + 4 <= cnt; i += 4) {
+      __m128 f = _mm_loadu_ps (src + i);
+
+      _mm_storeu_pd (dst + i, _mm_cvtps_pd (f));
+      _mm_storeu_pd (dst + i + 2, _mm_cvtps_pd (_mm_movehl_ps (f, f)));
+    }
+#endif
+    for (; i < cnt; i++)
       dst[i] = src[i];
   }
   memset (out + (hi - start), 0, (gsize) (stop - hi) * sizeof (double));
