@@ -16,7 +16,6 @@ vp_autocorr (const double *x, guint n, guint p, double *r)
 double
 vp_levinson (const double *r, guint p, double *a, double *k)
 {
-  double tmp[VP_LPC_MAX_ORDER + 1];
   double e = r[0];
 
   g_return_val_if_fail (p <= VP_LPC_MAX_ORDER, 0.0);
@@ -36,9 +35,13 @@ vp_levinson (const double *r, guint p, double *a, double *k)
     e_new = (1.0 - ki * ki) * e;
     if (!(fabs (ki) < 1.0) || !(e_new > 0.0))
       break;                      /* singular from here on: keep order i − 1 */
-    for (guint j = 1; j < i; j++)
-      tmp[j] = a[j] + ki * a[i - j];
-    memcpy (a + 1, tmp + 1, (i - 1) * sizeof (double));
+    /* a_j += k_i a_{i−j}, in place by pairs (j, i − j) */
+    for (guint j = 1, l = i - 1; j <= l; j++, l--) {
+      double aj = a[j], al = a[l];
+
+      a[j] = aj + ki * al;
+      a[l] = al + ki * aj;
+    }
     a[i] = ki;
     if (k)
       k[i - 1] = ki;
