@@ -4,6 +4,9 @@
 #include <math.h>
 #include <string.h>
 #include <fftw3.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 void
 vp_window_fill (VpWindowType type, double *w, guint n)
@@ -174,11 +177,21 @@ vp_sample_queue_copy (const VpSampleQueue *q, gint64 start, gsize n, double *out
   if (hi > lo) {
     const float *src;
     double *dst = out + (lo - start);
-    gsize cnt = (gsize) (hi - lo);
+    gsize cnt = (gsize) (hi - lo), i = 0;
 
     g_assert (lo >= (gint64) q->first);
     src = q->data + q->offset + (lo - (gint64) q->first);
-    for (gsize i = 0; i < cnt; i++)
+#ifdef __SSE2__
+    /* four at a time (exact conversions; GCC's -O2 vectoriser leaves the
+     * plain loop scalar) */
+    for (; i + 4 <= cnt; i += 4) {
+      __m128 f = _mm_loadu_ps (src + i);
+
+      _mm_storeu_pd (dst + i, _mm_cvtps_pd (f));
+      _mm_storeu_pd (dst + i + 2, _mm_cvtps_pd (_mm_movehl_ps (f, f)));
+    }
+#endif
+    for (; i < cnt; i++)
       dst[i] = src[i];
   }
   memset (out + (hi - start), 0, (gsize) (stop - hi) * sizeof (double));
@@ -233,9 +246,10 @@ bessel_i0 (double x)
   return sum;
 }
 
-/* The continuous kernel at u input samples from the output time. */
+/* The continuous kernel at u input samples from the output time;
+ * i0_beta = bessel_i0 (beta), computed once by the caller. */
 static double
-rs_kernel (double u, double fc, double hw, double beta)
+rs_kernel (double u, double fc, double hw, double beta, double i0_beta)
 {
   double x, s, r;
 
@@ -244,21 +258,23 @@ rs_kernel (double u, double fc, double hw, double beta)
   x = 2.0 * fc * u;
   s = fabs (x) < 1e-12 ? 1.0 : sin (G_PI * x) / (G_PI * x);
   r = u / hw;
-  return 2.0 * fc * s * bessel_i0 (beta * sqrt (1.0 - r * r)) / bessel_i0 (beta);
+  return 2.0 * fc * s * bessel_i0 (beta * sqrt (1.0 - r * r)) / i0_beta;
 }
 
-/* Coefficients for taps j = −hw+1..hw at fractional position frac, unit sum. */
+/* Coefficients for taps j = −hw+1..hw at fractional position frac, unit
+ * sum; k: 2·hw doubles of scratch (each kernel value is computed once). */
 static void
-rs_fill_exact (const VpResampler *r, double frac, double fc, double beta, float *c)
+rs_fill_exact (const VpResampler *r, double frac, double fc, double beta, double i0_beta,
+               double *k, float *c)
 {
   double sum = 0.0;
 
-  for (guint t = 0; t < 2 * r->hw; t++)
-    sum += rs_kernel ((gint) t - (gint) r->hw + 1 - frac, fc, r->hw, beta);
-  for (guint t = 0; t < r->ntaps; t++) {
-    gint j = (gint) t - (gint) r->hw + 1;
-    c[t] = t < 2 * r->hw ? (float) (rs_kernel (j - frac, fc, r->hw, beta) / sum) : 0.0f;
+  for (guint t = 0; t < 2 * r->hw; t++) {
+    k[t] = rs_kernel ((gint) t - (gint) r->hw + 1 - frac, fc, r->hw, beta, i0_beta);
+    sum += k[t];
   }
+  for (guint t = 0; t < r->ntaps; t++)
+    c[t] = t < 2 * r->hw ? (float) (k[t] / sum) : 0.0f;
 }
 
 static void
@@ -286,7 +302,7 @@ VpResampler *
 vp_resampler_new (guint in_rate, guint out_rate)
 {
   VpResampler *r;
-  double nyq_low, fc, beta, len_s;
+  double nyq_low, fc, beta, len_s, i0_beta;
   guint64 g;
 
   g_return_val_if_fail (in_rate > 0 && out_rate > 0, NULL);
@@ -306,16 +322,20 @@ vp_resampler_new (guint in_rate, guint out_rate)
   r->hw = MAX (2u, (guint) ceil (0.5 * len_s * in_rate));
   r->ntaps = (2 * r->hw + 7) & ~7u;
   r->edge = g_new0 (float, r->ntaps);
+  i0_beta = bessel_i0 (beta);
   if (r->up <= RS_MAX_PHASES) {
+    double *k = g_new (double, 2 * r->hw);
+
     r->table = g_new (float, r->up * r->ntaps);
     for (guint64 p = 0; p < r->up; p++)
-      rs_fill_exact (r, (double) p / r->up, fc, beta, r->table + p * r->ntaps);
+      rs_fill_exact (r, (double) p / r->up, fc, beta, i0_beta, k, r->table + p * r->ntaps);
+    g_free (k);
   } else {
     guint n = 2 * r->hw * RS_DENSE_OVERSAMPLE + 1;
 
     r->dense = g_new (double, n);
     for (guint i = 0; i < n; i++)
-      r->dense[i] = rs_kernel ((double) i / RS_DENSE_OVERSAMPLE - r->hw, fc, r->hw, beta);
+      r->dense[i] = rs_kernel ((double) i / RS_DENSE_OVERSAMPLE - r->hw, fc, r->hw, beta, i0_beta);
     r->coef = g_new0 (float, r->ntaps);
   }
   return r;
@@ -362,6 +382,51 @@ rs_dot (const float *restrict x, const float *restrict c, gsize n)
   return ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]));
 }
 
+/* Four rs_dot()s at once: the same sums in the same order, bit for bit
+ * (lanes l of lo and hi are rs_dot's acc[l] and acc[4 + l]), but four
+ * independent dependency chains instead of one. GCC vector extensions of
+ * SSE width, so that the accumulators stay in registers. */
+typedef float VpRsVec __attribute__ ((vector_size (16)));
+
+static inline float
+rs_vec_sum (VpRsVec lo, VpRsVec hi)
+{
+  return ((lo[0] + hi[0]) + (lo[1] + hi[1])) + ((lo[2] + hi[2]) + (lo[3] + hi[3]));
+}
+
+static inline VpRsVec
+rs_load (const float *p)
+{
+  VpRsVec v;
+
+  memcpy (&v, p, sizeof v);
+  return v;
+}
+
+static inline void
+rs_dot4 (const float *const x[4], const float *const c[4], gsize n, float *out)
+{
+  const float *x0 = x[0], *x1 = x[1], *x2 = x[2], *x3 = x[3];
+  const float *c0 = c[0], *c1 = c[1], *c2 = c[2], *c3 = c[3];
+  VpRsVec l0 = { 0 }, h0 = { 0 }, l1 = { 0 }, h1 = { 0 };
+  VpRsVec l2 = { 0 }, h2 = { 0 }, l3 = { 0 }, h3 = { 0 };
+
+  for (gsize i = 0; i < n; i += 8) {
+    l0 += rs_load (x0 + i) * rs_load (c0 + i);
+    h0 += rs_load (x0 + i + 4) * rs_load (c0 + i + 4);
+    l1 += rs_load (x1 + i) * rs_load (c1 + i);
+    h1 += rs_load (x1 + i + 4) * rs_load (c1 + i + 4);
+    l2 += rs_load (x2 + i) * rs_load (c2 + i);
+    h2 += rs_load (x2 + i + 4) * rs_load (c2 + i + 4);
+    l3 += rs_load (x3 + i) * rs_load (c3 + i);
+    h3 += rs_load (x3 + i + 4) * rs_load (c3 + i + 4);
+  }
+  out[0] = rs_vec_sum (l0, h0);
+  out[1] = rs_vec_sum (l1, h1);
+  out[2] = rs_vec_sum (l2, h2);
+  out[3] = rs_vec_sum (l3, h3);
+}
+
 /* Produce outputs m_next .. while their support is inside [0, avail_end),
  * or up to m_end when flushing (zeros past the input end). */
 static void
@@ -377,6 +442,43 @@ rs_produce (VpResampler *r, VpSampleQueue *out, gboolean flushing)
     /* output m_next sits at input position n0 + phase/up */
     gint64 lo = (gint64) r->n0 - (gint64) r->hw + 1;
     const float *x, *c;
+
+    /* four outputs at once while all of them are inside the stored input */
+    if (r->table && r->m_next + 4 <= m_end && nbuf + 4 <= G_N_ELEMENTS (buf)
+        && lo >= (gint64) r->in.first) {
+      const float *x4[4], *c4[4];
+      guint64 n0 = r->n0, ph = r->phase;
+      gboolean inside = TRUE;
+
+      for (guint u = 0; u < 4; u++) {
+        gint64 l = (gint64) n0 - (gint64) r->hw + 1;
+
+        if ((guint64) l + r->ntaps > in_end) {
+          inside = FALSE;
+          break;
+        }
+        x4[u] = vp_sample_queue_peek (&r->in, (guint64) l);
+        c4[u] = r->table + ph * r->ntaps;
+        n0 += step_q;
+        ph += step_r;
+        if (ph >= r->up) {
+          ph -= r->up;
+          n0++;
+        }
+      }
+      if (inside) {
+        rs_dot4 (x4, c4, r->ntaps, buf + nbuf);
+        nbuf += 4;
+        if (nbuf == G_N_ELEMENTS (buf)) {
+          vp_sample_queue_append (out, buf, nbuf);
+          nbuf = 0;
+        }
+        r->m_next += 4;
+        r->n0 = n0;
+        r->phase = ph;
+        continue;
+      }
+    }
 
     if (!flushing && lo + (gint64) r->ntaps > (gint64) in_end)
       break;
