@@ -25,6 +25,12 @@ struct _VpAnalyzer {
    * stacked inverse Cholesky factors L_j⁻¹ (K·V × V) and c_j = L_j⁻¹ μ_j;
    * ln b_j = log_norm_j − ½‖y_j‖² (NULL W: per-state vp_gaussian_logpdf) */
   double **W, **c, *y;
+  /* whole-utterance mode: frames are z-scored into zb and their emissions
+   * computed VP_ANALYZER_BATCH at a time with one dgemm per part (the
+   * decoders decide nothing before finish() anyway) */
+  gboolean batch;
+  guint nb;
+  double *zb, *yb;
   /* spliced-context front end (voice config "context-*"), else n_off = 0 */
   guint in_dims;            /* features per pushed frame */
   guint n_off;
@@ -37,6 +43,8 @@ struct _VpAnalyzer {
   guint64 n_in, n_out;      /* frames pushed / emitted in this utterance */
   double *spliced;          /* n_off · in_dims */
 };
+
+#define VP_ANALYZER_BATCH 64
 
 /* The context front end from the puppet's voice config: offsets "ai",
  * input z-score "ad" × 2, projection "ad" of voice_dims × n_off·in_dims.
@@ -152,6 +160,11 @@ vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint s
   an->W = g_new0 (double *, an->n_parts);
   an->c = g_new0 (double *, an->n_parts);
   an->y = g_new0 (double, (gsize) kmax * an->dims);
+  an->batch = lag == VP_DECODER_WHOLE;
+  if (an->batch) {
+    an->zb = g_new (double, (gsize) VP_ANALYZER_BATCH * an->dims);
+    an->yb = g_new (double, (gsize) VP_ANALYZER_BATCH * kmax * an->dims);
+  }
   for (guint p = 0; p < an->n_parts; p++)
     stack_part (an, p);
   an->in_dims = an->dims;
@@ -184,6 +197,8 @@ vp_analyzer_free (VpAnalyzer *an)
   g_free (an->W);
   g_free (an->c);
   g_free (an->y);
+  g_free (an->zb);
+  g_free (an->yb);
   g_free (an->off);
   g_free (an->in_mean);
   g_free (an->in_std);
@@ -224,11 +239,61 @@ vp_analyzer_can_split (const VpAnalyzer *an)
   return an->energy_index >= 0;
 }
 
+/* Emissions of the batched frames into the decoders, in order. */
+static void
+flush_batch (VpAnalyzer *an)
+{
+  const VpPuppet *pp = an->puppet;
+  guint V = an->dims, nb = an->nb;
+
+  if (nb == 0)
+    return;
+  an->nb = 0;
+  for (guint p = 0; p < an->n_parts; p++) {
+    const VpPuppetPart *part = &pp->parts[p];
+    guint k = part->hmm->n_states;
+
+    if (an->W[p] != NULL)   /* Y (nb × kV) = Z (nb × V) · Wᵀ */
+      cblas_dgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) nb, (int) (k * V), (int) V,
+          1.0, an->zb, (int) V, an->W[p], (int) V, 0.0, an->yb, (int) (k * V));
+    for (guint f = 0; f < nb; f++) {
+      const double *zf = an->zb + (gsize) f * V;
+
+      if (an->W[p] != NULL) {
+        const double *yf = an->yb + (gsize) f * k * V, *cp = an->c[p];
+
+        for (guint j = 0; j < k; j++) {
+          double q = 0;
+
+          for (guint i = 0; i < V; i++) {
+            double d = yf[(gsize) j * V + i] - cp[(gsize) j * V + i];
+
+            q += d * d;
+          }
+          an->logb[j] = an->emission_scale * (part->voice[j].log_norm - 0.5 * q);
+        }
+      } else {
+        for (guint j = 0; j < k; j++)
+          an->logb[j] = an->emission_scale
+              * vp_gaussian_logpdf (&part->voice[j], zf, an->scratch);
+      }
+      vp_decoder_push (an->dec[p], an->logb);
+    }
+  }
+}
+
 /* Emissions of one frame of the model's features (an->z, z-scored) into the decoders. */
 static void
 emit (VpAnalyzer *an)
 {
   const VpPuppet *pp = an->puppet;
+
+  if (an->batch) {
+    memcpy (an->zb + (gsize) an->nb * an->dims, an->z, sizeof (double) * an->dims);
+    if (++an->nb == VP_ANALYZER_BATCH)
+      flush_batch (an);
+    return;
+  }
 
   for (guint p = 0; p < an->n_parts; p++) {
     const VpPuppetPart *part = &pp->parts[p];
@@ -371,6 +436,7 @@ vp_analyzer_finish (VpAnalyzer *an)
     return;
   while (an->n_off > 0 && an->n_out < an->n_in)
     emit_context (an, an->n_in - 1);
+  flush_batch (an);
   an->n_in = an->n_out = 0;
   for (guint p = 0; p < an->n_parts; p++)
     vp_decoder_finish (an->dec[p]);
@@ -382,6 +448,7 @@ vp_analyzer_reset (VpAnalyzer *an)
 {
   for (guint p = 0; p < an->n_parts; p++)
     vp_decoder_reset (an->dec[p]);
+  an->nb = 0;
   an->in_utterance = FALSE;
   an->n_in = an->n_out = 0;
   an->silent_run = 0;
@@ -391,7 +458,7 @@ vp_analyzer_reset (VpAnalyzer *an)
 guint
 vp_analyzer_pending (const VpAnalyzer *an)
 {
-  return vp_decoder_pending (an->dec[0]) + (guint) (an->n_in - an->n_out);
+  return vp_decoder_pending (an->dec[0]) + an->nb + (guint) (an->n_in - an->n_out);
 }
 
 guint
