@@ -20,13 +20,13 @@ portrait=/usr/lib/python3/dist-packages/skimage/data/astronaut.png   # Debian py
 mkdir -p "$out"
 
 echo "== 1/3 generating the corpus (espeak-ng speech, co-articulated faces) in $out/corpus"
-./build/tests/corpus/vp-corpus -o "$out/corpus" --seed 1 --voices 4 --sentences 12
+./build/tests/corpus/vp-corpus -o "$out/corpus" --seed 1 --voices 6 --sentences 30
 
 echo "== 2/3 training the puppet and evaluating it (held-out sentences and voices)"
 ./build/tests/corpus/vp-eval "$out/corpus" --save-puppet "$out/actor.puppet" --markdown | tee "$out/results.md"
 
-# a held-out sentence spoken by the held-out voice
-utt=$(awk -F'\t' '$4 == "test-voice" { print $1; exit }' "$out/corpus/corpus.tsv")
+# a held-out sentence (the last sentences are held out) spoken by the held-out voice
+utt=$(awk -F'\t' '$4 == "test-voice" { u = $1 } END { print u }' "$out/corpus/corpus.tsv")
 wav="$out/corpus/$utt.wav"
 echo "== 3/3 animating the portrait with $wav"
 pipeline="filesrc location=$wav ! wavparse ! tee name=t \
