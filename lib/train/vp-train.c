@@ -410,7 +410,9 @@ bw_progress (const VpBwProgress *bp, gpointer user_data)
   f->prog.z = bp->z;
   f->prog.log_posterior = bp->log_posterior;
   f->prog.log_likelihood = bp->log_likelihood;
-  return report (f, "em");
+  /* epochs of an extinction trial (a smaller candidate model re-converging)
+   * are not the model's own: their states and posterior may never be kept */
+  return report (f, bp->trial ? "extinction" : "em");
 }
 
 static const char *const pose_group_names[] = { "translation", "translation", "scale", "rotation" };

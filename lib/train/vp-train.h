@@ -99,7 +99,8 @@ guint vp_train_n_sequences (const VpTrain *train);
 guint64 vp_train_n_frames (const VpTrain *train);        /* usable: Σ (T − 1) over T ≥ 2 */
 
 typedef struct {
-  const gchar *stage;          /* "pca", "init", "em", "remap", "done" */
+  const gchar *stage;          /* "pca", "init", "em", "extinction" (an epoch of an extinction
+                                  trial: a candidate with a state removed), "remap", "done" */
   guint        part, n_parts;
   const gchar *part_name;
   guint        iteration, max_iterations;
