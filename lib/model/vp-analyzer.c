@@ -24,10 +24,10 @@ struct _VpAnalyzer {
   /* emissions of all states of a part at once: y = W z − c, with W the
    * stacked inverse Cholesky factors L_j⁻¹ (K·V × V) and c_j = L_j⁻¹ μ_j;
    * ln b_j = log_norm_j − ½‖y_j‖² (NULL W: per-state vp_gaussian_logpdf) */
-  double **W, **c, *y;
-  /* whole-utterance mode: frames are z-scored into zb and their emissions
-   * computed VP_ANALYZER_BATCH at a time with one dgemm per part (the
-   * decoders decide nothing before finish() anyway) */
+  double **W, **c;
+  /* frames z-scored into zb, their emissions computed with one dgemm per
+   * part: VP_ANALYZER_BATCH frames at a time in whole-utterance mode (the
+   * decoders decide nothing before finish() anyway), one with a lag */
   gboolean batch;
   guint nb;
   double *zb, *yb;
@@ -159,11 +159,12 @@ vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint s
   }
   an->W = g_new0 (double *, an->n_parts);
   an->c = g_new0 (double *, an->n_parts);
-  an->y = g_new0 (double, (gsize) kmax * an->dims);
   an->batch = lag == VP_DECODER_WHOLE;
-  if (an->batch) {
-    an->zb = g_new (double, (gsize) VP_ANALYZER_BATCH * an->dims);
-    an->yb = g_new (double, (gsize) VP_ANALYZER_BATCH * kmax * an->dims);
+  {
+    guint nb = an->batch ? VP_ANALYZER_BATCH : 1;
+
+    an->zb = g_new (double, (gsize) nb * an->dims);
+    an->yb = g_new (double, (gsize) nb * kmax * an->dims);
   }
   for (guint p = 0; p < an->n_parts; p++)
     stack_part (an, p);
@@ -196,7 +197,6 @@ vp_analyzer_free (VpAnalyzer *an)
   }
   g_free (an->W);
   g_free (an->c);
-  g_free (an->y);
   g_free (an->zb);
   g_free (an->yb);
   g_free (an->off);
@@ -239,7 +239,7 @@ vp_analyzer_can_split (const VpAnalyzer *an)
   return an->energy_index >= 0;
 }
 
-/* Emissions of the batched frames into the decoders, in order. */
+/* Emissions of the frames in zb into the decoders, in order. */
 static void
 flush_batch (VpAnalyzer *an)
 {
@@ -282,44 +282,15 @@ flush_batch (VpAnalyzer *an)
   }
 }
 
-/* Emissions of one frame of the model's features (an->z, z-scored) into the decoders. */
+/* Emissions of one frame of the model's features (an->z, z-scored) into the
+ * decoders: at once when decoding with a lag, else batched. */
 static void
 emit (VpAnalyzer *an)
 {
-  const VpPuppet *pp = an->puppet;
-
-  if (an->batch) {
-    memcpy (an->zb + (gsize) an->nb * an->dims, an->z, sizeof (double) * an->dims);
-    if (++an->nb == VP_ANALYZER_BATCH)
-      flush_batch (an);
-    return;
-  }
-
-  for (guint p = 0; p < an->n_parts; p++) {
-    const VpPuppetPart *part = &pp->parts[p];
-    guint k = part->hmm->n_states;
-
-    if (an->W[p] != NULL) {
-      guint V = an->dims;
-
-      memcpy (an->y, an->c[p], sizeof (double) * k * V);
-      cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) (k * V), (int) V, 1.0, an->W[p], (int) V,
-          an->z, 1, -1.0, an->y, 1);
-      for (guint j = 0; j < k; j++) {
-        const double *yj = an->y + (gsize) j * V;
-        double q = 0;
-
-        for (guint i = 0; i < V; i++)
-          q += yj[i] * yj[i];
-        an->logb[j] = an->emission_scale * (part->voice[j].log_norm - 0.5 * q);
-      }
-    } else {
-      for (guint j = 0; j < k; j++)
-        an->logb[j] = an->emission_scale
-            * vp_gaussian_logpdf (&part->voice[j], an->z, an->scratch);
-    }
-    vp_decoder_push (an->dec[p], an->logb);
-  }
+  memcpy (an->zb + (gsize) an->nb * an->dims, an->z, sizeof (double) * an->dims);
+  an->nb++;
+  if (!an->batch || an->nb == VP_ANALYZER_BATCH)
+    flush_batch (an);
 }
 
 /* Context front end: frame n_out from the ring, neighbours clamped to the
