@@ -11,7 +11,7 @@ else
   meson setup build
 fi
 ninja -C build
-# suite 'slow' (wall-clock and full video runs) is left out: meson test -C build --suite slow
+# suite 'slow' (the wall-clock live-latency check) is left out: meson test -C build --suite slow
 meson test -C build --print-errorlogs --num-processes 2 --no-suite slow
 # A fast subset again under valgrind (leaks and invalid accesses fail): the
 # numerical core and the streaming elements. The OpenCV/dlib tests are left
