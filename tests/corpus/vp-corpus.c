@@ -11,6 +11,19 @@
  * and corpus.tsv: id, voice, sentence, split (train | test-sentence |
  * test-voice), text.
  *
+ * With --video, also <id>.y4m: the portrait (scikit-image's astronaut,
+ * tests/data/astronaut.points) scaled to --video-size pixels square and
+ * deformed by the ground-truth face with the project's mesh warp
+ * (vp_retarget_apply in still mode with head motion, region scaling off, then
+ * vp_mesh_render with mouth cavity and eyelids), lossless 4:2:0 YUV4MPEG at
+ * 30000/1001 fps (GStreamer decodes it with avdemux_yuv4mpegpipe); and
+ * video.points: the portrait's landmarks at that size, the rest shape the
+ * ground truth was rendered onto. With region scaling off the rendered
+ * landmarks are exactly x = H_t (rest + S (p - mean)): S the similarity from
+ * the layout's mean face to the rest landmarks, H_t the head motion (a
+ * similarity), p the ground-truth points (keep-apart of lips and lids and
+ * fold removal aside); vp-untrack inverts that map for tracked points.
+ *
  * The face: per-phoneme articulatory targets (jaw, lip opening, width,
  * rounding) blended with Cohen–Massaro dominance functions whose reach is
  * 100–300 ms either side, so the motion depends on neighbouring sounds and is
@@ -24,7 +37,18 @@
 #include <glib/gstdio.h>
 #include <espeak-ng/speak_lib.h>
 
+#include <cairo.h>
+
 #include "face/vp-layout.h"
+#include "face/vp-mesh.h"
+#include "face/vp-mouth.h"
+#include "face/vp-retarget.h"
+#include "face/vp-warp.h"
+
+#ifndef VP_ASTRONAUT_POINTS
+#define VP_ASTRONAUT_POINTS "tests/data/astronaut.points"
+#endif
+#define VP_ASTRONAUT_PNG "/usr/lib/python3/dist-packages/skimage/data/astronaut.png"
 
 #define FPS_N 30000
 #define FPS_D 1001
@@ -437,11 +461,164 @@ write_wav (const char *path, const gint16 *pcm, guint n, int rate)
   return fclose (f) == 0 && ok;
 }
 
+/* ---- video ------------------------------------------------------------- */
+
+typedef struct {
+  gint size;
+  double rest[2 * NP];   /* portrait landmarks at video size, pixels */
+  VpMesh *mesh;
+  VpRetarget *rt;
+  VpRetargetConfig cfg;
+  VpMouthConfig mouth;
+  VpImage src, dst;
+  guint8 *src_buf, *dst_buf;
+} Video;
+
+static void
+i420_alloc (VpImage *img, gint size, guint8 **buf)
+{
+  gint c = (size + 1) / 2;
+
+  *buf = g_new0 (guint8, (gsize) size * size + 2 * (gsize) c * c);
+  img->format = VP_IMAGE_I420;
+  img->width = img->height = size;
+  img->data[0] = *buf;
+  img->data[1] = *buf + (gsize) size * size;
+  img->data[2] = img->data[1] + (gsize) c * c;
+  img->stride[0] = size;
+  img->stride[1] = img->stride[2] = c;
+}
+
+/* The portrait scaled to size × size, as full-range BT.601 I420 (y4m C420jpeg). */
+static gboolean
+video_init (Video *vd, gint size, const char *png, const char *points, GError **error)
+{
+  cairo_surface_t *img = cairo_image_surface_create_from_png (png), *sc;
+  cairo_t *cr;
+  double pts[2 * NP];
+  gint w, h, c = (size + 1) / 2;
+  const guint8 *px;
+  gint stride;
+
+  memset (vd, 0, sizeof *vd);
+  vd->size = size;
+  if (cairo_surface_status (img) != CAIRO_STATUS_SUCCESS) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_FAILED, "cannot read the portrait %s", png);
+    cairo_surface_destroy (img);
+    return FALSE;
+  }
+  if (!vp_mesh_points_load (points, pts, error)) {
+    cairo_surface_destroy (img);
+    return FALSE;
+  }
+  w = cairo_image_surface_get_width (img);
+  h = cairo_image_surface_get_height (img);
+  sc = cairo_image_surface_create (CAIRO_FORMAT_RGB24, size, size);
+  cr = cairo_create (sc);
+  cairo_scale (cr, (double) size / w, (double) size / h);
+  cairo_set_source_surface (cr, img, 0, 0);
+  cairo_pattern_set_filter (cairo_get_source (cr), CAIRO_FILTER_BEST);
+  cairo_paint (cr);
+  cairo_destroy (cr);
+  cairo_surface_flush (sc);
+  for (gint i = 0; i < NP; i++) {
+    vd->rest[2 * i] = pts[2 * i] * size / w;
+    vd->rest[2 * i + 1] = pts[2 * i + 1] * size / h;
+  }
+  i420_alloc (&vd->src, size, &vd->src_buf);
+  i420_alloc (&vd->dst, size, &vd->dst_buf);
+  px = cairo_image_surface_get_data (sc);
+  stride = cairo_image_surface_get_stride (sc);
+  for (gint y = 0; y < size; y++)
+    for (gint x = 0; x < size; x++) {
+      guint32 v;
+      double r, g, b;
+
+      memcpy (&v, px + (gsize) y * stride + 4 * x, 4);   /* native-endian xRGB */
+      r = (v >> 16) & 0xff;
+      g = (v >> 8) & 0xff;
+      b = v & 0xff;
+      vd->src.data[0][(gsize) y * size + x] = (guint8) CLAMP (lround (0.299 * r + 0.587 * g + 0.114 * b), 0, 255);
+    }
+  for (gint y = 0; y < c; y++)
+    for (gint x = 0; x < c; x++) {
+      double r = 0, g = 0, b = 0;
+      guint n = 0;
+
+      for (gint dy = 0; dy < 2; dy++)
+        for (gint dx = 0; dx < 2; dx++) {
+          gint xx = MIN (2 * x + dx, size - 1), yy = MIN (2 * y + dy, size - 1);
+          guint32 v;
+
+          memcpy (&v, px + (gsize) yy * stride + 4 * xx, 4);
+          r += (v >> 16) & 0xff;
+          g += (v >> 8) & 0xff;
+          b += v & 0xff;
+          n++;
+        }
+      r /= n;
+      g /= n;
+      b /= n;
+      vd->src.data[1][(gsize) y * c + x] = (guint8) CLAMP (lround (128 - 0.168736 * r - 0.331264 * g + 0.5 * b), 0, 255);
+      vd->src.data[2][(gsize) y * c + x] = (guint8) CLAMP (lround (128 + 0.5 * r - 0.418688 * g - 0.081312 * b), 0, 255);
+    }
+  cairo_surface_destroy (sc);
+  cairo_surface_destroy (img);
+  vd->mesh = vp_mesh_new (vd->rest, size, size, error);
+  if (vd->mesh == NULL)
+    return FALSE;
+  {
+    guint ids[NP];
+
+    for (guint i = 0; i < NP; i++)
+      ids[i] = i;
+    vd->rt = vp_retarget_new (NP, ids, NULL, error);
+  }
+  if (vd->rt == NULL || !vp_retarget_set_target (vd->rt, vd->rest)) {
+    if (error && *error == NULL)
+      g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_FAILED, "degenerate portrait landmarks in %s", points);
+    return FALSE;
+  }
+  vp_retarget_config_init (&vd->cfg);
+  vd->cfg.exaggeration = 1.0;
+  vd->cfg.regions = VP_REGIONS_FACE;
+  vd->cfg.region_scale = FALSE;   /* keeps the render map a similarity: invertible */
+  vd->cfg.head_motion = TRUE;
+  vp_mouth_config_init (&vd->mouth);
+  return TRUE;
+}
+
+static void
+video_clear (Video *vd)
+{
+  g_clear_pointer (&vd->mesh, vp_mesh_free);
+  g_clear_pointer (&vd->rt, vp_retarget_free);
+  g_clear_pointer (&vd->src_buf, g_free);
+  g_clear_pointer (&vd->dst_buf, g_free);
+}
+
+static void
+video_frame (Video *vd, FILE *f, const float *points, const float *pose)
+{
+  double dst68[2 * NP], head[6];
+  gint c = (vd->size + 1) / 2;
+
+  vp_retarget_apply (vd->rt, &vd->cfg, points, pose, dst68, head);
+  vp_mesh_render (vd->mesh, &vd->src, &vd->dst, dst68, head, &vd->mouth, NULL);
+  fputs ("FRAME\n", f);
+  fwrite (vd->dst.data[0], 1, (gsize) vd->size * vd->size, f);
+  fwrite (vd->dst.data[1], 1, (gsize) c * c, f);
+  fwrite (vd->dst.data[2], 1, (gsize) c * c, f);
+}
+
 int
 main (int argc, char **argv)
 {
   gchar *out = NULL;
-  gint seed = 1, n_sent = 12, n_voice = 4, test_sent = 3, test_voice = 1;
+  gint seed = 1, n_sent = 12, n_voice = 4, test_sent = 3, test_voice = 1, video_size = 256;
+  gboolean video = FALSE;
+  gchar *portrait = NULL, *portrait_points = NULL;
+  Video vd;
   GOptionEntry entries[] = {
     { "output", 'o', 0, G_OPTION_ARG_FILENAME, &out, "Directory to write the corpus to", "DIR" },
     { "seed", 's', 0, G_OPTION_ARG_INT, &seed, "Random seed (default 1)", "N" },
@@ -449,6 +626,10 @@ main (int argc, char **argv)
     { "voices", 0, 0, G_OPTION_ARG_INT, &n_voice, "Voices (default 4, max 6)", "N" },
     { "test-sentences", 0, 0, G_OPTION_ARG_INT, &test_sent, "Held-out sentences (default 3)", "N" },
     { "test-voices", 0, 0, G_OPTION_ARG_INT, &test_voice, "Held-out voices (default 1)", "N" },
+    { "video", 0, 0, G_OPTION_ARG_NONE, &video, "Also render each utterance as <id>.y4m (the portrait deformed by the true face)", NULL },
+    { "video-size", 0, 0, G_OPTION_ARG_INT, &video_size, "Video width and height (default 256)", "PX" },
+    { "portrait", 0, 0, G_OPTION_ARG_FILENAME, &portrait, "Portrait PNG (default scikit-image's astronaut)", "PNG" },
+    { "portrait-points", 0, 0, G_OPTION_ARG_FILENAME, &portrait_points, "Its 68 landmarks (default tests/data/astronaut.points)", "FILE" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("- generate a synthetic talking-face corpus");
@@ -480,6 +661,25 @@ main (int argc, char **argv)
   }
   espeak_SetSynthCallback (synth_cb);
   build_modes (modes, &iod);
+  if (video) {
+    g_autofree gchar *vp_path = g_build_filename (out, "video.points", NULL);
+    GString *vps = g_string_new ("# vp-corpus --video: the portrait's landmarks at the video's size (pixels)\n");
+
+    video_size = CLAMP (video_size, 64, 2048);
+    if (!video_init (&vd, video_size, portrait ? portrait : VP_ASTRONAUT_PNG,
+            portrait_points ? portrait_points : VP_ASTRONAUT_POINTS, &error)) {
+      fprintf (stderr, "vp-corpus: %s\n", error->message);
+      return 1;
+    }
+    g_string_append_printf (vps, "# size %d %d\n", video_size, video_size);
+    for (int i = 0; i < NP; i++)
+      g_string_append_printf (vps, "%.6f %.6f\n", vd.rest[2 * i], vd.rest[2 * i + 1]);
+    if (!g_file_set_contents (vp_path, vps->str, -1, &error)) {
+      fprintf (stderr, "vp-corpus: %s\n", error->message);
+      return 1;
+    }
+    g_string_free (vps, TRUE);
+  }
 
   for (gint v = 0; v < n_voice; v++) {
     for (gint s = 0; s < n_sent; s++) {
@@ -491,6 +691,8 @@ main (int argc, char **argv)
       g_autofree gchar *wav = g_strconcat (base, ".wav", NULL);
       g_autofree gchar *phn = g_strconcat (base, ".phn", NULL);
       g_autofree gchar *csv = g_strconcat (base, ".csv", NULL);
+      g_autofree gchar *y4m = g_strconcat (base, ".y4m", NULL);
+      FILE *fv = NULL;
       g_autoptr (GRand) rnd = g_rand_new_with_seed ((guint32) (seed * 1000003 + v * 101 + s));
       Synth sy = { g_array_new (FALSE, FALSE, sizeof (gint16)), g_array_new (FALSE, FALSE, sizeof (Phone)), FALSE };
       double dur, blink_at, ph[4], fr[4], amp[4];
@@ -543,8 +745,19 @@ main (int argc, char **argv)
       for (int i = 0; i < NP; i++)
         fprintf (f, ",x%d,y%d", i, i);
       fprintf (f, "\n");
+      if (video) {
+        fv = g_fopen (y4m, "wb");
+        if (fv == NULL) {
+          fprintf (stderr, "vp-corpus: cannot write %s\n", y4m);
+          return 1;
+        }
+        fprintf (fv, "YUV4MPEG2 W%d H%d F%d:%d Ip A1:1 C420jpeg\n", video_size, video_size, FPS_N, FPS_D);
+        vp_retarget_reset_head (vd.rt);
+      }
       for (guint k = 0; k < n_frames; k++) {
         double t = (double) k * FPS_D / FPS_N;
+        float fpts[2 * NP], fpose[4];
+        double pose[4];
         Target a = blend (phones, n_ph, t);
         double brow = 0, blink = 0, w[N_MODES];
         /* audio energy around t drives the brows a little */
@@ -570,27 +783,38 @@ main (int argc, char **argv)
         w[M_BROW] = brow;
         w[M_BLINK] = blink;
         /* slow head motion, plus a nod with the brows */
-        fprintf (f, "%u,%.6f,%.6f,%.6f,%.6f,%.6f", k, t,
-            0.02 * amp[0] * sin (2 * G_PI * fr[0] * t + ph[0]),
-            0.02 * amp[1] * sin (2 * G_PI * fr[1] * t + ph[1]) + 0.01 * brow,
-            1.0 + 0.01 * amp[2] * sin (2 * G_PI * fr[2] * t + ph[2]),
-            0.03 * amp[3] * sin (2 * G_PI * fr[3] * t + ph[3]));
+        pose[0] = 0.02 * amp[0] * sin (2 * G_PI * fr[0] * t + ph[0]);
+        pose[1] = 0.02 * amp[1] * sin (2 * G_PI * fr[1] * t + ph[1]) + 0.01 * brow;
+        pose[2] = 1.0 + 0.01 * amp[2] * sin (2 * G_PI * fr[2] * t + ph[2]);
+        pose[3] = 0.03 * amp[3] * sin (2 * G_PI * fr[3] * t + ph[3]);
+        fprintf (f, "%u,%.6f,%.6f,%.6f,%.6f,%.6f", k, t, pose[0], pose[1], pose[2], pose[3]);
+        for (int i = 0; i < 4; i++)
+          fpose[i] = (float) pose[i];
         for (int i = 0; i < 2 * NP; i++) {
           double p = mean[i];
 
           for (int mo = 0; mo < N_MODES; mo++)
             p += w[mo] * modes[mo][i];
           fprintf (f, ",%.6f", p);
+          fpts[i] = (float) p;
         }
         fprintf (f, "\n");
+        if (fv != NULL)
+          video_frame (&vd, fv, fpts, fpose);
       }
       fclose (f);
+      if (fv != NULL && fclose (fv) != 0) {
+        fprintf (stderr, "vp-corpus: cannot write %s\n", y4m);
+        return 1;
+      }
       g_string_append_printf (tsv, "%s\t%s\t%d\t%s\t%s\n", id, voices[v].name, s, split, sentences[s]);
       g_array_unref (sy.samples);
       g_array_unref (sy.phones);
     }
   }
   espeak_Terminate ();
+  if (video)
+    video_clear (&vd);
   manifest = g_build_filename (out, "corpus.tsv", NULL);
   if (!g_file_set_contents (manifest, tsv->str, -1, &error)) {
     fprintf (stderr, "vp-corpus: %s\n", error->message);
@@ -600,5 +824,7 @@ main (int argc, char **argv)
   printf ("vp-corpus: %d voices × %d sentences written to %s (iod %.3f face units)\n", n_voice,
       n_sent, out, iod);
   g_free (out);
+  g_free (portrait);
+  g_free (portrait_points);
   return 0;
 }

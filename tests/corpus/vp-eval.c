@@ -3,7 +3,7 @@
  *   vp-eval CORPUS_DIR [--states N] [--seed N] [--iterations N] [--save-puppet FILE] [--markdown]
  *           [--diagnose] [--kinds LIST] [--context OFFSETS [--lda-dims N] [--lda-reg R]]
  *           [--train-context OFFSETS] [--train-context-dims N]
- *           [--deltas N] [--shrink L] [--ridge-lambda L]
+ *           [--deltas N] [--shrink L] [--ridge-lambda L] [--train-landmarks DIR]
  *
  * Trains an entropic puppet and a conventional (maximum-likelihood) one on
  * the corpus' "train" utterances (ground-truth landmarks + vpfeatures'
@@ -33,7 +33,15 @@
  * --context experiment turns the trainer's off. --deltas appends regression deltas,
  * --shrink shrinks the voice covariances towards their diagonal, --kinds
  * picks the vpfeatures groups. The ridge baseline always uses the plain
- * features of --kinds. */
+ * features of --kinds.
+ *
+ * --train-landmarks DIR trains (puppets, ridge, occupancy) from DIR/<id>.csv
+ * instead of the ground truth for the "train" utterances, in the corpus'
+ * CSV format — e.g. facetrack's landmarks of vp-corpus --video mapped back
+ * by vp-untrack — while every score is still against the ground truth; it
+ * prints the tracker's own error (RMSE of those landmarks against the
+ * truth, face units and % of the inter-ocular distance, all points and the
+ * mouth 48–67) over the utterances DIR has. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -44,6 +52,7 @@
 #include <lapacke.h>
 
 #include "audio/vp-features.h"
+#include "face/vp-layout.h"
 #include "model/vp-analyzer.h"
 #include "model/vp-synthesizer.h"
 #include "train/vp-train.h"
@@ -804,6 +813,62 @@ ridge_predict (const Ridge *r, const VpPuppet *pp, const Utt *u)
   return out;
 }
 
+/* ---- --train-landmarks ------------------------------------------------------ */
+
+typedef struct {
+  double sq, sq_mouth;
+  guint64 frames;
+  guint utts;
+} TrackErr;
+
+/* Reads DIR/<id>.csv for every utterance that has one, adds its error
+ * against the truth to err[split: 0 train, 1 test-sentence, 2 test-voice],
+ * and replaces the points of the training utterances by them. */
+static void
+use_tracked (GPtrArray *utts, const char *dir, TrackErr err[3])
+{
+  memset (err, 0, sizeof (TrackErr) * 3);
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+    g_autofree gchar *name = g_strconcat (u->id, ".csv", NULL);
+    g_autofree gchar *path = g_build_filename (dir, name, NULL);
+    gint sp = strcmp (u->split, "train") == 0 ? 0 : strcmp (u->split, "test-sentence") == 0 ? 1 : 2;
+    float *tr;
+    guint T = 0;
+
+    if (!g_file_test (path, G_FILE_TEST_EXISTS)) {
+      if (sp == 0) {
+        fprintf (stderr, "vp-eval: --train-landmarks: no %s for training utterance %s\n", path, u->id);
+        exit (1);
+      }
+      continue;
+    }
+    tr = read_face_csv (path, &T);
+    if (tr == NULL || T == 0) {
+      fprintf (stderr, "vp-eval: cannot read landmarks from %s\n", path);
+      exit (1);
+    }
+    T = MIN (T, u->T);
+    for (guint t = 0; t < T; t++)
+      for (guint k = 0; k < 2 * NP; k++) {
+        double d = tr[(gsize) t * 2 * NP + k] - u->points[(gsize) t * 2 * NP + k];
+
+        err[sp].sq += d * d;
+        if (k >= 2 * 48)
+          err[sp].sq_mouth += d * d;
+      }
+    err[sp].frames += T;
+    err[sp].utts++;
+    if (sp == 0) {
+      g_free (u->points);
+      u->points = tr;
+      u->T = T;
+    } else {
+      g_free (tr);
+    }
+  }
+}
+
 /* ---- main ----------------------------------------------------------------- */
 
 enum { M_MEAN, M_ORACLE, M_RIDGE, M_ML, M_ENT, M_ENT_POST, N_METHODS };
@@ -820,7 +885,8 @@ main (int argc, char **argv)
   gchar *save = NULL;
   gboolean markdown = FALSE, diag = FALSE;
   gint deltas = 0, lda_dims = 0;
-  gchar *context = NULL, *kinds_opt = NULL, *train_context = NULL;
+  gchar *context = NULL, *kinds_opt = NULL, *train_context = NULL, *train_landmarks = NULL;
+  TrackErr terr[3];
   double lda_reg = 1e-3;
   double shrink = 0.0, ridge_lambda = 10.0;
   GOptionEntry entries[] = {
@@ -841,6 +907,7 @@ main (int argc, char **argv)
     { "lda-reg", 0, 0, G_OPTION_ARG_DOUBLE, &lda_reg, "LDA within-class loading (default 1e-3)", "R" },
     { "emission-scale", 0, 0, G_OPTION_ARG_DOUBLE, &emission_scale, "Emission weight κ of the analyzer (default: the puppet's)", "K" },
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
+    { "train-landmarks", 0, 0, G_OPTION_ARG_FILENAME, &train_landmarks, "Train from DIR/<id>.csv (e.g. tracked, vp-untrack) instead of the ground truth; scores stay against the truth", "DIR" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("CORPUS_DIR - the paper's evaluation");
@@ -878,6 +945,8 @@ main (int argc, char **argv)
   if (context != NULL)
     train_ctx_n = 0;   /* the experiment replaces the trainer's front end */
   utts = load_corpus (argv[1], &kinds);
+  if (train_landmarks != NULL)
+    use_tracked (utts, train_landmarks, terr);
   if (deltas > 0)
     for (guint i = 0; i < utts->len; i++)
       add_deltas (utts->pdata[i], (guint) deltas);
@@ -999,7 +1068,26 @@ main (int argc, char **argv)
     printf (", spliced at %s and reduced by LDA to %u dims", context, ((Utt *) utts->pdata[0])->V);
   else if (ent->voice_dims != ((Utt *) utts->pdata[0])->V)
     printf (", the trainer's context front end (%u dims)", ent->voice_dims);
+  if (train_landmarks != NULL)
+    printf (", trained from the landmarks in %s", train_landmarks);
   printf ("\n");
+  if (train_landmarks != NULL) {
+    const double *m = vp_layout_ibug68_mean ();
+    double iod = hypot (m[2 * 45] - m[2 * 36], m[2 * 45 + 1] - m[2 * 36 + 1]);
+
+    printf ("\n| landmarks of %s against the truth | utterances | frames | RMSE (face units) | %% of inter-ocular distance | mouth RMSE | %% of inter-ocular distance |\n"
+        "|---|---|---|---|---|---|---|\n", train_landmarks);
+    for (int sp = 0; sp < 3; sp++) {
+      double r = terr[sp].frames ? sqrt (terr[sp].sq / ((double) terr[sp].frames * NP)) : 0;
+      double rm = terr[sp].frames ? sqrt (terr[sp].sq_mouth / ((double) terr[sp].frames * 20)) : 0;
+
+      if (terr[sp].frames == 0)
+        continue;
+      printf ("| %s | %u | %" G_GUINT64_FORMAT " | %.4f | %.1f | %.4f | %.1f |\n",
+          sp == 0 ? "train" : sp == 1 ? "test-sentence" : "test-voice", terr[sp].utts,
+          terr[sp].frames, r, 100 * r / iod, rm, 100 * rm / iod);
+    }
+  }
   printf ("\n| model | held-out sentences: Err | RMSE | lip r | held-out voices: Err | RMSE | lip r |\n");
   printf ("|---|---|---|---|---|---|---|\n");
   for (int m = 0; m < N_METHODS; m++)
@@ -1054,6 +1142,10 @@ main (int argc, char **argv)
       res[1][M_MEAN].err, res[1][M_ORACLE].err,
       ps[1][1].frames ? ps[1][1].path_entropy / ps[1][1].frames : 0,
       ps[1][0].frames ? ps[1][0].path_entropy / ps[1][0].frames : 0);
+  if (train_landmarks != NULL && terr[0].frames > 0)
+    printf ("summary_tracker rmse=%.5f rmse_mouth=%.5f frames=%" G_GUINT64_FORMAT "\n",
+        sqrt (terr[0].sq / ((double) terr[0].frames * NP)),
+        sqrt (terr[0].sq_mouth / ((double) terr[0].frames * 20)), terr[0].frames);
   for (guint i = 0; i < utts->len; i++) {
     Utt *u = utts->pdata[i];
 
@@ -1073,6 +1165,7 @@ main (int argc, char **argv)
   g_free (save);
   g_free (context);
   g_free (train_context);
+  g_free (train_landmarks);
   g_free (kinds_opt);
   return 0;
 }
