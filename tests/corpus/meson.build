@@ -11,7 +11,8 @@ endif
 
 if espeak_dep.found() and zlib_dep.found() and fs.exists('../../lib/train/vp-train.c')
   test('e2e', find_program('test-e2e.sh'),
-    args : [vp_corpus.full_path(), vp_eval.full_path()],
+    args : [vp_corpus.full_path(), vp_eval.full_path(), vp_untrack.full_path(),
+      voicepuppet_cli.full_path()],
     env : vp_test_env, suite : 'e2e', timeout : 600,
-    depends : [vp_corpus, vp_eval, gstvoicepuppet])
+    depends : [vp_corpus, vp_eval, vp_untrack, voicepuppet_cli, gstvoicepuppet])
 endif

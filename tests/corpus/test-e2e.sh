@@ -7,7 +7,7 @@
 # front end: the spliced context (-4,-2,0,2,4, LDA to 20 dims; VpTrainConfig
 # context_*), which vp-eval sets through the training config.
 set -eu
-corpus_bin="$1"; eval_bin="$2"
+corpus_bin="$1"; eval_bin="$2"; untrack_bin="${3:-}"; cli_bin="${4:-}"
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 export GST_REGISTRY="$dir/registry.bin"
@@ -72,3 +72,32 @@ gst-launch-1.0 -q filesrc location="$wav" ! wavparse ! audioconvert ! audioresam
   ! vpviterbi puppet="$dir/p.puppet" ! vpgeodesic puppet="$dir/p.puppet" ! filesink location="$dir/face.f32"
 [ -s "$dir/face.f32" ] || { echo "no face trajectory"; exit 1; }
 echo "ok: the puppet drives the synthesis pipeline ($(wc -c < "$dir/face.f32") bytes of faces)"
+
+# through facetrack on rendered video (docs/results.md): two utterances of
+# the portrait deformed by the true face, tracked by the project's tracker
+# and mapped back (calibrated on the portrait at rest); the tracked face
+# must follow the truth: every frame, RMSE well under the motion's own size
+# (the mean face scores about 0.04 face units), and the lip opening
+# following the true one
+[ -n "$untrack_bin" ] && [ -n "$cli_bin" ] || { echo "FAILED: no vp-untrack / voicepuppet given"; exit 1; }
+"$corpus_bin" -o "$dir/v" --seed 3 --voices 1 --sentences 2 --test-sentences 0 --test-voices 0 \
+  --video > /dev/null
+mkdir "$dir/vt"
+for y in "$dir"/v/v0_s0[01].y4m "$dir/v/rest.y4m"; do
+  "$cli_bin" track "$y" -o "$dir/vt/$(basename "$y" .y4m).csv" --coords image -q
+done
+"$untrack_bin" "$dir/v" "$dir/vt" "$dir/vu" "$dir/vt/rest.csv"
+for id in v0_s00 v0_s01; do
+  line=$(awk -F, 'NR == FNR { if (FNR > 1) { for (i = 7; i <= 142; i++) t[FNR, i] = $i; nt++ } next }
+    FNR > 1 && ((FNR, 7) in t) {
+      for (i = 7; i <= 142; i++) { d = $i - t[FNR, i]; s += d * d }
+      g1 = t[FNR, 140] - t[FNR, 132]; g2 = $140 - $132   # y66 - y62: inner-lip opening
+      a += g1; b += g2; aa += g1 * g1; bb += g2 * g2; ab += g1 * g2; n++ }
+    END { r = (ab - a * b / n) / sqrt((aa - a * a / n) * (bb - b * b / n))
+      printf "%d %d %.4f %.3f\n", nt, n, sqrt(s / (n * 68)), r }' "$dir/v/$id.csv" "$dir/vu/$id.csv")
+  set -- $line
+  [ "$1" -gt 0 ] && [ "$1" = "$2" ] || { echo "FAILED: $id: $2 tracked frames for $1 true ones"; exit 1; }
+  awk -v e="$3" -v r="$4" 'BEGIN { exit !(e < 0.05 && r > 0.7) }' \
+    || { echo "FAILED: $id tracked through video: RMSE $3 face units, lip r $4"; exit 1; }
+  echo "ok: $id tracked through rendered video: $1 frames, RMSE $3 face units, lip r $4"
+done

@@ -23,6 +23,8 @@
  * the layout's mean face to the rest landmarks, H_t the head motion (a
  * similarity), p the ground-truth points (keep-apart of lips and lids and
  * fold removal aside); vp-untrack inverts that map for tracked points.
+ * rest.y4m: one second of the portrait at rest (the texture itself), to
+ * calibrate a tracker's own landmark placement on it.
  *
  * The face: per-phoneme articulatory targets (jaw, lip opening, width,
  * rounding) blended with Cohen–Massaro dominance functions whose reach is
@@ -679,6 +681,29 @@ main (int argc, char **argv)
       return 1;
     }
     g_string_free (vps, TRUE);
+    /* the portrait at rest (one second), for calibrating a tracker's own
+     * landmark placement on it (vp-untrack) */
+    {
+      g_autofree gchar *rp = g_build_filename (out, "rest.y4m", NULL);
+      FILE *fr = g_fopen (rp, "wb");
+      gint c = (video_size + 1) / 2;
+
+      if (fr == NULL) {
+        fprintf (stderr, "vp-corpus: cannot write %s\n", rp);
+        return 1;
+      }
+      fprintf (fr, "YUV4MPEG2 W%d H%d F%d:%d Ip A1:1 C420jpeg\n", video_size, video_size, FPS_N, FPS_D);
+      for (int k = 0; k < 30; k++) {
+        fputs ("FRAME\n", fr);
+        fwrite (vd.src.data[0], 1, (gsize) video_size * video_size, fr);
+        fwrite (vd.src.data[1], 1, (gsize) c * c, fr);
+        fwrite (vd.src.data[2], 1, (gsize) c * c, fr);
+      }
+      if (fclose (fr) != 0) {
+        fprintf (stderr, "vp-corpus: cannot write %s\n", rp);
+        return 1;
+      }
+    }
   }
 
   for (gint v = 0; v < n_voice; v++) {

@@ -1,7 +1,7 @@
 /* voicepuppet — tracked landmarks of a vp-corpus --video back into the
  * corpus' face frame (issue 7: the evaluation through facetrack).
  *
- *   vp-untrack CORPUS_DIR TRACKED_DIR OUT_DIR
+ *   vp-untrack CORPUS_DIR TRACKED_DIR OUT_DIR [REST_TRACKED_CSV]
  *
  * TRACKED_DIR/<id>.csv: `voicepuppet track <id>.y4m --coords image` output
  * (docs/exports.md: frame,time,found,confidence,tx,ty,scale,rotation,x0,y0,…
@@ -17,7 +17,14 @@
  * face never moves apart from the head — jaw 0–2 and 14–16, nose 27–35,
  * eye corners 36, 39, 42, 45 — to their tracked positions, and
  * p = m + S⁻¹ (H_t⁻¹ x − r). A perfect tracker gives back the ground truth
- * (up to the renderer keeping lips and lids apart). The pose columns hold
+ * (up to the renderer keeping lips and lids apart).
+ *
+ * A tracker places landmarks by its own convention, not exactly where
+ * tests/data/astronaut.points has them: a constant offset per point that
+ * is not motion. REST_TRACKED_CSV (the tracker's output on the corpus'
+ * rest.y4m, the portrait at rest) calibrates it without the ground truth:
+ * the mean of its tracked frames replaces r in the inverse (the "neutral
+ * face" calibration of a real actor; S stays the renderer's). The pose columns hold
  * H_t (tx, ty in pixels, scale, rotation). Frames where the tracker lost
  * the face repeat the last tracked frame (the mean face before the first)
  * and are counted. */
@@ -120,6 +127,47 @@ untrack_file (const char *in, const char *out, const double *rest, const VpRetar
   return fclose (f) == 0;
 }
 
+/* The mean tracked landmarks (pixels) of a tracker CSV's found frames. */
+static gboolean
+rest_from_track (const char *path, double *rest)
+{
+  g_autofree gchar *data = NULL;
+  g_auto (GStrv) lines = NULL;
+  g_auto (GStrv) head = NULL;
+  gint c_found = -1, c_x0 = -1;
+  double acc[2 * NP] = { 0 };
+  guint n = 0;
+
+  if (!g_file_get_contents (path, &data, NULL, NULL))
+    return FALSE;
+  lines = g_strsplit (data, "\n", -1);
+  if (lines[0] == NULL)
+    return FALSE;
+  head = g_strsplit (g_strstrip (lines[0]), ",", -1);
+  for (gint i = 0; head[i] != NULL; i++) {
+    if (strcmp (head[i], "found") == 0)
+      c_found = i;
+    else if (strcmp (head[i], "x0") == 0)
+      c_x0 = i;
+  }
+  if (c_x0 < 0)
+    return FALSE;
+  for (guint l = 1; lines[l] != NULL; l++) {
+    g_auto (GStrv) c = g_strsplit (lines[l], ",", -1);
+
+    if (g_strv_length (c) < (guint) c_x0 + 2 * NP || (c_found >= 0 && atoi (c[c_found]) == 0))
+      continue;
+    for (guint i = 0; i < 2 * NP; i++)
+      acc[i] += g_ascii_strtod (c[c_x0 + i], NULL);
+    n++;
+  }
+  if (n == 0)
+    return FALSE;
+  for (guint i = 0; i < 2 * NP; i++)
+    rest[i] = acc[i] / n;
+  return TRUE;
+}
+
 int
 main (int argc, char **argv)
 {
@@ -130,8 +178,8 @@ main (int argc, char **argv)
   VpRetargetSim S;
   guint n_utt = 0, n_frames = 0, n_lost = 0;
 
-  if (argc != 4) {
-    fprintf (stderr, "usage: vp-untrack CORPUS_DIR TRACKED_DIR OUT_DIR\n");
+  if (argc != 4 && argc != 5) {
+    fprintf (stderr, "usage: vp-untrack CORPUS_DIR TRACKED_DIR OUT_DIR [REST_TRACKED_CSV]\n");
     return 2;
   }
   vpts = g_build_filename (argv[1], "video.points", NULL);
@@ -142,6 +190,10 @@ main (int argc, char **argv)
   }
   if (!vp_retarget_sim_fit (vp_layout_ibug68_mean (), rest, NULL, NP, &S)) {
     fprintf (stderr, "vp-untrack: %s: degenerate landmarks\n", vpts);
+    return 1;
+  }
+  if (argc == 5 && !rest_from_track (argv[4], rest)) {
+    fprintf (stderr, "vp-untrack: no tracked face in %s\n", argv[4]);
     return 1;
   }
   tsv_path = g_build_filename (argv[1], "corpus.tsv", NULL);
