@@ -274,10 +274,10 @@ cmd_train (int argc, char **argv)
 {
   const char *cmd = "train";
   g_autofree gchar *output = NULL, *prior = NULL, *kinds = NULL, *rate = NULL;
-  g_autofree gchar *landmarks = NULL, *layout = NULL;
-  gint states = -1, seed = -1, max_it = -1, pca = -1, lpc_order = 0;
+  g_autofree gchar *landmarks = NULL, *layout = NULL, *context = NULL;
+  gint states = -1, seed = -1, max_it = -1, pca = -1, lpc_order = 0, context_dims = -1;
   gdouble pca_var = -1;
-  gboolean split = FALSE, pose = FALSE, anneal = FALSE;
+  gboolean split = FALSE, pose = FALSE, anneal = FALSE, no_context = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
     { "output", 'o', 0, G_OPTION_ARG_FILENAME, &output, "Puppet file to write", "FILE" },
@@ -290,6 +290,9 @@ cmd_train (int argc, char **argv)
     { "split", 0, 0, G_OPTION_ARG_NONE, &split, "Separate upper- and lower-face models (the paper's better results)", NULL },
     { "pose", 0, 0, G_OPTION_ARG_NONE, &pose, "Also learn head motion from the voice", NULL },
     { "anneal", 0, 0, G_OPTION_ARG_NONE, &anneal, "Anneal the entropic prior", NULL },
+    { "context", 0, 0, G_OPTION_ARG_STRING, &context, "Voice frames the voice model reads around each frame, as offsets (vptrain default -4,-2,0,2,4)", "LIST" },
+    { "context-dims", 0, 0, G_OPTION_ARG_INT, &context_dims, "Features the voice context is reduced to by LDA (vptrain default 20)", "N" },
+    { "no-context", 0, 0, G_OPTION_ARG_NONE, &no_context, "Plain per-frame voice features (better with very little training speech)", NULL },
     { "framerate", 'r', 0, G_OPTION_ARG_STRING, &rate, "Training frame rate (default 30000/1001; videos are resampled to it)", "N/D" },
     { "kinds", 'k', 0, G_OPTION_ARG_STRING, &kinds, "Voice feature groups (default: vpfeatures' default)", "LIST" },
     { "lpc-order", 0, 0, G_OPTION_ARG_INT, &lpc_order, "LPC order of the voice features (default 18)", "N" },
@@ -334,6 +337,22 @@ cmd_train (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--states, --max-iterations and --pca-components must be positive and --pca-variance in (0, 1]");
   if (lpc_order < 0 || lpc_order > 64)
     return vp_cli_usage_error (cmd, "--lpc-order must be between 0 and 64");
+  if (no_context && (context != NULL || context_dims != -1))
+    return vp_cli_usage_error (cmd, "--no-context cannot be combined with --context or --context-dims");
+  if (context_dims == 0 || context_dims < -1)
+    return vp_cli_usage_error (cmd, "--context-dims must be positive");
+  if (context != NULL) {
+    g_auto (GStrv) offs = g_strsplit (context, ",", -1);
+
+    for (guint i = 0; offs[i] != NULL; i++) {
+      gchar *end = NULL;
+      gint64 v = g_ascii_strtoll (g_strstrip (offs[i]), &end, 10);
+
+      if (end == offs[i] || *end != '\0' || v < -100 || v > 100)
+        return vp_cli_usage_error (cmd, "--context '%s' is not a list of frame offsets like -4,-2,0,2,4",
+            context);
+    }
+  }
   if (!vp_cli_features_config (kinds, (guint) lpc_order, &cfg, &props, &error))
     return vp_cli_usage_error (cmd, "--kinds: %s", error->message);
   if (!vp_cli_require (cmd, (const char *const[]) { "vptrain", "vpfeatures", NULL }))
@@ -362,6 +381,9 @@ cmd_train (int argc, char **argv)
   TRAIN_PROP (split, "split", "%s", "true", "--split");
   TRAIN_PROP (pose, "pose", "%s", "true", "--pose");
   TRAIN_PROP (anneal, "anneal", "%s", "true", "--anneal");
+  TRAIN_PROP (context != NULL, "context", "%s", context, "--context");
+  TRAIN_PROP (no_context, "context", "%s", "", "--no-context");
+  TRAIN_PROP (context_dims > 0, "context-dims", "%d", context_dims, "--context-dims");
 #undef TRAIN_PROP
 
   desc = g_string_new (NULL);

@@ -272,6 +272,26 @@ if "$vp" train --help > /dev/null && gst-inspect-1.0 --exists --atleast-version=
   "$vp" export learned.puppet b.wav -o learned.tsv -q
   tail -1 learned.tsv | grep -q "	X$"
   expect_status 2 "$vp" train --landmarks face.csv -o x.puppet
+  # the voice context front end: on by default (42 raw features → 20), --no-context, --context
+  "$vp" inspect learned.puppet --json > ctx.json
+  "$vp" train --landmarks face.csv a.wav -o plain.puppet --states 10 --max-iterations 15 --no-context \
+    --print-pipeline > log.txt 2> err.txt || { cat err.txt; fail "train --no-context"; }
+  grep -q 'context=""' log.txt || fail "--no-context did not reach vptrain"
+  "$vp" inspect plain.puppet --json > plain.json
+  "$vp" train --landmarks face.csv a.wav -o ctx2.puppet --states 10 --max-iterations 15 \
+    --context=-2,0,2 --context-dims 8 -q || fail "train --context"
+  "$vp" inspect ctx2.puppet --json > ctx2.json
+  $PY - "$dir" <<'EOF2'
+import json, sys
+d = sys.argv[1]
+v = {n: json.load(open("%s/%s.json" % (d, n)))["voice"] for n in ("ctx", "plain", "ctx2")}
+assert all(x["dims"] == 42 for x in v.values()), v
+assert v["ctx"]["model-dims"] == 20, v["ctx"]
+assert v["plain"]["model-dims"] == 42, v["plain"]
+assert v["ctx2"]["model-dims"] == 8, v["ctx2"]
+EOF2
+  expect_status 2 "$vp" train --landmarks face.csv a.wav -o x.puppet --context 1,banana
+  expect_status 2 "$vp" train --landmarks face.csv a.wav -o x.puppet --no-context --context-dims 4
 else
   expect_status 1 "$vp" train --landmarks m.csv a.wav -o x.puppet
   grep -q "this build has no vptrain element yet" err.txt
