@@ -1070,6 +1070,80 @@ test_puppet_deterministic (void)
     synthetic_clear (&seqs[s]);
 }
 
+/* Every training sequence ends in the same distinctive stretch (the
+ * sentence-final silence of real data): its state is never left in the
+ * training data, so the estimate is absorbing. The stored puppet must let it
+ * go: a_ii ≈ 1 − (sequences ending there) / (its frames), not 1. */
+static void
+test_puppet_final_state_leaves (void)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  g_autoptr (VpPuppet) pp = NULL;
+  g_autoptr (GRand) r = g_rand_new_with_seed (11);
+  const guint n_seq = 3, body = light () ? 120 : 200, tail = 40;
+  guint P = src->n_points, V = src->voice_dims, K, end_state = 0;
+  Synthetic seqs[3], full[3];
+  VpTrainConfig cfg;
+  double a_end;
+
+  for (guint s = 0; s < n_seq; s++) {
+    Synthetic *f = &full[s];
+
+    synthetic_builtin (src, 21 + s, body, &seqs[s]);
+    f->T = body + tail;
+    f->coef = NULL;
+    f->points = g_new (float, f->T * 2 * P);
+    f->pose = g_new (float, f->T * 4);
+    f->voice = g_new (float, f->T * V);
+    memcpy (f->points, seqs[s].points, sizeof (float) * body * 2 * P);
+    memcpy (f->pose, seqs[s].pose, sizeof (float) * body * 4);
+    memcpy (f->voice, seqs[s].voice, sizeof (float) * body * V);
+    for (guint t = body; t < f->T; t++) {
+      /* the mouth moved well away from anything the body does, a loud
+       * distinctive voice, a little noise */
+      for (guint i = 0; i < 2 * P; i++)
+        f->points[t * 2 * P + i] = src->mean_face[i] + (float) (0.002 * randn (r))
+            + (i / 2 >= 48 && i % 2 == 1 ? 0.25f : 0.0f);
+      memcpy (f->pose + t * 4, seqs[s].pose + (body - 1) * 4, sizeof (float) * 4);
+      for (guint i = 0; i < V; i++)
+        f->voice[t * V + i] = (float) (src->voice_mean[i] + src->voice_std[i] * (8.0 + randn (r)));
+    }
+  }
+  train_config (&cfg, src);
+  cfg.n_states = 8;
+  cfg.max_iterations = light () ? 10 : 30;
+  pp = train_on (&cfg, full, n_seq, NULL);
+  g_assert_nonnull (pp);
+  K = pp->parts[0].n_states;
+  /* the final stretch's states have the loud voice (z > 1 in dimension 0;
+   * EM may give its first frames a state of their own); the one the
+   * sequences end in dwells longest */
+  a_end = -1;
+  for (guint j = 0; j < K; j++) {
+    double a = vp_hmm_transition (pp->parts[0].hmm, j, j);
+
+    g_test_message ("state %u: voice %.2f, a_ii %.4f", j, pp->parts[0].voice[j].mean[0], a);
+    if (pp->parts[0].voice[j].mean[0] > 1.0 && a > a_end) {
+      a_end = a;
+      end_state = j;
+    }
+  }
+  g_test_message ("final state %u: a_ii = %.4f", end_state, a_end);
+  g_assert_cmpfloat (a_end, >, 0.9);     /* it dwells (40-frame stretches) … */
+  g_assert_cmpfloat (a_end, <, 0.999);   /* … and leaves: ≈ 1 − 3/120 */
+  for (guint j = 0; j < K; j++) {
+    double row = 0;
+
+    for (guint k = 0; k < K; k++)
+      row += vp_hmm_transition (pp->parts[0].hmm, j, k);
+    g_assert_cmpfloat (fabs (row - 1.0), <, 1e-9);
+  }
+  for (guint s = 0; s < n_seq; s++) {
+    synthetic_clear (&seqs[s]);
+    synthetic_clear (&full[s]);
+  }
+}
+
 static void
 test_puppet_split_pose (void)
 {
@@ -1482,6 +1556,7 @@ main (int argc, char **argv)
   g_test_add_func ("/train/estep/brute", test_estep_brute);
   g_test_add_func ("/train/mstep/brute", test_mstep_brute);
   g_test_add_func ("/train/figure-eight", test_figure_eight);
+  g_test_add_func ("/train/puppet/final-state-leaves", test_puppet_final_state_leaves);
   g_test_add_func ("/train/figure-eight/seeds", test_figure_eight_seeds);
   g_test_add_func ("/train/monotone", test_monotone);
   g_test_add_func ("/train/cancel-anneal", test_cancel_and_annealing);
