@@ -1,5 +1,6 @@
 /* voicepuppet — analysis: features → states. */
 #include "vp-analyzer.h"
+#include "export/vp-controls.h"
 
 #include <math.h>
 #include <string.h>
@@ -145,15 +146,11 @@ vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint s
   an->silence_threshold = -1.0;
   an->emission_scale = 1.0;
   if (puppet->voice_config != NULL) {
-    gint32 idx;
     double thr, scale;
 
     if (g_variant_lookup (puppet->voice_config, "emission-scale", "d", &scale))
       vp_analyzer_set_emission_scale (an, scale);
 
-    if (g_variant_lookup (puppet->voice_config, "energy-index", "i", &idx)
-        && idx >= 0 && (guint) idx < an->dims)
-      an->energy_index = idx;
     if (g_variant_lookup (puppet->voice_config, "silence-threshold", "d", &thr) && isfinite (thr))
       an->silence_threshold = thr;
   }
@@ -171,9 +168,12 @@ vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint s
   an->in_dims = an->dims;
   if (puppet->voice_config != NULL)
     context_init (an, puppet->voice_config);
-  /* with the context front end the energy index and threshold refer to the
-   * raw input features, z-scored with context-mean/std */
-  if (an->n_off > 0 && an->energy_index >= 0 && (guint) an->energy_index >= an->in_dims)
+  /* the voice config's "energy-index", else (puppets trained before it was
+   * recorded) the total energy of vpfeatures' bands group as the kinds place
+   * it; with the context front end it refers to the raw input features,
+   * z-scored with context-mean/std */
+  an->energy_index = vp_puppet_energy_index (puppet);
+  if (an->energy_index >= 0 && (guint) an->energy_index >= an->in_dims)
     an->energy_index = -1;
   an->silence_frames = an->energy_index >= 0 ? silence_frames : 0;
   return an;

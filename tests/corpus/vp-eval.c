@@ -655,6 +655,56 @@ oracle_states (const VpPuppet *pp, const Utt *u, guint32 *states)
   }
 }
 
+/* --dump: per utterance <id>.raw (T × Vraw float32), <id>.states (oracle
+ * and voice-decoded state of part 0, one line per frame), <id>.post (T × K
+ * float32 voice posteriors); hmm.txt: K, π, dense A of part 0; index.tsv. */
+static void
+dump_utterances (const VpPuppet *pp, GPtrArray *utts, const char *dir)
+{
+  const VpHmm *h = pp->parts[0].hmm;
+  guint K = vp_puppet_total_states (pp);
+  g_autofree gchar *hp = g_build_filename (dir, "hmm.txt", NULL);
+  g_autofree gchar *ip = g_build_filename (dir, "index.tsv", NULL);
+  FILE *f, *idx;
+
+  g_mkdir_with_parents (dir, 0755);
+  f = fopen (hp, "w");
+  fprintf (f, "%u\n", h->n_states);
+  for (guint i = 0; i < h->n_states; i++)
+    fprintf (f, "%.17g%c", h->pi[i], i + 1 < h->n_states ? ' ' : '\n');
+  for (guint i = 0; i < h->n_states; i++)
+    for (guint j = 0; j < h->n_states; j++)
+      fprintf (f, "%.17g%c", vp_hmm_transition (h, i, j), j + 1 < h->n_states ? ' ' : '\n');
+  fclose (f);
+  idx = fopen (ip, "w");
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+    g_autofree guint32 *orc = g_new (guint32, (gsize) u->T * pp->n_parts);
+    g_autofree guint32 *st = g_new (guint32, (gsize) u->T * pp->n_parts);
+    g_autofree float *post = g_new (float, (gsize) u->T * K);
+    g_autofree gchar *base = g_build_filename (dir, u->id, NULL);
+    g_autofree gchar *rp = g_strconcat (base, ".raw", NULL);
+    g_autofree gchar *sp = g_strconcat (base, ".states", NULL);
+    g_autofree gchar *pp_ = g_strconcat (base, ".post", NULL);
+    PathStats dummy = { 0, };
+
+    oracle_states (pp, u, orc);
+    decode_voice (pp, u, st, post, &dummy);
+    f = fopen (rp, "wb");
+    fwrite (u->raw, sizeof (float), (gsize) u->T * u->Vraw, f);
+    fclose (f);
+    f = fopen (pp_, "wb");
+    fwrite (post, sizeof (float), (gsize) u->T * K, f);
+    fclose (f);
+    f = fopen (sp, "w");
+    for (guint t = 0; t < u->T; t++)
+      fprintf (f, "%u %u\n", orc[(gsize) t * pp->n_parts], st[(gsize) t * pp->n_parts]);
+    fclose (f);
+    fprintf (idx, "%s\t%s\t%u\t%u\t%u\n", u->id, u->split, u->T, u->Vraw, K);
+  }
+  fclose (idx);
+}
+
 /* Diagnosis (part 0): how well the voice finds the facial state the true
  * face is in. Frame-wise argmax of the voice emissions, and the voice
  * Viterbi path, against the oracle path; and the joint log-likelihood
@@ -886,6 +936,7 @@ main (int argc, char **argv)
   gboolean markdown = FALSE, diag = FALSE;
   gint deltas = 0, lda_dims = 0;
   gchar *context = NULL, *kinds_opt = NULL, *train_context = NULL, *train_landmarks = NULL;
+  gchar *dump = NULL;
   TrackErr terr[3];
   double lda_reg = 1e-3;
   double shrink = 0.0, ridge_lambda = 10.0;
@@ -907,6 +958,7 @@ main (int argc, char **argv)
     { "lda-reg", 0, 0, G_OPTION_ARG_DOUBLE, &lda_reg, "LDA within-class loading (default 1e-3)", "R" },
     { "emission-scale", 0, 0, G_OPTION_ARG_DOUBLE, &emission_scale, "Emission weight κ of the analyzer (default: the puppet's)", "K" },
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
+    { "dump", 0, 0, G_OPTION_ARG_FILENAME, &dump, "Experiment: write raw features, oracle and voice-decoded states and posteriors of the entropic puppet per utterance to DIR", "DIR" },
     { "train-landmarks", 0, 0, G_OPTION_ARG_FILENAME, &train_landmarks, "Train from DIR/<id>.csv (e.g. tracked, vp-untrack) instead of the ground truth; scores stay against the truth", "DIR" },
     { NULL }
   };
@@ -1001,6 +1053,8 @@ main (int argc, char **argv)
     fprintf (stderr, "vp-eval: %s\n", error->message);
     return 1;
   }
+  if (dump)
+    dump_utterances (ent, utts, dump);
   if (shrink > 0) {
     shrink_voice (ent, shrink);
     shrink_voice (ml, shrink);

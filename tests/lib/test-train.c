@@ -1033,6 +1033,26 @@ test_puppet_voice_config (void)
     }
     g_assert_cmpuint (silent_pauses, ==, n_pause);
     g_assert_cmpuint (silent_speech, ==, 0);
+    /* a puppet trained before the voice config recorded "energy-index" (and
+     * the threshold): the analyzer still finds the energy through the kinds
+     * and cuts the stream once per pause (three pauses of 20 frames) */
+    if (!given) {
+      GVariantDict d;
+      VpAnalyzer *an;
+      guint cuts = 0;
+
+      g_variant_dict_init (&d, pp->voice_config);
+      g_variant_dict_remove (&d, "energy-index");
+      g_variant_dict_remove (&d, "silence-threshold");
+      g_variant_unref (pp->voice_config);
+      pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+      an = vp_analyzer_new (pp, VP_DECODER_WHOLE, FALSE, 10);
+      g_assert_true (vp_analyzer_can_split (an));
+      for (guint t = 0; t < T; t++)
+        cuts += (vp_analyzer_push (an, voice + t * V) & VP_ANALYZER_UTTERANCE_END) != 0;
+      g_assert_cmpuint (cuts, ==, 3);
+      vp_analyzer_free (an);
+    }
   }
   synthetic_clear (&syn);
 }
