@@ -48,7 +48,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_train_debug);
 #define GST_CAT_DEFAULT gst_vp_train_debug
 
 #define DEFAULT_LOCATION        NULL
-#define DEFAULT_STATES          40
+#define DEFAULT_STATES          60
 #define DEFAULT_PRIOR           GST_VP_TRAIN_PRIOR_ENTROPIC
 #define DEFAULT_SEED            0
 #define DEFAULT_MAX_ITERATIONS  100

@@ -281,7 +281,7 @@ cmd_train (int argc, char **argv)
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
     { "output", 'o', 0, G_OPTION_ARG_FILENAME, &output, "Puppet file to write", "FILE" },
-    { "states", 0, 0, G_OPTION_ARG_INT, &states, "Initial number of states per part (vptrain default 40; extinction prunes them)", "N" },
+    { "states", 0, 0, G_OPTION_ARG_INT, &states, "Initial number of states per part (vptrain default 60; extinction prunes them)", "N" },
     { "prior", 0, 0, G_OPTION_ARG_STRING, &prior, "entropic (the paper, default) or ml (conventional Baum-Welch)", "P" },
     { "seed", 0, 0, G_OPTION_ARG_INT, &seed, "Random seed of the initialisation", "N" },
     { "max-iterations", 0, 0, G_OPTION_ARG_INT, &max_it, "EM iterations per part", "N" },

@@ -57,7 +57,7 @@ vp_train_config_init (VpTrainConfig *cfg)
     .layout = "ibug68",
     .n_points = VP_IBUG68_N_POINTS,
     .voice_dims = 0,
-    .n_states = 40,
+    .n_states = 60,
     .prior = VP_TRAIN_PRIOR_ENTROPIC,
     .z = 1.0,
     .seed = 0,

@@ -42,7 +42,7 @@ typedef struct {
                                    silence-threshold where the kinds (vpfeatures groups)
                                    and V locate the energy (docs/training.md) */
   /* the model */
-  guint        n_states;        /* initial states per part (default 40) */
+  guint        n_states;        /* initial states per part (default 60) */
   VpTrainPrior prior;
   double       z;               /* entropic exponent (default 1) */
   guint32      seed;

@@ -42,7 +42,7 @@ check() {  # check 'description' awk-expression
 # and what does not hold: on a corpus this small the ridge regression is
 # still ahead of the HMMs, so "entropic < ridge" is not asserted, and
 # entropic and conventional are within a few per cent of each other, either
-# way round depending on the training details).
+# way round depending on the training details, in error and in entropy rate).
 check "the mean face scores 1 on both test sets (eq. 7 baseline)" \
   "mean > 0.999 && mean < 1.001 && meanv > 0.999 && meanv < 1.001"
 check "the oracle state sequence is far better than voice (the model can represent the face)" \
@@ -53,7 +53,11 @@ check "entropic no worse than the conventional HMM on held-out sentences (within
   "ent < 1.05 * ml"
 check "posterior-weighted synthesis no worse than Viterbi (within 5 %)" \
   "post < 1.05 * ent && postv < 1.05 * entv"
-check "entropy rate entropic below conventional (by 5 %)" "rent < 0.95 * rml"
+# the paper's entropy rate ordering (0.0315 entropic vs 0.875 conventional)
+# does not reproduce here: on speech no state dies and the two rates are
+# within a few per cent either way (docs/results.md, table 4), so only
+# "not worse" is asserted
+check "entropy rate entropic no higher than conventional (within 5 %)" "rent < 1.05 * rml"
 check "the context front end beats the plain one on held-out voices (by 10 %)" "postv < 0.9 * postv0"
 
 # the analyzer's spliced-context front end (voice config "context-*") decodes

@@ -475,6 +475,8 @@ static gint train_ctx_off[VP_TRAIN_MAX_CONTEXT];
 static gint train_ctx_n = -1;
 static gint train_ctx_dims = 0;
 static double train_ctx_reg = -1;   /* < 0: the trainer's default */
+static double train_z = 0;          /* 0: the trainer's default */
+static gboolean train_anneal = FALSE;
 /* --context experiment: u->voice holds the features projected here */
 static gboolean voice_projected = FALSE;
 
@@ -495,7 +497,11 @@ train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint it
   cfg.n_points = NP;
   cfg.voice_dims = ((Utt *) utts->pdata[0])->V;
   cfg.voice_kinds = kinds;
-  cfg.n_states = states;
+  if (states > 0)
+    cfg.n_states = states;
+  if (train_z > 0)
+    cfg.z = train_z;
+  cfg.anneal = cfg.anneal || train_anneal;
   cfg.prior = prior;
   cfg.seed = seed;
   cfg.max_iterations = iters;
@@ -931,7 +937,7 @@ static const char *const method_names[N_METHODS] = {
 int
 main (int argc, char **argv)
 {
-  gint states = 40, seed = 1, iters = 60;
+  gint states = 0, seed = 1, iters = 60;
   gchar *save = NULL;
   gboolean markdown = FALSE, diag = FALSE;
   gint deltas = 0, lda_dims = 0;
@@ -941,7 +947,9 @@ main (int argc, char **argv)
   double lda_reg = 1e-3;
   double shrink = 0.0, ridge_lambda = 10.0;
   GOptionEntry entries[] = {
-    { "states", 0, 0, G_OPTION_ARG_INT, &states, "Initial states (default 40)", "N" },
+    { "states", 0, 0, G_OPTION_ARG_INT, &states, "Initial states (default: the trainer's)", "N" },
+    { "z", 0, 0, G_OPTION_ARG_DOUBLE, &train_z, "Entropic exponent z (default: the trainer's, 1)", "Z" },
+    { "anneal", 0, 0, G_OPTION_ARG_NONE, &train_anneal, "Anneal z from z − 2 (the trainer's anneal option)", NULL },
     { "seed", 0, 0, G_OPTION_ARG_INT, &seed, "Training seed (default 1)", "N" },
     { "iterations", 0, 0, G_OPTION_ARG_INT, &iters, "EM iterations (default 60)", "N" },
     { "save-puppet", 0, 0, G_OPTION_ARG_FILENAME, &save, "Write the entropic puppet here", "FILE" },
@@ -978,6 +986,12 @@ main (int argc, char **argv)
   if (!g_option_context_parse (ctx, &argc, &argv, &error) || argc < 2) {
     fprintf (stderr, "vp-eval: %s\n", error ? error->message : "give the corpus directory");
     return 2;
+  }
+  if (states <= 0) {
+    VpTrainConfig tc;
+
+    vp_train_config_init (&tc);
+    states = (gint) tc.n_states;
   }
   if (kinds_opt && !vp_feature_kinds_from_string (kinds_opt, &feature_kinds, &error)) {
     fprintf (stderr, "vp-eval: %s\n", error->message);

@@ -734,7 +734,7 @@ GST_START_TEST (test_properties)
   fail_unless (e != NULL);
   g_object_get (e, "states", &states, "seed", &seed, "max-iterations", &it,
       "pca-components", &pcs, "pca-variance", &var, "split", &split, "pose", &pose, NULL);
-  fail_unless_equals_int (states, 40);
+  fail_unless_equals_int (states, 60);   /* docs/training.md */
   fail_unless_equals_int (seed, 0);
   fail_unless_equals_int (it, 100);
   fail_unless_equals_int (pcs, 0);
