@@ -477,6 +477,7 @@ static gint train_ctx_dims = 0;
 static double train_ctx_reg = -1;   /* < 0: the trainer's default */
 static double train_z = 0;          /* 0: the trainer's default */
 static double train_voice_loading = -1;
+static gboolean train_split = FALSE;
 static gboolean train_anneal = FALSE;
 /* --context experiment: u->voice holds the features projected here */
 static gboolean voice_projected = FALSE;
@@ -502,6 +503,7 @@ train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint it
     cfg.n_states = states;
   if (train_z > 0)
     cfg.z = train_z;
+  cfg.split = cfg.split || train_split;
   if (train_voice_loading >= 0)
     cfg.voice_loading = train_voice_loading;
   cfg.anneal = cfg.anneal || train_anneal;
@@ -965,6 +967,7 @@ main (int argc, char **argv)
     { "lda-dims", 0, 0, G_OPTION_ARG_INT, &lda_dims, "LDA dimensions (default: the feature dimensions)", "N" },
     { "train-context", 0, 0, G_OPTION_ARG_STRING, &train_context, "The trainer's context offsets (default: its default -4,-2,0,2,4; empty: off)", "LIST" },
     { "train-context-dims", 0, 0, G_OPTION_ARG_INT, &train_ctx_dims, "The trainer's context dimensions (default: its default, 20)", "N" },
+    { "split", 0, 0, G_OPTION_ARG_NONE, &train_split, "Train separate upper- and lower-face parts (the trainer's split option)", NULL },
     { "voice-loading", 0, 0, G_OPTION_ARG_DOUBLE, &train_voice_loading, "The trainer's diagonal loading of the voice covariances (default: its default)", "L" },
     { "train-context-reg", 0, 0, G_OPTION_ARG_DOUBLE, &train_ctx_reg, "The trainer's LDA within-class loading (default: its default, 1e-3)", "R" },
     { "lda-reg", 0, 0, G_OPTION_ARG_DOUBLE, &lda_reg, "LDA within-class loading (default 1e-3)", "R" },
