@@ -42,6 +42,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_viterbi_debug);
 #define DEFAULT_LATENCY     0
 #define DEFAULT_POSTERIORS  FALSE
 #define DEFAULT_SILENCE     1000
+#define DEFAULT_EMISSION_SCALE 0.0
 
 /* Flag bit on queued timestamps (2^63 ns is ~292 years, never a real PTS). */
 #define VP_PENDING_DISCONT (G_GUINT64_CONSTANT (1) << 63)
@@ -52,6 +53,7 @@ enum {
   PROP_LATENCY,
   PROP_POSTERIORS,
   PROP_SILENCE,
+  PROP_EMISSION_SCALE,
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -109,6 +111,14 @@ gst_vp_viterbi_class_init (GstVpViterbiClass *klass)
           "decoded in pieces (0 = never; needs a puppet whose voice features include energy)",
           0, G_MAXUINT, DEFAULT_SILENCE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_EMISSION_SCALE,
+      g_param_spec_double ("emission-scale", "Emission scale",
+          "Weight of the voice against the state machine: the decoder sees this times the log "
+          "likelihood of the features (below 1: smoother, more averaged motion and a lower "
+          "error with posteriors; 0 = the puppet's own, normally 1). Takes effect from the "
+          "next frame",
+          0.0, 1.0, DEFAULT_EMISSION_SCALE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -140,6 +150,7 @@ gst_vp_viterbi_init (GstVpViterbi *self)
   self->latency_ms = DEFAULT_LATENCY;
   self->posteriors = DEFAULT_POSTERIORS;
   self->silence_ms = DEFAULT_SILENCE;
+  self->emission_scale = DEFAULT_EMISSION_SCALE;
   self->pending_pts = g_array_new (FALSE, FALSE, sizeof (GstClockTime));
   vp_features_info_init (&self->in_info);
   vp_states_info_init (&self->out_info);
@@ -178,6 +189,10 @@ gst_vp_viterbi_set_property (GObject *object, guint prop_id, const GValue *value
     case PROP_SILENCE:
       self->silence_ms = g_value_get_uint (value);
       break;
+    case PROP_EMISSION_SCALE:
+      self->emission_scale = g_value_get_double (value);
+      self->emission_scale_changed = TRUE;
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -203,6 +218,9 @@ gst_vp_viterbi_get_property (GObject *object, guint prop_id, GValue *value, GPar
       break;
     case PROP_SILENCE:
       g_value_set_uint (value, self->silence_ms);
+      break;
+    case PROP_EMISSION_SCALE:
+      g_value_set_double (value, self->emission_scale);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -368,6 +386,10 @@ gst_vp_viterbi_set_caps (GstVpViterbi *self, GstCaps *caps)
   self->analyzer = vp_analyzer_new (pp, self->lag, posteriors,
       latency_ms == 0 ? (guint) gst_util_uint64_scale_ceil (silence_ms, self->in_info.fps_n,
           (guint64) self->in_info.fps_d * 1000) : 0);
+  self->puppet_emission_scale = vp_analyzer_get_emission_scale (self->analyzer);
+  GST_OBJECT_LOCK (self);
+  self->emission_scale_changed = self->emission_scale > 0;   /* applied before the first frame */
+  GST_OBJECT_UNLOCK (self);
 
   vp_states_info_init (&self->out_info);
   self->out_info.n_states = (gint) vp_analyzer_n_states (self->analyzer);
@@ -517,6 +539,14 @@ gst_vp_viterbi_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     self->base_frames = 0;
   }
 
+  GST_OBJECT_LOCK (self);
+  if (self->emission_scale_changed) {
+    /* 0: back to the puppet's own weight */
+    vp_analyzer_set_emission_scale (self->analyzer, self->emission_scale > 0
+        ? self->emission_scale : self->puppet_emission_scale);
+    self->emission_scale_changed = FALSE;
+  }
+  GST_OBJECT_UNLOCK (self);
   for (gsize i = 0; i < n_frames && ret == GST_FLOW_OK; i++) {
     const gfloat *feat = (const gfloat *) (map.data + i * frame_size);
     guint flags;

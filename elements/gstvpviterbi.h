@@ -21,6 +21,9 @@ struct _GstVpViterbi {
   guint    latency_ms;
   gboolean posteriors;
   guint    silence_ms;
+  gdouble  emission_scale;           /* 0: the puppet's */
+  gboolean emission_scale_changed;   /* apply before the next frame */
+  gdouble  puppet_emission_scale;    /* the puppet's own (voice config), for 0 */
 
   /* streaming state, under the stream lock */
   VpPuppet      *puppet;

@@ -11,9 +11,10 @@
 #define FPS_D 1001
 #define FEATURE_CAPS "application/x-vp-features,format=F32LE,n-dims=8,framerate=30000/1001"
 
-/* Reference: Viterbi of the puppet's vocal HMM straight from the library. */
+/* Reference: Viterbi of the puppet's vocal HMM straight from the library,
+ * the log-likelihoods weighted by kappa. */
 static guint *
-reference_path (const VpPuppet *pp, const float *feat, guint T)
+reference_path_scaled (const VpPuppet *pp, const float *feat, guint T, double kappa)
 {
   guint v = pp->voice_dims, k = pp->parts[0].hmm->n_states;
   g_autofree double *z = g_new (double, (gsize) T * v);
@@ -24,8 +25,16 @@ reference_path (const VpPuppet *pp, const float *feat, guint T)
     for (guint i = 0; i < v; i++)
       z[t * v + i] = (feat[t * v + i] - pp->voice_mean[i]) / pp->voice_std[i];
   vp_gaussian_logpdf_frames (pp->parts[0].voice, k, z, T, logb);
+  for (gsize i = 0; i < (gsize) T * k; i++)
+    logb[i] *= kappa;
   vp_hmm_viterbi (pp->parts[0].hmm, logb, T, path);
   return path;
+}
+
+static guint *
+reference_path (const VpPuppet *pp, const float *feat, guint T)
+{
+  return reference_path_scaled (pp, feat, T, 1.0);
 }
 
 static VpPuppet *
@@ -80,6 +89,49 @@ GST_START_TEST (test_segment_mode_matches_library)
   /* the built-in puppet's voice states are well separated */
   fail_unless (agree > 0.9 * T, "Viterbi recovered only %u of %u states", agree, T);
   g_ptr_array_unref (out);
+}
+GST_END_TEST;
+
+/* emission-scale: the decoder weighs the voice by κ, exactly as Viterbi on
+ * κ · ln b; 0 is the puppet's own weight (1 for the built-in puppet). With
+ * noisy voice a small κ lets the state machine override the voice, so the
+ * path must change. */
+GST_START_TEST (test_emission_scale)
+{
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const guint T = 400;
+  g_autofree float *feat = g_new (float, T * 8);
+  g_autofree guint *ref1 = NULL, *ref02 = NULL;
+  g_autoptr (GRand) r = g_rand_new_with_seed (5);
+  GPtrArray *out1, *out0, *out02;
+  guint differ = 0;
+  GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+  gdouble k;
+
+  g_object_get (e, "emission-scale", &k, NULL);
+  fail_unless (k == 0.0);
+  gst_object_unref (e);
+  vp_puppet_sample_voice (pp, 11, T, feat, NULL);
+  for (guint i = 0; i < T * 8; i++)
+    feat[i] += (float) (1.5 * pp->voice_std[i % 8] * (g_rand_double (r) - 0.5));
+  ref1 = reference_path_scaled (pp, feat, T, 1.0);
+  ref02 = reference_path_scaled (pp, feat, T, 0.2);
+  out1 = run_viterbi ("emission-scale=1", feat, T);
+  out0 = run_viterbi ("emission-scale=0", feat, T);
+  out02 = run_viterbi ("emission-scale=0.2", feat, T);
+  fail_unless_equals_int (out1->len, T);
+  fail_unless_equals_int (out0->len, T);
+  fail_unless_equals_int (out02->len, T);
+  for (guint t = 0; t < T; t++) {
+    fail_unless_equals_int (vp_test_buffer_state (g_ptr_array_index (out1, t), 0), ref1[t]);
+    fail_unless_equals_int (vp_test_buffer_state (g_ptr_array_index (out0, t), 0), ref1[t]);
+    fail_unless_equals_int (vp_test_buffer_state (g_ptr_array_index (out02, t), 0), ref02[t]);
+    differ += ref1[t] != ref02[t];
+  }
+  fail_unless (differ > 0, "κ = 0.2 decoded the same path as κ = 1");
+  g_ptr_array_unref (out1);
+  g_ptr_array_unref (out0);
+  g_ptr_array_unref (out02);
 }
 GST_END_TEST;
 
@@ -624,6 +676,7 @@ vpviterbi_suite (void)
   suite_add_tcase (s, tc);
   tcase_add_test (tc, test_segment_mode_matches_library);
   tcase_add_test (tc, test_output_caps);
+  tcase_add_test (tc, test_emission_scale);
   tcase_add_test (tc, test_fixed_lag_matches_segment);
   tcase_add_test (tc, test_fixed_lag_streams_and_reports_latency);
   tcase_add_test (tc, test_context_puppet);
