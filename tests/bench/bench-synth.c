@@ -24,7 +24,12 @@
  * dimensions must be vpfeatures' default) or the built-in puppet, which
  * is then driven by the first 8 feature dimensions.
  *
+ * --dump PREFIX writes what the last run computed, raw little-endian, for
+ * checking that a speed-up changed nothing: PREFIX.features (T × V float32),
+ * PREFIX.states (T × n_parts uint32), PREFIX.points (T × 2·n_points float32).
+ *
  * Usage: bench-synth [--puppet FILE] [--wav FILE] [--seconds S] [--no-video]
+ *                    [--runs N] [--dump PREFIX]
  * Run from the source root (tests/data/astronaut.points) or set VP_SOURCE_ROOT. */
 #define _GNU_SOURCE
 #include <math.h>
@@ -51,12 +56,17 @@
 static gchar *opt_puppet = NULL, *opt_wav = NULL;
 static double opt_seconds = 60.0;
 static gboolean opt_no_video = FALSE;
+static gint opt_runs = 5;
+static gchar *opt_dump = NULL;
 
 static GOptionEntry entries[] = {
   { "puppet", 0, 0, G_OPTION_ARG_FILENAME, &opt_puppet, "puppet file (default: built-in)", "FILE" },
   { "wav", 0, 0, G_OPTION_ARG_FILENAME, &opt_wav, "16-bit mono WAV (default: synthetic)", "FILE" },
   { "seconds", 0, 0, G_OPTION_ARG_DOUBLE, &opt_seconds, "seconds of audio (default 60)", "S" },
   { "no-video", 0, 0, G_OPTION_ARG_NONE, &opt_no_video, "skip the 720p video rows", NULL },
+  { "runs", 0, 0, G_OPTION_ARG_INT, &opt_runs, "runs, the median is reported (default 5)", "N" },
+  { "dump", 0, 0, G_OPTION_ARG_FILENAME, &opt_dump,
+    "write the last run's features, states and points to PREFIX.{features,states,points}", "PREFIX" },
   G_OPTION_ENTRY_NULL
 };
 
@@ -141,6 +151,20 @@ load_audio (guint *n, guint *rate)
   return out;
 }
 
+/* PREFIX.what ← n bytes (the machine is little-endian x86-64). */
+static gboolean
+dump (const gchar *prefix, const gchar *what, gconstpointer data, gsize n)
+{
+  g_autofree gchar *path = g_strdup_printf ("%s.%s", prefix, what);
+  g_autoptr (GError) error = NULL;
+
+  if (!g_file_set_contents (path, data, (gssize) n, &error)) {
+    g_printerr ("%s\n", error->message);
+    return FALSE;
+  }
+  return TRUE;
+}
+
 /* Features of the whole signal: T × V. */
 static float *
 features (const float *pcm, guint n, guint rate, guint *T, guint *V)
@@ -218,7 +242,7 @@ main (int argc, char **argv)
   g_autoptr (VpPuppet) pp = NULL;
   g_autofree float *pcm = NULL;
   guint n = 0, rate = 0, T = 0, V = 0, stride;
-  double t_feat[5], t_an[5], t_syn[5], t_traj[5], t_video[5] = { 0 }, secs;
+  double *t_feat, *t_an, *t_syn, *t_traj, *t_video, secs;
   const char *root = g_getenv ("VP_SOURCE_ROOT");
   g_autofree gchar *ptsfile = g_build_filename (root ? root : ".", "tests", "data",
       "astronaut.points", NULL);
@@ -230,6 +254,15 @@ main (int argc, char **argv)
     g_printerr ("%s\n", error->message);
     return 2;
   }
+  if (opt_runs < 1 || opt_runs > 1000) {
+    g_printerr ("--runs must be 1..1000\n");
+    return 2;
+  }
+  t_feat = g_new0 (double, opt_runs);
+  t_an = g_new0 (double, opt_runs);
+  t_syn = g_new0 (double, opt_runs);
+  t_traj = g_new0 (double, opt_runs);
+  t_video = g_new0 (double, opt_runs);
   pp = opt_puppet ? vp_puppet_load (opt_puppet, &error) : vp_puppet_new_builtin (1);
   if (pp == NULL || !vp_puppet_validate (pp, &error)) {
     g_printerr ("%s\n", error->message);
@@ -250,7 +283,7 @@ main (int argc, char **argv)
     }
   }
 
-  for (int r = 0; r < 5; r++) {
+  for (int r = 0; r < opt_runs; r++) {
     double c0 = cpu_seconds (), c1, c2, c3;
     g_autofree float *voice = features (pcm, n, rate, &T, &V);
     g_autofree guint32 *st = NULL;
@@ -270,6 +303,11 @@ main (int argc, char **argv)
     t_an[r] = c2 - c1;
     t_syn[r] = c3 - c2;
     t_traj[r] = c3 - c0;
+    if (opt_dump && r == opt_runs - 1 &&
+        !(dump (opt_dump, "features", voice, (gsize) T * V * sizeof (float)) &&
+          dump (opt_dump, "states", st, (gsize) T * pp->n_parts * sizeof (guint32)) &&
+          dump (opt_dump, "points", faces, (gsize) T * 2 * pp->n_points * sizeof (float))))
+      return 1;
 
     if (!opt_no_video) {
       static const guint tris[6] = { 0, 1, 2, 0, 2, 3 };
@@ -317,25 +355,30 @@ main (int argc, char **argv)
       t_video[r] = t_traj[r] + (cpu_seconds () - v0);
     }
   }
-  qsort (t_feat, 5, sizeof (double), cmp_double);
-  qsort (t_an, 5, sizeof (double), cmp_double);
-  qsort (t_syn, 5, sizeof (double), cmp_double);
-  qsort (t_traj, 5, sizeof (double), cmp_double);
-  qsort (t_video, 5, sizeof (double), cmp_double);
+  qsort (t_feat, opt_runs, sizeof (double), cmp_double);
+  qsort (t_an, opt_runs, sizeof (double), cmp_double);
+  qsort (t_syn, opt_runs, sizeof (double), cmp_double);
+  qsort (t_traj, opt_runs, sizeof (double), cmp_double);
+  qsort (t_video, opt_runs, sizeof (double), cmp_double);
 
   printf ("bench-synth: %.1f s of audio (%s), %u frames at %.3f fps, puppet %s "
-      "(%u part(s), %u states, %u voice dims), one core, median of 5\n\n", secs,
+      "(%u part(s), %u states, %u voice dims), one core, median of %d\n\n", secs,
       opt_wav ? opt_wav : "synthetic", T, (double) pp->fps_n / pp->fps_d,
       opt_puppet ? opt_puppet : "built-in", pp->n_parts, vp_puppet_total_states (pp),
-      pp->voice_dims);
+      pp->voice_dims, opt_runs);
   printf ("| stage | CPU s | × real time |\n|---|---|---|\n");
-  printf ("| features (vpfeatures) | %.3f | %.0f |\n", t_feat[2], secs / t_feat[2]);
-  printf ("| analysis (z-score, emissions, Viterbi) | %.3f | %.0f |\n", t_an[2], secs / t_an[2]);
-  printf ("| synthesis (geodesic → points) | %.3f | %.0f |\n", t_syn[2], secs / t_syn[2]);
-  printf ("| **trajectories: audio → face points** (target ≥ 1000×) | %.3f | %.0f |\n", t_traj[2],
-      secs / t_traj[2]);
+  printf ("| features (vpfeatures) | %.3f | %.0f |\n", t_feat[opt_runs / 2], secs / t_feat[opt_runs / 2]);
+  printf ("| analysis (z-score, emissions, Viterbi) | %.3f | %.0f |\n", t_an[opt_runs / 2], secs / t_an[opt_runs / 2]);
+  printf ("| synthesis (geodesic → points) | %.3f | %.0f |\n", t_syn[opt_runs / 2], secs / t_syn[opt_runs / 2]);
+  printf ("| **trajectories: audio → face points** (target ≥ 1000×) | %.3f | %.0f |\n", t_traj[opt_runs / 2],
+      secs / t_traj[opt_runs / 2]);
   if (!opt_no_video)
     printf ("| **720p video: + facewarp, BGRx, still** (target ≥ 5×) | %.3f | %.1f |\n",
-        t_video[2], secs / t_video[2]);
+        t_video[opt_runs / 2], secs / t_video[opt_runs / 2]);
+  g_free (t_feat);
+  g_free (t_an);
+  g_free (t_syn);
+  g_free (t_traj);
+  g_free (t_video);
   return 0;
 }
