@@ -3,7 +3,10 @@
  * Whole mode stores every frame's ln b and ψ (T × K each) and runs the same
  * vp_hmm_viterbi_step() sequence as vp_hmm_viterbi(), without any
  * renormalisation, so the path is bit-identical; finish() backtracks and
- * calls vp_hmm_forward_backward() on the stored ln b.
+ * calls vp_hmm_forward_backward() on the stored ln b. Without posteriors the
+ * forward–backward only serves vp_decoder_get_stats(), so finish() keeps
+ * that utterance's ln b aside (s_logb) and get_stats() runs it on demand:
+ * a caller that never asks (e.g. synthesis to trajectories) never pays.
  *
  * Fixed-lag mode keeps only the undecided frames first..n−1 (at most lag+1
  * while pushing) in a ring: ψ_t, filtered α_t and the shifted emissions B_t.
@@ -62,6 +65,10 @@ struct _VpDecoder {
   gboolean has_stats;
   guint stats_frames;
   VpFbStats stats;
+  /* Whole mode without posteriors: the finished utterance's ln b
+   * (stats_frames × K) while its stats are still to be computed. */
+  GArray *s_logb;         /* double */
+  gboolean stats_pending;
 };
 
 static inline double
@@ -100,6 +107,7 @@ vp_decoder_new (const VpHmm *hmm, guint lag, gboolean posteriors)
   if (dec->whole) {
     dec->w_logb = g_array_new (FALSE, FALSE, sizeof (double));
     dec->w_psi = g_array_new (FALSE, FALSE, sizeof (guint));
+    dec->s_logb = g_array_new (FALSE, FALSE, sizeof (double));
   } else {
     dec->alpha_last = g_new0 (double, K);
     dec->beta = g_new0 (double, K);
@@ -124,6 +132,8 @@ vp_decoder_free (VpDecoder *dec)
     g_array_unref (dec->w_logb);
   if (dec->w_psi != NULL)
     g_array_unref (dec->w_psi);
+  if (dec->s_logb != NULL)
+    g_array_unref (dec->s_logb);
   g_free (dec->r_psi);
   g_free (dec->r_alpha);
   g_free (dec->r_b);
@@ -394,9 +404,10 @@ finish_whole (VpDecoder *dec)
 {
   guint K = dec->K, T = dec->n, base;
   guint *path;
-  double *gamma = NULL;
+  double *gamma;
   VpFbStats st = { 0.0, 0.0, 0.0, 0.0 };
 
+  dec->stats_pending = FALSE;
   if (T > 0) {
     const guint *psi = (const guint *) dec->w_psi->data;
     guint best = argmax (dec->delta, K);
@@ -410,16 +421,38 @@ finish_whole (VpDecoder *dec)
       for (guint t = T - 1; t > 0; t--)
         path[t - 1] = psi[(gsize) t * K + path[t]];
     }
-    if (dec->posteriors)
-      gamma = &g_array_index (dec->out_post, double, (gsize) base * K);
+    if (!dec->posteriors) {
+      /* stats on demand: keep this ln b, the next utterance fills the other array */
+      GArray *tmp = dec->s_logb;
+
+      dec->s_logb = dec->w_logb;
+      dec->w_logb = tmp;
+      dec->stats_pending = TRUE;
+      return;
+    }
+    gamma = &g_array_index (dec->out_post, double, (gsize) base * K);
     if (!vp_hmm_forward_backward (dec->hmm, (const double *) dec->w_logb->data, T, gamma,
-            &st, NULL) && gamma != NULL) {
+            &st, NULL)) {
       memset (gamma, 0, sizeof (double) * T * K);
       for (guint t = 0; t < T; t++)
         gamma[(gsize) t * K + path[t]] = 1.0;
     }
   }
   dec->stats = st;
+}
+
+/* The pending utterance statistics of finish_whole(), as it would have
+ * computed them (same ln b, same call). */
+static void
+stats_compute (VpDecoder *dec)
+{
+  VpFbStats st = { 0.0, 0.0, 0.0, 0.0 };
+
+  vp_hmm_forward_backward (dec->hmm, (const double *) dec->s_logb->data, dec->stats_frames,
+      NULL, &st, NULL);
+  dec->stats = st;
+  dec->stats_pending = FALSE;
+  g_array_set_size (dec->s_logb, 0);
 }
 
 static void
@@ -470,6 +503,9 @@ vp_decoder_reset (VpDecoder *dec)
   g_array_set_size (dec->out_post, 0);
   dec->out_head = 0;
   dec->has_stats = FALSE;
+  dec->stats_pending = FALSE;
+  if (dec->s_logb != NULL)
+    g_array_set_size (dec->s_logb, 0);
 }
 
 guint
@@ -480,11 +516,13 @@ vp_decoder_pending (const VpDecoder *dec)
 }
 
 gboolean
-vp_decoder_get_stats (const VpDecoder *dec, guint *n_frames, VpFbStats *stats)
+vp_decoder_get_stats (VpDecoder *dec, guint *n_frames, VpFbStats *stats)
 {
   g_return_val_if_fail (dec != NULL, FALSE);
   if (!dec->has_stats)
     return FALSE;
+  if (dec->stats_pending && stats != NULL)
+    stats_compute (dec);
   if (n_frames != NULL)
     *n_frames = dec->stats_frames;
   if (stats != NULL)

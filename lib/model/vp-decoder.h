@@ -50,7 +50,9 @@ guint vp_decoder_pending (const VpDecoder *dec);
  * vp_hmm_forward_backward(); in fixed-lag mode loglik is the filtered
  * ln P(X) = Σ_t ln P(x_t | x_1..x_{t−1}) and the entropies are 0. n_frames:
  * the utterance's length. Returns FALSE if no utterance has finished since
- * creation or reset(). */
-gboolean vp_decoder_get_stats (const VpDecoder *dec, guint *n_frames, VpFbStats *stats);
+ * creation or reset(). In whole mode without posteriors the forward–backward
+ * runs here, on the first call that asks for stats after finish() (the
+ * decoder keeps that utterance's ln b until then), not in finish(). */
+gboolean vp_decoder_get_stats (VpDecoder *dec, guint *n_frames, VpFbStats *stats);
 
 G_END_DECLS

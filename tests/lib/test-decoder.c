@@ -396,6 +396,56 @@ test_utterances (void)
   vp_hmm_free (m.hmm);
 }
 
+/* Whole mode without posteriors computes the utterance stats only when asked:
+ * they must still be exactly vp_hmm_forward_backward()'s of the last finished
+ * utterance, however late they are asked (after the next utterance has begun,
+ * twice, after a finish nobody asked about) and none after reset(). */
+static void
+test_lazy_stats (void)
+{
+  const guint lens[] = { 400, 250, 1 };
+  Model m = model_new (5, 0.85, 1.5);
+  double *logb[G_N_ELEMENTS (lens)];
+  VpFbStats want[G_N_ELEMENTS (lens)], got;
+  VpDecoder *dec = vp_decoder_new (m.hmm, VP_DECODER_WHOLE, FALSE);
+  guint n;
+
+  for (guint u = 0; u < G_N_ELEMENTS (lens); u++) {
+    logb[u] = model_sample (&m, lens[u], 300 + u);
+    memset (&want[u], 0, sizeof want[u]);
+    g_assert_true (vp_hmm_forward_backward (m.hmm, logb[u], lens[u], NULL, &want[u], NULL));
+  }
+  for (guint u = 0; u < 2; u++) {
+    for (guint t = 0; t < lens[u]; t++)
+      vp_decoder_push (dec, logb[u] + (gsize) t * m.K);
+    vp_decoder_finish (dec);
+  }
+  /* utterance 0's stats were never asked for: these are utterance 1's */
+  for (guint t = 0; t < 100; t++)
+    vp_decoder_push (dec, logb[0] + (gsize) t * m.K);
+  g_assert_true (vp_decoder_get_stats (dec, &n, NULL));
+  g_assert_cmpuint (n, ==, lens[1]);
+  for (int i = 0; i < 2; i++) {
+    g_assert_true (vp_decoder_get_stats (dec, &n, &got));
+    g_assert_cmpuint (n, ==, lens[1]);
+    g_assert_true (memcmp (&got, &want[1], sizeof got) == 0);
+  }
+  /* the 100 pushed frames are a new utterance; replace them by utterance 2 */
+  vp_decoder_reset (dec);
+  g_assert_false (vp_decoder_get_stats (dec, NULL, &got));
+  vp_decoder_push (dec, logb[2]);
+  vp_decoder_finish (dec);
+  g_assert_true (vp_decoder_get_stats (dec, &n, &got));
+  g_assert_cmpuint (n, ==, 1);
+  g_assert_true (memcmp (&got, &want[2], sizeof got) == 0);
+  g_assert_cmpfloat (want[1].loglik, <, 0.0);
+  g_assert_cmpfloat (want[1].path_entropy, >, 0.0);
+  vp_decoder_free (dec);
+  for (guint u = 0; u < G_N_ELEMENTS (lens); u++)
+    g_free (logb[u]);
+  vp_hmm_free (m.hmm);
+}
+
 static void
 test_reset (void)
 {
@@ -540,6 +590,7 @@ main (int argc, char **argv)
   g_test_add_func ("/decoder/lag-zero", test_lag_zero);
   g_test_add_func ("/decoder/utterances", test_utterances);
   g_test_add_func ("/decoder/reset", test_reset);
+  g_test_add_func ("/decoder/lazy-stats", test_lazy_stats);
   g_test_add_func ("/decoder/pending-bound", test_pending_bound);
   g_test_add_func ("/decoder/bad-input", test_bad_input);
   return g_test_run ();
