@@ -205,6 +205,14 @@ vp_sample_queue_copy (const VpSampleQueue *q, gint64 start, gsize n, double *out
 #define RS_MAX_PHASES  1024   /* beyond this, interpolate a dense kernel table */
 #define RS_DENSE_OVERSAMPLE 1024
 
+/* out[u] = rs_dot (x[u], c[u], n), u = 0..3, bit for bit. */
+typedef void (*VpRsDot4) (const float *const *x, const float *const *c, gsize n, float *out);
+static void rs_dot4_sse (const float *const *x, const float *const *c, gsize n, float *out);
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define VP_RS_HAVE_AVX 1
+static void rs_dot4_avx (const float *const *x, const float *const *c, gsize n, float *out);
+#endif
+
 struct VpResampler {
   guint   in_rate, out_rate;
   guint64 up, down;       /* out/in = up/down, reduced */
@@ -214,6 +222,7 @@ struct VpResampler {
   double *dense;          /* kernel at u = i/Q − hw, i = 0..2·hw·Q, when table == NULL */
   float  *coef;           /* ntaps scratch for the dense path */
   float  *edge;           /* ntaps scratch: input run with zero padding */
+  VpRsDot4 dot4;          /* rs_dot4_sse, or rs_dot4_avx where the CPU has AVX */
   VpSampleQueue in;
   guint64 m_next;         /* next output index */
   guint64 n0, phase;      /* its input position: n0 + phase/up */
@@ -322,6 +331,11 @@ vp_resampler_new (guint in_rate, guint out_rate)
   r->hw = MAX (2u, (guint) ceil (0.5 * len_s * in_rate));
   r->ntaps = (2 * r->hw + 7) & ~7u;
   r->edge = g_new0 (float, r->ntaps);
+  r->dot4 = rs_dot4_sse;
+#ifdef VP_RS_HAVE_AVX
+  if (__builtin_cpu_supports ("avx"))
+    r->dot4 = rs_dot4_avx;
+#endif
   i0_beta = bessel_i0 (beta);
   if (r->up <= RS_MAX_PHASES) {
     double *k = g_new (double, 2 * r->hw);
@@ -403,8 +417,8 @@ rs_load (const float *p)
   return v;
 }
 
-static inline void
-rs_dot4 (const float *const x[4], const float *const c[4], gsize n, float *out)
+static void
+rs_dot4_sse (const float *const *x, const float *const *c, gsize n, float *out)
 {
   const float *x0 = x[0], *x1 = x[1], *x2 = x[2], *x3 = x[3];
   const float *c0 = c[0], *c1 = c[1], *c2 = c[2], *c3 = c[3];
@@ -426,6 +440,49 @@ rs_dot4 (const float *const x[4], const float *const c[4], gsize n, float *out)
   out[2] = rs_vec_sum (l2, h2);
   out[3] = rs_vec_sum (l3, h3);
 }
+
+#ifdef VP_RS_HAVE_AVX
+/* The same four sums with one 8-lane accumulator per output (lane l is
+ * rs_dot's acc[l]): half the loads. AVX without FMA, so every product is
+ * rounded before it is added, exactly as in rs_dot; chosen at run time
+ * (vp_resampler_new), the build itself targets plain x86-64. (Eight
+ * outputs at a time ran out of registers and were no faster.) */
+typedef float VpRsVec8 __attribute__ ((vector_size (32)));
+
+__attribute__ ((target ("avx"))) static inline VpRsVec8
+rs_load8 (const float *p)
+{
+  VpRsVec8 v;
+
+  memcpy (&v, p, sizeof v);
+  return v;
+}
+
+__attribute__ ((target ("avx"))) static inline float
+rs_vec8_sum (VpRsVec8 a)
+{
+  return ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]));
+}
+
+__attribute__ ((target ("avx"))) static void
+rs_dot4_avx (const float *const *x, const float *const *c, gsize n, float *out)
+{
+  const float *x0 = x[0], *x1 = x[1], *x2 = x[2], *x3 = x[3];
+  const float *c0 = c[0], *c1 = c[1], *c2 = c[2], *c3 = c[3];
+  VpRsVec8 a0 = { 0 }, a1 = { 0 }, a2 = { 0 }, a3 = { 0 };
+
+  for (gsize i = 0; i < n; i += 8) {
+    a0 += rs_load8 (x0 + i) * rs_load8 (c0 + i);
+    a1 += rs_load8 (x1 + i) * rs_load8 (c1 + i);
+    a2 += rs_load8 (x2 + i) * rs_load8 (c2 + i);
+    a3 += rs_load8 (x3 + i) * rs_load8 (c3 + i);
+  }
+  out[0] = rs_vec8_sum (a0);
+  out[1] = rs_vec8_sum (a1);
+  out[2] = rs_vec8_sum (a2);
+  out[3] = rs_vec8_sum (a3);
+}
+#endif
 
 /* Produce outputs m_next .. while their support is inside [0, avail_end),
  * or up to m_end when flushing (zeros past the input end). */
@@ -467,7 +524,7 @@ rs_produce (VpResampler *r, VpSampleQueue *out, gboolean flushing)
         }
       }
       if (inside) {
-        rs_dot4 (x4, c4, r->ntaps, buf + nbuf);
+        r->dot4 (x4, c4, r->ntaps, buf + nbuf);
         nbuf += 4;
         if (nbuf == G_N_ELEMENTS (buf)) {
           vp_sample_queue_append (out, buf, nbuf);
