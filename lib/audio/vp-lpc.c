@@ -66,14 +66,51 @@ vp_lpc_to_cepstrum (const double *a, guint p, double ln_gain, double *c, guint n
   }
 }
 
-/* Aberth–Ehrlich simultaneous iteration on the monic z^m + q_1 z^{m−1} + … + q_m.
+/* v = p(z), d = p'(z) of the monic p(z) = z^m + q_1 z^{m−1} + … + q_m at n
+ * points z = x + iy, by Horner. The points are independent, so the loop over
+ * them is the inner one: the compiler vectorises it (each lane does the very
+ * operations of the scalar recursion, in the same order), and the AVX clone
+ * (no FMA: products still rounded before they are added) is taken at run
+ * time where the CPU has it. */
+__attribute__ ((target_clones ("avx", "default"))) static void
+horner_batch (const double *q, guint m, guint n, const double *restrict x,
+              const double *restrict y, double *restrict vr, double *restrict vi,
+              double *restrict dr, double *restrict di)
+{
+  for (guint l = 0; l < n; l++) {
+    vr[l] = 1.0;
+    vi[l] = dr[l] = di[l] = 0.0;
+  }
+  for (guint i = 1; i <= m; i++) {
+    const double qi = q[i];
+
+    for (guint l = 0; l < n; l++) {
+      double xr = x[l], xi = y[l], t;
+
+      t = dr[l] * xr - di[l] * xi + vr[l];
+      di[l] = dr[l] * xi + di[l] * xr + vi[l];
+      dr[l] = t;
+      t = vr[l] * xr - vi[l] * xi + qi;
+      vi[l] = vr[l] * xi + vi[l] * xr;
+      vr[l] = t;
+    }
+  }
+}
+
+/* Aberth–Ehrlich simultaneous iteration on the monic z^m + q_1 z^{m−1} + … + q_m,
+ * Gauss–Seidel order (root k's correction sees the new z_j, j < k).
  * Plain real arithmetic (no libgcc complex division: this is the hot loop
- * of the formant tracker). Returns FALSE if it does not converge. */
+ * of the formant tracker). Each sweep first evaluates p and p' at every
+ * root still moving, in one batch: z_k does not change before its own turn
+ * in the sweep, so this is exactly the root-by-root order. Returns FALSE if
+ * it does not converge. */
 static gboolean
 roots_aberth (const double *q, guint m, double *zr, double *zi, gboolean warm)
 {
   gboolean done[VP_LPC_MAX_ORDER] = { FALSE };
-  guint n_done = 0;
+  guint n_done = 0, idx[VP_LPC_MAX_ORDER];
+  double bx[VP_LPC_MAX_ORDER], by[VP_LPC_MAX_ORDER];
+  double bvr[VP_LPC_MAX_ORDER], bvi[VP_LPC_MAX_ORDER], bdr[VP_LPC_MAX_ORDER], bdi[VP_LPC_MAX_ORDER];
 
   if (!warm) {
     /* on a circle of the roots' geometric mean radius, off the real axis */
@@ -89,22 +126,23 @@ roots_aberth (const double *q, guint m, double *zr, double *zi, gboolean warm)
   }
 
   for (guint it = 0; it < 500 && n_done < m; it++) {
-    for (guint k = 0; k < m; k++) {
-      double xr = zr[k], xi = zi[k];
-      double vr = 1.0, vi = 0.0, dr = 0.0, di = 0.0, sr = 0.0, si = 0.0;
+    guint n = 0;
+
+    for (guint k = 0; k < m; k++)
+      if (!done[k]) {
+        idx[n] = k;
+        bx[n] = zr[k];
+        by[n] = zi[k];
+        n++;
+      }
+    horner_batch (q, m, n, bx, by, bvr, bvi, bdr, bdi);
+
+    for (guint a = 0; a < n; a++) {
+      guint k = idx[a];
+      double xr = bx[a], xi = by[a];
+      double vr = bvr[a], vi = bvi[a], dr = bdr[a], di = bdi[a], sr = 0.0, si = 0.0;
       double rr, ri, den, wr, wi, tr, ti;
 
-      if (done[k])
-        continue;
-      /* Horner: v = p(z), d = p'(z) */
-      for (guint i = 1; i <= m; i++) {
-        double t = dr * xr - di * xi + vr;
-        di = dr * xi + di * xr + vi;
-        dr = t;
-        t = vr * xr - vi * xi + q[i];
-        vi = vr * xi + vi * xr;
-        vr = t;
-      }
       if (vr == 0.0 && vi == 0.0) {
         done[k] = TRUE;
         n_done++;
