@@ -53,7 +53,8 @@ struct VpFeatures {
   double  *lpc_win;
   double   lpc_sw2;            /* Σ w² of the LPC window */
   double   lpc_r0_add;         /* LPC_R0_FLOOR + σ² Σ w² */
-  double  *lpc_buf;            /* lpc_len + 1 */
+  double  *lpc_buf;            /* lpc_len + 1: the samples from one before the window */
+  double  *lpc_pre;            /* lpc_len: pre-emphasised and windowed */
   double   last_f[N_FORMANTS], last_b[N_FORMANTS];
   double   roots_re[VP_LPC_MAX_ORDER], roots_im[VP_LPC_MAX_ORDER];
   gboolean have_roots;         /* previous frame's roots seed the next search */
@@ -327,6 +328,7 @@ vp_features_new (const VpFeaturesConfig *cfg, GError **error)
     f->lpc_sw2 += f->lpc_win[i] * f->lpc_win[i];
   f->lpc_r0_add = LPC_R0_FLOOR + c.lpc_noise_level * c.lpc_noise_level * f->lpc_sw2;
   f->lpc_buf = g_new (double, f->lpc_len + 1);
+  f->lpc_pre = g_new (double, f->lpc_len);
 
   f->bands = vp_bands_new (f->ra);
   f->bands_buf = g_new (double, vp_bands_frame_length (f->bands));
@@ -355,6 +357,7 @@ vp_features_free (VpFeatures *f)
   vp_sample_queue_clear (&f->sig);
   g_free (f->lpc_win);
   g_free (f->lpc_buf);
+  g_free (f->lpc_pre);
   vp_bands_free (f->bands);
   g_free (f->bands_buf);
   vp_plp_free (f->plp);
@@ -551,15 +554,24 @@ compute_lpc (VpFeatures *f, gint64 c, float *v)
   guint p = f->p;
   gint off;
 
-  /* pre-emphasis of the stream (x[−1] = 0; nothing past the stream end) */
+  /* pre-emphasis of the stream (x[−1] = 0; nothing past the stream end):
+   * y[i] = (x[i+1] − α x[i]) w[i] for the samples inside, 0 outside */
   get_samples (f, start - 1, f->lpc_len + 1, x);
-  for (guint i = f->lpc_len; i >= 1; i--) {
-    gint64 s = start + i - 1;
-    gboolean inside = s >= 0 && (!f->flushed || (guint64) s < f->n_sig_total);
+  {
+    const gint64 len = f->lpc_len;
+    const gint64 i0 = CLAMP (-start, 0, len);
+    const gint64 i1 = f->flushed ? CLAMP ((gint64) f->n_sig_total - start, i0, len) : len;
+    const double *restrict xs = x, *restrict w = f->lpc_win;
+    double *restrict y = f->lpc_pre;
 
-    x[i] = inside ? (x[i] - alpha * x[i - 1]) * f->lpc_win[i - 1] : 0.0;
+    for (gint64 i = 0; i < i0; i++)
+      y[i] = 0.0;
+    for (gint64 i = i0; i < i1; i++)
+      y[i] = (xs[i + 1] - alpha * xs[i]) * w[i];
+    for (gint64 i = i1; i < len; i++)
+      y[i] = 0.0;
   }
-  vp_autocorr (x + 1, f->lpc_len, p, r);
+  vp_autocorr (f->lpc_pre, f->lpc_len, p, r);
   level = r[0] / f->lpc_sw2;
   r[0] += f->lpc_r0_add + f->cfg.lpc_noise_floor * r[0];
   e = vp_levinson (r, p, a, NULL);

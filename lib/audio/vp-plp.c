@@ -260,13 +260,14 @@ vp_plp_process (VpPlp *p, const double *frame, double *rasta, double *plp)
   const double *restrict spec = vp_real_fft_spectrum (p->fft);
   const double *restrict w = p->window;
   double *restrict pw = p->power;
-  const double dither = p->winpts;
+  const gsize winpts = p->winpts, nbins = p->nbins;   /* locals, so the loops vectorise */
+  const double dither = winpts;
 
-  for (gsize i = 0; i < p->winpts; i++)
+  for (gsize i = 0; i < winpts; i++)
     x[i] = frame[i] * w[i];
-  memset (x + p->winpts, 0, (p->nfft - p->winpts) * sizeof (double));
+  memset (x + winpts, 0, (p->nfft - winpts) * sizeof (double));
   vp_real_fft_forward (p->fft);
-  for (gsize b = 0; b < p->nbins; b++)
+  for (gsize b = 0; b < nbins; b++)
     pw[b] = spec[2 * b] * spec[2 * b] + spec[2 * b + 1] * spec[2 * b + 1] + dither;
   cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) p->nb, (int) p->nbins, 1.0,
                p->wts, (int) p->nbins, p->power, 1, 0.0, p->bands, 1);
