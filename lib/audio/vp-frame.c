@@ -270,20 +270,70 @@ rs_kernel (double u, double fc, double hw, double beta, double i0_beta)
   return 2.0 * fc * s * bessel_i0 (beta * sqrt (1.0 - r * r)) / i0_beta;
 }
 
+/* bessel_i0 (x[l]) for l = 0..n−1, bit for bit: each lane runs the same
+ * series and stops adding terms where bessel_i0 would stop; the lanes are
+ * independent, so the loop vectorises (with an AVX2 clone, no FMA, at run
+ * time). */
+__attribute__ ((target_clones ("avx2", "default"))) static void
+bessel_i0_batch (const double *restrict x, guint n, double *restrict sum,
+                 double *restrict term, double *restrict q, gint64 *restrict live)
+{
+  gint64 n_live = n;
+
+  for (guint l = 0; l < n; l++) {
+    sum[l] = 1.0;
+    term[l] = 1.0;
+    q[l] = x[l] * x[l] / 4.0;
+    live[l] = 1;
+  }
+  for (int k = 1; k < 200 && n_live > 0; k++) {
+    const double kk = (double) k * k;
+
+    n_live = 0;
+    for (guint l = 0; l < n; l++) {
+      double t = term[l] * (q[l] / kk), s = sum[l] + t;
+      gint64 go = live[l];
+
+      term[l] = go ? t : term[l];
+      sum[l] = go ? s : sum[l];
+      live[l] = go & (t < s * 1e-17 ? 0 : 1);
+      n_live += live[l];
+    }
+  }
+}
+
 /* Coefficients for taps j = −hw+1..hw at fractional position frac, unit
- * sum; k: 2·hw doubles of scratch (each kernel value is computed once). */
+ * sum; k: 6 × 2·hw doubles and live 2·hw flags of scratch. The kernel values are
+ * rs_kernel()'s, with the Bessel factors of all taps in one batch. */
 static void
 rs_fill_exact (const VpResampler *r, double frac, double fc, double beta, double i0_beta,
-               double *k, float *c)
+               double *k, gint64 *live, float *c)
 {
+  const guint n = 2 * r->hw;
+  double *arg = k + n, *i0 = k + 2 * n, *term = k + 3 * n, *q = k + 4 * n, *u = k + 5 * n;
   double sum = 0.0;
 
-  for (guint t = 0; t < 2 * r->hw; t++) {
-    k[t] = rs_kernel ((gint) t - (gint) r->hw + 1 - frac, fc, r->hw, beta, i0_beta);
+  for (guint t = 0; t < n; t++) {
+    double rr;
+
+    u[t] = (gint) t - (gint) r->hw + 1 - frac;
+    rr = u[t] / r->hw;
+    arg[t] = fabs (u[t]) < r->hw ? beta * sqrt (1.0 - rr * rr) : 0.0;
+  }
+  bessel_i0_batch (arg, n, i0, term, q, live);
+  for (guint t = 0; t < n; t++) {
+    double x = 2.0 * fc * u[t], s;
+
+    if (fabs (u[t]) >= r->hw) {
+      k[t] = 0.0;
+    } else {
+      s = fabs (x) < 1e-12 ? 1.0 : sin (G_PI * x) / (G_PI * x);
+      k[t] = 2.0 * fc * s * i0[t] / i0_beta;
+    }
     sum += k[t];
   }
   for (guint t = 0; t < r->ntaps; t++)
-    c[t] = t < 2 * r->hw ? (float) (k[t] / sum) : 0.0f;
+    c[t] = t < n ? (float) (k[t] / sum) : 0.0f;
 }
 
 static void
@@ -338,12 +388,14 @@ vp_resampler_new (guint in_rate, guint out_rate)
 #endif
   i0_beta = bessel_i0 (beta);
   if (r->up <= RS_MAX_PHASES) {
-    double *k = g_new (double, 2 * r->hw);
+    double *k = g_new (double, 6 * 2 * r->hw);
+    gint64 *live = g_new (gint64, 2 * r->hw);
 
     r->table = g_new (float, r->up * r->ntaps);
     for (guint64 p = 0; p < r->up; p++)
-      rs_fill_exact (r, (double) p / r->up, fc, beta, i0_beta, k, r->table + p * r->ntaps);
+      rs_fill_exact (r, (double) p / r->up, fc, beta, i0_beta, k, live, r->table + p * r->ntaps);
     g_free (k);
+    g_free (live);
   } else {
     guint n = 2 * r->hw * RS_DENSE_OVERSAMPLE + 1;
 
