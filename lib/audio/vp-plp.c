@@ -120,7 +120,18 @@ struct VpPlp {
   guint      sr, order;
   guint      winpts, hop, nfft, nbins, nb;
   double    *window;   /* winpts, includes the ×32768 scale */
-  double    *wts;      /* nb × nbins Bark weights */
+  /* The Bark weights (vp_plp_bark_weights) of band i are 10^(z_b − mid_i + 0.5)
+   * on the bins below it, 1 on the bins inside, 10^(−2.5 (z_b − mid_i − 0.5))
+   * above: separable on each side, so every band is a prefix sum, a few bins
+   * and a suffix sum of the spectrum (O(nbins + nb) instead of nb × nbins). */
+  guint     *lo_end;   /* nb: bins [0, lo_end) are below band i */
+  guint     *hi_start; /* nb: bins [hi_start, nbins) are above */
+  double    *lo_scale; /* nb: 10^(0.5 − mid_i) */
+  double    *hi_scale; /* nb: 10^(2.5 (mid_i + 0.5)) */
+  double    *e_lo;     /* nbins: 10^z_b */
+  double    *e_hi;     /* nbins: 10^(−2.5 z_b) */
+  double    *cum_lo;   /* nbins + 1: Σ_{b' < b} e_lo P */
+  double    *cum_hi;   /* nbins + 1: Σ_{b' ≥ b} e_hi P */
   double    *log_eql;  /* nb: ln of the equal-loudness weights */
   double    *lifter;   /* order + 1: n^0.6 */
   double    *cosm;     /* (order+1) × 2(nb−1): IDFT of the symmetric band spectrum */
@@ -154,8 +165,43 @@ vp_plp_new (guint sample_rate, guint order)
   vp_window_fill (VP_WINDOW_HANN_MATLAB, p->window, p->winpts);
   for (guint i = 0; i < p->winpts; i++)
     p->window[i] *= 32768.0;
-  p->wts = g_new (double, p->nb * p->nbins);
-  vp_plp_bark_weights (p->nfft, sample_rate, p->nb, p->wts);
+  /* the three regions of each band, decided by the comparisons of
+   * vp_plp_bark_weights (z increases with b, so they are contiguous) */
+  p->lo_end = g_new (guint, p->nb);
+  p->hi_start = g_new (guint, p->nb);
+  p->lo_scale = g_new (double, p->nb);
+  p->hi_scale = g_new (double, p->nb);
+  p->e_lo = g_new (double, p->nbins);
+  p->e_hi = g_new (double, p->nbins);
+  p->cum_lo = g_new (double, p->nbins + 1);
+  p->cum_hi = g_new (double, p->nbins + 1);
+  for (guint b = 0; b < p->nbins; b++) {
+    double z = vp_hz_to_bark (b * (double) sample_rate / p->nfft);
+
+    p->e_lo[b] = pow (10.0, z);
+    p->e_hi[b] = pow (10.0, -2.5 * z);
+  }
+  {
+    double step = vp_hz_to_bark (sample_rate / 2.0) / (p->nb - 1);
+
+    for (guint i = 0; i < p->nb; i++) {
+      double mid = i * step;
+      guint lo = 0, hi = 0;
+
+      for (guint b = 0; b < p->nbins; b++) {
+        double z = vp_hz_to_bark (b * (double) sample_rate / p->nfft);
+
+        if (z - mid + 0.5 < 0.0)         /* hif < 0: weight 10^hif */
+          lo = b + 1;
+        if (!(z - mid - 0.5 > 0.0))      /* lof ≤ 0: not above */
+          hi = b + 1;
+      }
+      p->lo_end[i] = lo;
+      p->hi_start[i] = MAX (hi, lo);
+      p->lo_scale[i] = pow (10.0, 0.5 - mid);
+      p->hi_scale[i] = pow (10.0, 2.5 * (mid + 0.5));
+    }
+  }
 
   /* postaud: band centres equally spaced in Bark up to fmax = sr/2 */
   p->log_eql = g_new (double, p->nb);
@@ -187,7 +233,14 @@ vp_plp_free (VpPlp *p)
   if (!p)
     return;
   g_free (p->window);
-  g_free (p->wts);
+  g_free (p->lo_end);
+  g_free (p->hi_start);
+  g_free (p->lo_scale);
+  g_free (p->hi_scale);
+  g_free (p->e_lo);
+  g_free (p->e_hi);
+  g_free (p->cum_lo);
+  g_free (p->cum_hi);
   g_free (p->log_eql);
   g_free (p->lifter);
   g_free (p->cosm);
@@ -253,6 +306,36 @@ plp_cepstra (VpPlp *p, const double *log_bands, double *out)
     out[n] *= p->lifter[n];
 }
 
+guint
+vp_plp_n_bins (const VpPlp *p)
+{
+  return p->nbins;
+}
+
+/* Prefix and suffix sums of the weighted power: all terms are positive, so
+ * each sum is accurate to a few ulps, whatever the spectrum's dynamic range. */
+void
+vp_plp_bark_bands (VpPlp *p, const double *power, double *bands)
+{
+  const gsize nbins = p->nbins;
+  double *restrict lo = p->cum_lo, *restrict hi = p->cum_hi;
+  const double *restrict el = p->e_lo, *restrict eh = p->e_hi, *restrict pw = power;
+
+  lo[0] = 0.0;
+  for (gsize b = 0; b < nbins; b++)
+    lo[b + 1] = lo[b] + el[b] * pw[b];
+  hi[nbins] = 0.0;
+  for (gsize b = nbins; b-- > 0;)
+    hi[b] = hi[b + 1] + eh[b] * pw[b];
+  for (guint i = 0; i < p->nb; i++) {
+    double in = 0.0;
+
+    for (guint b = p->lo_end[i]; b < p->hi_start[i]; b++)
+      in += pw[b];
+    bands[i] = p->lo_scale[i] * lo[p->lo_end[i]] + in + p->hi_scale[i] * hi[p->hi_start[i]];
+  }
+}
+
 void
 vp_plp_process (VpPlp *p, const double *frame, double *rasta, double *plp)
 {
@@ -269,9 +352,7 @@ vp_plp_process (VpPlp *p, const double *frame, double *rasta, double *plp)
   vp_real_fft_forward (p->fft);
   for (gsize b = 0; b < nbins; b++)
     pw[b] = spec[2 * b] * spec[2 * b] + spec[2 * b + 1] * spec[2 * b + 1] + dither;
-  cblas_dgemv (CblasRowMajor, CblasNoTrans, (int) p->nb, (int) p->nbins, 1.0,
-               p->wts, (int) p->nbins, p->power, 1, 0.0, p->bands, 1);
-
+  vp_plp_bark_bands (p, p->power, p->bands);
   for (guint i = 0; i < p->nb; i++)
     p->bands[i] = log (p->bands[i]);
   if (plp)

@@ -216,6 +216,51 @@ test_bark_weights (void)
   g_free (w);
 }
 
+/* The analyser's O(n) Bark integration equals the product with the explicit
+ * weights (summed in long double as the truth) to 1e-13 relative, on spectra
+ * of 14 decades of dynamic range: random, one loud low bin over the dither
+ * floor, and one loud top bin. */
+static void
+test_bark_bands (void)
+{
+  const guint rates[] = { 8000, 16000, 22050, 44100 };
+  GRand *rng = g_rand_new_with_seed (11);
+
+  for (guint ri = 0; ri < G_N_ELEMENTS (rates); ri++) {
+    VpPlp *p = vp_plp_new (rates[ri], 8);
+    guint nbins = vp_plp_n_bins (p), nb = vp_plp_n_bands (rates[ri]), nfft = 2 * (nbins - 1);
+    double *w = g_new (double, nb * nbins), *pw = g_new (double, nbins), got[64], worst = 0.0;
+
+    vp_plp_bark_weights (nfft, rates[ri], nb, w);
+    for (guint trial = 0; trial < 30; trial++) {
+      for (guint b = 0; b < nbins; b++) {
+        double floor_ = 400.0;   /* rastamat's dither: the frame length */
+
+        if (trial == 0)
+          pw[b] = floor_ + (b == 3 ? 1e14 : 0.0);
+        else if (trial == 1)
+          pw[b] = floor_ + (b == nbins - 1 ? 1e14 : 0.0);
+        else
+          pw[b] = floor_ + pow (10.0, g_rand_double_range (rng, 0.0, 14.0));
+      }
+      vp_plp_bark_bands (p, pw, got);
+      for (guint i = 0; i < nb; i++) {
+        long double want = 0.0L;
+
+        for (guint b = 0; b < nbins; b++)
+          want += (long double) w[i * nbins + b] * pw[b];
+        worst = MAX (worst, fabs ((double) ((got[i] - want) / want)));
+      }
+    }
+    g_test_message ("%u Hz: %u bands × %u bins, worst relative error %.2e", rates[ri], nb, nbins, worst);
+    g_assert_cmpfloat (worst, <, 1e-13);
+    g_free (w);
+    g_free (pw);
+    vp_plp_free (p);
+  }
+  g_rand_free (rng);
+}
+
 /* Σb = 0: a constant log spectrum gives 0; frames 0..3 give 0 whatever the input. */
 static void
 test_rasta_dc (void)
@@ -255,6 +300,7 @@ main (int argc, char **argv)
   g_test_add_func ("/audio/plp/analyser-interpolation", test_analyser_interpolation);
   g_test_add_func ("/audio/plp/equal-loudness", test_equal_loudness);
   g_test_add_func ("/audio/plp/bark-weights", test_bark_weights);
+  g_test_add_func ("/audio/plp/bark-bands", test_bark_bands);
   g_test_add_func ("/audio/plp/rasta-dc-gain", test_rasta_dc);
   return g_test_run ();
 }
