@@ -7,6 +7,8 @@
  * forward–backward only serves vp_decoder_get_stats(), so finish() keeps
  * that utterance's ln b aside (s_logb) and get_stats() runs it on demand:
  * a caller that never asks (e.g. synthesis to trajectories) never pays.
+ * Until it asks (or the next utterance finishes) the decoder holds two
+ * utterances' ln b, the finished one and the current one.
  *
  * Fixed-lag mode keeps only the undecided frames first..n−1 (at most lag+1
  * while pushing) in a ring: ψ_t, filtered α_t and the shifted emissions B_t.
@@ -452,7 +454,9 @@ stats_compute (VpDecoder *dec)
       NULL, &st, NULL);
   dec->stats = st;
   dec->stats_pending = FALSE;
-  g_array_set_size (dec->s_logb, 0);
+  /* give the memory back: the decoder then holds what it held before lazy stats */
+  g_array_unref (dec->s_logb);
+  dec->s_logb = g_array_new (FALSE, FALSE, sizeof (double));
 }
 
 static void

@@ -11,7 +11,9 @@
  * at t+lag, the posterior is α_t ⊙ β_{t|t+lag}, normalised; finish()
  * backtracks the rest from the best final state. lag 0 is the filter.
  *
- * Memory: whole mode keeps ln b and ψ of the utterance (linear in T); fixed
+ * Memory: whole mode keeps ln b and ψ of the utterance (linear in T), and
+ * without posteriors also the last finished utterance's ln b until its stats
+ * are asked for or the next utterance finishes; fixed
  * lag keeps at most lag+1 frames (O(lag·K), allocated as the window fills),
  * plus the decided frames not yet popped.
  *
