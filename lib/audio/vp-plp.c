@@ -130,8 +130,6 @@ struct VpPlp {
   double    *hi_scale; /* nb: 10^(2.5 (mid_i + 0.5)) */
   double    *e_lo;     /* nbins: 10^z_b */
   double    *e_hi;     /* nbins: 10^(−2.5 z_b) */
-  double    *cum_lo;   /* nbins + 1: Σ_{b' < b} e_lo P */
-  double    *cum_hi;   /* nbins + 1: Σ_{b' ≥ b} e_hi P */
   double    *log_eql;  /* nb: ln of the equal-loudness weights */
   double    *lifter;   /* order + 1: n^0.6 */
   double    *cosm;     /* (order+1) × 2(nb−1): IDFT of the symmetric band spectrum */
@@ -173,8 +171,6 @@ vp_plp_new (guint sample_rate, guint order)
   p->hi_scale = g_new (double, p->nb);
   p->e_lo = g_new (double, p->nbins);
   p->e_hi = g_new (double, p->nbins);
-  p->cum_lo = g_new (double, p->nbins + 1);
-  p->cum_hi = g_new (double, p->nbins + 1);
   for (guint b = 0; b < p->nbins; b++) {
     double z = vp_hz_to_bark (b * (double) sample_rate / p->nfft);
 
@@ -239,8 +235,6 @@ vp_plp_free (VpPlp *p)
   g_free (p->hi_scale);
   g_free (p->e_lo);
   g_free (p->e_hi);
-  g_free (p->cum_lo);
-  g_free (p->cum_hi);
   g_free (p->log_eql);
   g_free (p->lifter);
   g_free (p->cosm);
@@ -312,27 +306,35 @@ vp_plp_n_bins (const VpPlp *p)
   return p->nbins;
 }
 
-/* Prefix and suffix sums of the weighted power: all terms are positive, so
- * each sum is accurate to a few ulps, whatever the spectrum's dynamic range. */
+/* Prefix and suffix sums of the weighted power, each cut into one segment
+ * per band (the boundaries only move up from band to band), so that the
+ * segments are independent chains; all terms are positive, so every sum is
+ * accurate to a few ulps whatever the spectrum's dynamic range. */
 void
-vp_plp_bark_bands (VpPlp *p, const double *power, double *bands)
+vp_plp_bark_bands (const VpPlp *p, const double *power, double *bands)
 {
-  const gsize nbins = p->nbins;
-  double *restrict lo = p->cum_lo, *restrict hi = p->cum_hi;
+  const guint nb = p->nb, nbins = p->nbins;
   const double *restrict el = p->e_lo, *restrict eh = p->e_hi, *restrict pw = power;
+  double hi_part[64], acc = 0.0;
 
-  lo[0] = 0.0;
-  for (gsize b = 0; b < nbins; b++)
-    lo[b + 1] = lo[b] + el[b] * pw[b];
-  hi[nbins] = 0.0;
-  for (gsize b = nbins; b-- > 0;)
-    hi[b] = hi[b + 1] + eh[b] * pw[b];
-  for (guint i = 0; i < p->nb; i++) {
-    double in = 0.0;
+  for (guint i = nb, b = nbins; i-- > 0;) {
+    double seg = 0.0;
 
-    for (guint b = p->lo_end[i]; b < p->hi_start[i]; b++)
-      in += pw[b];
-    bands[i] = p->lo_scale[i] * lo[p->lo_end[i]] + in + p->hi_scale[i] * hi[p->hi_start[i]];
+    for (; b > p->hi_start[i]; b--)
+      seg += eh[b - 1] * pw[b - 1];
+    acc += seg;
+    hi_part[i] = acc;
+  }
+  acc = 0.0;
+  for (guint i = 0, b = 0; i < nb; i++) {
+    double seg = 0.0, in = 0.0;
+
+    for (; b < p->lo_end[i]; b++)
+      seg += el[b] * pw[b];
+    acc += seg;
+    for (guint c = p->lo_end[i]; c < p->hi_start[i]; c++)
+      in += pw[c];
+    bands[i] = p->lo_scale[i] * acc + in + p->hi_scale[i] * hi_part[i];
   }
 }
 

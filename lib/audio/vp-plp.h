@@ -59,7 +59,7 @@ guint vp_plp_n_bins (const VpPlp *p);
 /* The auditory band powers of one power spectrum (n_bins values): the product
  * with vp_plp_bark_weights(), computed in O(n_bins + n_bands) (the weights are
  * separable on either side of each band) to within a few ulps of it;
- * bands gets vp_plp_n_bands(sample_rate) values. p's scratch is used. */
-void vp_plp_bark_bands (VpPlp *p, const double *power, double *bands);
+ * bands gets vp_plp_n_bands(sample_rate) values. */
+void vp_plp_bark_bands (const VpPlp *p, const double *power, double *bands);
 
 G_END_DECLS
