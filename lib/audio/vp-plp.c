@@ -171,21 +171,21 @@ vp_plp_new (guint sample_rate, guint order)
   p->hi_scale = g_new (double, p->nb);
   p->e_lo = g_new (double, p->nbins);
   p->e_hi = g_new (double, p->nbins);
-  for (guint b = 0; b < p->nbins; b++) {
-    double z = vp_hz_to_bark (b * (double) sample_rate / p->nfft);
-
-    p->e_lo[b] = pow (10.0, z);
-    p->e_hi[b] = pow (10.0, -2.5 * z);
-  }
   {
     double step = vp_hz_to_bark (sample_rate / 2.0) / (p->nb - 1);
+    double *zb = g_new (double, p->nbins);
 
+    for (guint b = 0; b < p->nbins; b++) {
+      zb[b] = vp_hz_to_bark (b * (double) sample_rate / p->nfft);
+      p->e_lo[b] = pow (10.0, zb[b]);
+      p->e_hi[b] = pow (10.0, -2.5 * zb[b]);
+    }
     for (guint i = 0; i < p->nb; i++) {
       double mid = i * step;
       guint lo = 0, hi = 0;
 
       for (guint b = 0; b < p->nbins; b++) {
-        double z = vp_hz_to_bark (b * (double) sample_rate / p->nfft);
+        double z = zb[b];
 
         if (z - mid + 0.5 < 0.0)         /* hif < 0: weight 10^hif */
           lo = b + 1;
@@ -197,6 +197,7 @@ vp_plp_new (guint sample_rate, guint order)
       p->lo_scale[i] = pow (10.0, 0.5 - mid);
       p->hi_scale[i] = pow (10.0, 2.5 * (mid + 0.5));
     }
+    g_free (zb);
   }
 
   /* postaud: band centres equally spaced in Bark up to fmax = sr/2 */
