@@ -205,6 +205,14 @@ vp_sample_queue_copy (const VpSampleQueue *q, gint64 start, gsize n, double *out
 #define RS_MAX_PHASES  1024   /* beyond this, interpolate a dense kernel table */
 #define RS_DENSE_OVERSAMPLE 1024
 
+/* out[u] = rs_dot (x[u], c[u], n), u = 0..3, bit for bit. */
+typedef void (*VpRsDot4) (const float *const *x, const float *const *c, gsize n, float *out);
+static void rs_dot4_sse (const float *const *x, const float *const *c, gsize n, float *out);
+#if defined(__GNUC__) && (defined(__x86_64__) || defined(__i386__))
+#define VP_RS_HAVE_AVX 1
+static void rs_dot4_avx (const float *const *x, const float *const *c, gsize n, float *out);
+#endif
+
 struct VpResampler {
   guint   in_rate, out_rate;
   guint64 up, down;       /* out/in = up/down, reduced */
@@ -214,6 +222,7 @@ struct VpResampler {
   double *dense;          /* kernel at u = i/Q − hw, i = 0..2·hw·Q, when table == NULL */
   float  *coef;           /* ntaps scratch for the dense path */
   float  *edge;           /* ntaps scratch: input run with zero padding */
+  VpRsDot4 dot4;          /* rs_dot4_sse, or rs_dot4_avx where the CPU has AVX */
   VpSampleQueue in;
   guint64 m_next;         /* next output index */
   guint64 n0, phase;      /* its input position: n0 + phase/up */
@@ -261,20 +270,70 @@ rs_kernel (double u, double fc, double hw, double beta, double i0_beta)
   return 2.0 * fc * s * bessel_i0 (beta * sqrt (1.0 - r * r)) / i0_beta;
 }
 
+/* bessel_i0 (x[l]) for l = 0..n−1, bit for bit: each lane runs the same
+ * series and stops adding terms where bessel_i0 would stop; the lanes are
+ * independent, so the loop vectorises (with an AVX2 clone, no FMA, at run
+ * time). */
+__attribute__ ((target_clones ("avx2", "default"))) static void
+bessel_i0_batch (const double *restrict x, guint n, double *restrict sum,
+                 double *restrict term, double *restrict q, gint64 *restrict live)
+{
+  gint64 n_live = n;
+
+  for (guint l = 0; l < n; l++) {
+    sum[l] = 1.0;
+    term[l] = 1.0;
+    q[l] = x[l] * x[l] / 4.0;
+    live[l] = 1;
+  }
+  for (int k = 1; k < 200 && n_live > 0; k++) {
+    const double kk = (double) k * k;
+
+    n_live = 0;
+    for (guint l = 0; l < n; l++) {
+      double t = term[l] * (q[l] / kk), s = sum[l] + t;
+      gint64 go = live[l];
+
+      term[l] = go ? t : term[l];
+      sum[l] = go ? s : sum[l];
+      live[l] = go & (t < s * 1e-17 ? 0 : 1);
+      n_live += live[l];
+    }
+  }
+}
+
 /* Coefficients for taps j = −hw+1..hw at fractional position frac, unit
- * sum; k: 2·hw doubles of scratch (each kernel value is computed once). */
+ * sum; k: 6 × 2·hw doubles and live 2·hw flags of scratch. The kernel values are
+ * rs_kernel()'s, with the Bessel factors of all taps in one batch. */
 static void
 rs_fill_exact (const VpResampler *r, double frac, double fc, double beta, double i0_beta,
-               double *k, float *c)
+               double *k, gint64 *live, float *c)
 {
+  const guint n = 2 * r->hw;
+  double *arg = k + n, *i0 = k + 2 * n, *term = k + 3 * n, *q = k + 4 * n, *u = k + 5 * n;
   double sum = 0.0;
 
-  for (guint t = 0; t < 2 * r->hw; t++) {
-    k[t] = rs_kernel ((gint) t - (gint) r->hw + 1 - frac, fc, r->hw, beta, i0_beta);
+  for (guint t = 0; t < n; t++) {
+    double rr;
+
+    u[t] = (gint) t - (gint) r->hw + 1 - frac;
+    rr = u[t] / r->hw;
+    arg[t] = fabs (u[t]) < r->hw ? beta * sqrt (1.0 - rr * rr) : 0.0;
+  }
+  bessel_i0_batch (arg, n, i0, term, q, live);
+  for (guint t = 0; t < n; t++) {
+    double x = 2.0 * fc * u[t], s;
+
+    if (fabs (u[t]) >= r->hw) {
+      k[t] = 0.0;
+    } else {
+      s = fabs (x) < 1e-12 ? 1.0 : sin (G_PI * x) / (G_PI * x);
+      k[t] = 2.0 * fc * s * i0[t] / i0_beta;
+    }
     sum += k[t];
   }
   for (guint t = 0; t < r->ntaps; t++)
-    c[t] = t < 2 * r->hw ? (float) (k[t] / sum) : 0.0f;
+    c[t] = t < n ? (float) (k[t] / sum) : 0.0f;
 }
 
 static void
@@ -322,14 +381,21 @@ vp_resampler_new (guint in_rate, guint out_rate)
   r->hw = MAX (2u, (guint) ceil (0.5 * len_s * in_rate));
   r->ntaps = (2 * r->hw + 7) & ~7u;
   r->edge = g_new0 (float, r->ntaps);
+  r->dot4 = rs_dot4_sse;
+#ifdef VP_RS_HAVE_AVX
+  if (__builtin_cpu_supports ("avx"))
+    r->dot4 = rs_dot4_avx;
+#endif
   i0_beta = bessel_i0 (beta);
   if (r->up <= RS_MAX_PHASES) {
-    double *k = g_new (double, 2 * r->hw);
+    double *k = g_new (double, 6 * 2 * r->hw);
+    gint64 *live = g_new (gint64, 2 * r->hw);
 
     r->table = g_new (float, r->up * r->ntaps);
     for (guint64 p = 0; p < r->up; p++)
-      rs_fill_exact (r, (double) p / r->up, fc, beta, i0_beta, k, r->table + p * r->ntaps);
+      rs_fill_exact (r, (double) p / r->up, fc, beta, i0_beta, k, live, r->table + p * r->ntaps);
     g_free (k);
+    g_free (live);
   } else {
     guint n = 2 * r->hw * RS_DENSE_OVERSAMPLE + 1;
 
@@ -403,8 +469,8 @@ rs_load (const float *p)
   return v;
 }
 
-static inline void
-rs_dot4 (const float *const x[4], const float *const c[4], gsize n, float *out)
+static void
+rs_dot4_sse (const float *const *x, const float *const *c, gsize n, float *out)
 {
   const float *x0 = x[0], *x1 = x[1], *x2 = x[2], *x3 = x[3];
   const float *c0 = c[0], *c1 = c[1], *c2 = c[2], *c3 = c[3];
@@ -426,6 +492,49 @@ rs_dot4 (const float *const x[4], const float *const c[4], gsize n, float *out)
   out[2] = rs_vec_sum (l2, h2);
   out[3] = rs_vec_sum (l3, h3);
 }
+
+#ifdef VP_RS_HAVE_AVX
+/* The same four sums with one 8-lane accumulator per output (lane l is
+ * rs_dot's acc[l]): half the loads. AVX without FMA, so every product is
+ * rounded before it is added, exactly as in rs_dot; chosen at run time
+ * (vp_resampler_new), the build itself targets plain x86-64. (Eight
+ * outputs at a time ran out of registers and were no faster.) */
+typedef float VpRsVec8 __attribute__ ((vector_size (32)));
+
+__attribute__ ((target ("avx"))) static inline VpRsVec8
+rs_load8 (const float *p)
+{
+  VpRsVec8 v;
+
+  memcpy (&v, p, sizeof v);
+  return v;
+}
+
+__attribute__ ((target ("avx"))) static inline float
+rs_vec8_sum (VpRsVec8 a)
+{
+  return ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7]));
+}
+
+__attribute__ ((target ("avx"))) static void
+rs_dot4_avx (const float *const *x, const float *const *c, gsize n, float *out)
+{
+  const float *x0 = x[0], *x1 = x[1], *x2 = x[2], *x3 = x[3];
+  const float *c0 = c[0], *c1 = c[1], *c2 = c[2], *c3 = c[3];
+  VpRsVec8 a0 = { 0 }, a1 = { 0 }, a2 = { 0 }, a3 = { 0 };
+
+  for (gsize i = 0; i < n; i += 8) {
+    a0 += rs_load8 (x0 + i) * rs_load8 (c0 + i);
+    a1 += rs_load8 (x1 + i) * rs_load8 (c1 + i);
+    a2 += rs_load8 (x2 + i) * rs_load8 (c2 + i);
+    a3 += rs_load8 (x3 + i) * rs_load8 (c3 + i);
+  }
+  out[0] = rs_vec8_sum (a0);
+  out[1] = rs_vec8_sum (a1);
+  out[2] = rs_vec8_sum (a2);
+  out[3] = rs_vec8_sum (a3);
+}
+#endif
 
 /* Produce outputs m_next .. while their support is inside [0, avail_end),
  * or up to m_end when flushing (zeros past the input end). */
@@ -467,7 +576,7 @@ rs_produce (VpResampler *r, VpSampleQueue *out, gboolean flushing)
         }
       }
       if (inside) {
-        rs_dot4 (x4, c4, r->ntaps, buf + nbuf);
+        r->dot4 (x4, c4, r->ntaps, buf + nbuf);
         nbuf += 4;
         if (nbuf == G_N_ELEMENTS (buf)) {
           vp_sample_queue_append (out, buf, nbuf);

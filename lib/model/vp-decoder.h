@@ -11,7 +11,9 @@
  * at t+lag, the posterior is α_t ⊙ β_{t|t+lag}, normalised; finish()
  * backtracks the rest from the best final state. lag 0 is the filter.
  *
- * Memory: whole mode keeps ln b and ψ of the utterance (linear in T); fixed
+ * Memory: whole mode keeps ln b and ψ of the utterance (linear in T), and
+ * without posteriors also the last finished utterance's ln b until its stats
+ * are asked for or the next utterance finishes; fixed
  * lag keeps at most lag+1 frames (O(lag·K), allocated as the window fills),
  * plus the decided frames not yet popped.
  *
@@ -50,7 +52,9 @@ guint vp_decoder_pending (const VpDecoder *dec);
  * vp_hmm_forward_backward(); in fixed-lag mode loglik is the filtered
  * ln P(X) = Σ_t ln P(x_t | x_1..x_{t−1}) and the entropies are 0. n_frames:
  * the utterance's length. Returns FALSE if no utterance has finished since
- * creation or reset(). */
-gboolean vp_decoder_get_stats (const VpDecoder *dec, guint *n_frames, VpFbStats *stats);
+ * creation or reset(). In whole mode without posteriors the forward–backward
+ * runs here, on the first call that asks for stats after finish() (the
+ * decoder keeps that utterance's ln b until then), not in finish(). */
+gboolean vp_decoder_get_stats (VpDecoder *dec, guint *n_frames, VpFbStats *stats);
 
 G_END_DECLS
