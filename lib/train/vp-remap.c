@@ -107,16 +107,19 @@ vp_remap_gaussians (const double *gamma, guint n, guint K, const double *a, guin
 }
 
 gboolean
-vp_remap_fit_lda (const double *gamma, guint n, guint K, const double *x, guint D,
-                  guint out_dim, double reg, double *proj, GError **error)
+vp_remap_fit_lda_rows (const double *gamma, guint n, guint K, VpRemapRowsFunc rows,
+                       gpointer user_data, guint D, guint out_dim, double reg, double *proj,
+                       GError **error)
 {
+  const guint C = 256;   /* rows per chunk: the scatter is accumulated, x is never whole */
   g_autofree double *occ = g_new0 (double, K);
   g_autofree double *sums = g_new0 (double, (gsize) K * D);
+  g_autofree double *sx = g_new0 (double, D);
   g_autofree double *mu = g_new0 (double, D);
   g_autofree double *st = g_new0 (double, (gsize) D * D);   /* total scatter */
   g_autofree double *sb = g_new0 (double, (gsize) D * D);
   g_autofree double *sw = g_new0 (double, (gsize) D * D);
-  g_autofree double *xc = g_new (double, MAX ((gsize) n * D, 1));
+  g_autofree double *xb = g_new (double, (gsize) C * D);
   g_autofree double *w = g_new (double, D);
   double total = 0, tr = 0;
   lapack_int info;
@@ -131,23 +134,31 @@ vp_remap_fit_lda (const double *gamma, guint n, guint K, const double *x, guint 
     g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC, "LDA: no occupancy");
     return FALSE;
   }
-  cblas_dgemm (CblasRowMajor, CblasTrans, CblasNoTrans, (int) K, (int) D, (int) n, 1.0,
-      gamma, (int) K, x, (int) D, 0.0, sums, (int) D);
-  for (guint j = 0; j < K; j++)
-    for (guint i = 0; i < D; i++)
-      mu[i] += sums[(gsize) j * D + i] / total;
-  /* S_t = Σ_t w_t (x_t − μ)(x_t − μ)ᵀ with w_t = Σ_j γ_tj */
-  for (guint t = 0; t < n; t++) {
-    double wt = 0;
+  /* Σ_t γ_tj x_t, and with w_t = Σ_j γ_tj: Σ_t w_t x_t, Σ_t w_t x_t x_tᵀ */
+  for (guint t0 = 0; t0 < n; t0 += C) {
+    guint nb = MIN (C, n - t0);
 
-    for (guint j = 0; j < K; j++)
-      wt += gamma[(gsize) t * K + j];
-    wt = sqrt (MAX (wt, 0.0));
-    for (guint i = 0; i < D; i++)
-      xc[(gsize) t * D + i] = wt * (x[(gsize) t * D + i] - mu[i]);
+    rows (t0, nb, user_data, xb);
+    cblas_dgemm (CblasRowMajor, CblasTrans, CblasNoTrans, (int) K, (int) D, (int) nb, 1.0,
+        gamma + (gsize) t0 * K, (int) K, xb, (int) D, 1.0, sums, (int) D);
+    for (guint r = 0; r < nb; r++) {
+      double wt = 0, sq;
+
+      for (guint j = 0; j < K; j++)
+        wt += gamma[(gsize) (t0 + r) * K + j];
+      sq = sqrt (MAX (wt, 0.0));
+      for (guint i = 0; i < D; i++) {
+        sx[i] += wt * xb[(gsize) r * D + i];
+        xb[(gsize) r * D + i] *= sq;
+      }
+    }
+    cblas_dsyrk (CblasRowMajor, CblasLower, CblasTrans, (int) D, (int) nb, 1.0, xb, (int) D, 1.0,
+        st, (int) D);
   }
-  cblas_dsyrk (CblasRowMajor, CblasLower, CblasTrans, (int) D, (int) n, 1.0, xc, (int) D, 0.0,
-      st, (int) D);
+  /* μ = Σ_t w_t x_t / N; S_t = Σ_t w_t (x_t − μ)(x_t − μ)ᵀ = Σ_t w_t x_t x_tᵀ − N μμᵀ */
+  for (guint i = 0; i < D; i++)
+    mu[i] = sx[i] / total;
+  cblas_dsyr (CblasRowMajor, CblasLower, (int) D, -total, mu, 1, st, (int) D);
   /* S_b = Σ_j N_j (μ_j − μ)(μ_j − μ)ᵀ, S_w = S_t − S_b */
   for (guint j = 0; j < K; j++) {
     if (!(occ[j] > 0))
@@ -179,4 +190,26 @@ vp_remap_fit_lda (const double *gamma, guint n, guint K, const double *x, guint 
     for (guint i = 0; i < D; i++)
       proj[(gsize) r * D + i] = sb[(gsize) i * D + (D - 1 - r)] * sqrt (total);
   return TRUE;
+}
+
+typedef struct {
+  const double *x;
+  guint D;
+} WholeRows;
+
+static void
+whole_rows (guint first, guint n, gpointer user_data, double *x)
+{
+  const WholeRows *wr = user_data;
+
+  memcpy (x, wr->x + (gsize) first * wr->D, sizeof (double) * n * wr->D);
+}
+
+gboolean
+vp_remap_fit_lda (const double *gamma, guint n, guint K, const double *x, guint D,
+                  guint out_dim, double reg, double *proj, GError **error)
+{
+  WholeRows wr = { x, D };
+
+  return vp_remap_fit_lda_rows (gamma, n, K, whole_rows, &wr, D, out_dim, reg, proj, error);
 }

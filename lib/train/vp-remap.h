@@ -42,4 +42,14 @@ void vp_zscore_fit (const double *a, guint n, guint V, double *mean, double *std
 gboolean vp_remap_fit_lda (const double *gamma, guint n, guint K, const double *x, guint D,
                            guint out_dim, double reg, double *proj, GError **error);
 
+/* The same, with the rows of x supplied in chunks by a callback (rows
+ * first … first + n − 1 into x, n × D), so x need never be held whole: the
+ * trainer's spliced context matrix is frames × m·V doubles (≈ 180 MB for an
+ * hour of video at 5 × 42). Memory: O(K·D + D²). */
+typedef void (*VpRemapRowsFunc) (guint first, guint n, gpointer user_data, double *x);
+
+gboolean vp_remap_fit_lda_rows (const double *gamma, guint n, guint K, VpRemapRowsFunc rows,
+                                gpointer user_data, guint D, guint out_dim, double reg,
+                                double *proj, GError **error);
+
 G_END_DECLS

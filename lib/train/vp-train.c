@@ -744,6 +744,41 @@ part_metadata (const Part *p)
  * U × context dims), the voice config given the "context-*" keys. The
  * energy index and silence threshold keep referring to the raw features
  * (z-scored with context-mean/std = vmean/vstd), as the analyzer reads them. */
+/* Rows of the spliced context, made on demand (vp_remap_fit_lda_rows). */
+typedef struct {
+  const VpTrain *tr;
+  const double *vmean, *vstd;
+  guint s, t;        /* the next row's sequence and frame (rows are asked for in order) */
+  guint next;        /* index of that row */
+} SpliceCursor;
+
+static void
+splice_rows (guint first, guint n, gpointer user_data, double *x)
+{
+  SpliceCursor *c = user_data;
+  const VpTrainConfig *cfg = &c->tr->cfg;
+  guint V = cfg->voice_dims, m = cfg->n_context, D = m * V;
+
+  g_assert (first == c->next);
+  for (guint r = 0; r < n; r++) {
+    const Seq *sq = g_ptr_array_index (c->tr->seqs, c->s);
+
+    while (c->t >= sq->T) {   /* next sequence with a used frame (frames t ≥ 1) */
+      c->s++;
+      c->t = 1;
+      sq = g_ptr_array_index (c->tr->seqs, c->s);
+    }
+    for (guint k = 0; k < m; k++) {
+      gint64 tt = CLAMP ((gint64) c->t + cfg->context_offsets[k], 0, (gint64) sq->T - 1);
+
+      for (guint i = 0; i < V; i++)
+        x[(gsize) r * D + k * V + i] = (sq->voice[(gsize) tt * V + i] - c->vmean[i]) / c->vstd[i];
+    }
+    c->t++;
+  }
+  c->next += n;
+}
+
 static gboolean
 context_front_end (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
                    const double *vmean, const double *vstd, VpPuppet *pp, double **zvoice,
@@ -758,19 +793,6 @@ context_front_end (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
   od = MIN (cfg->context_dims, D);
   for (guint q = 0; q < n_parts; q++)
     Kt += parts[q].model->n_states;
-  x = g_new (double, (gsize) U * D);
-  for (guint s = 0; s < tr->seqs->len; s++) {
-    const Seq *sq = g_ptr_array_index (tr->seqs, s);
-
-    for (guint t = 1; t < sq->T; t++, row++)
-      for (guint k = 0; k < m; k++) {
-        gint64 tt = CLAMP ((gint64) t + cfg->context_offsets[k], 0, (gint64) sq->T - 1);
-
-        for (guint i = 0; i < V; i++)
-          x[(gsize) row * D + k * V + i] = (sq->voice[(gsize) tt * V + i] - vmean[i]) / vstd[i];
-      }
-  }
-  g_assert (row == U);
   g = g_new (double, (gsize) U * Kt);
   for (guint t = 0, off = 0; t < U; t++, off = 0)
     for (guint q = 0; q < n_parts; q++) {
@@ -781,11 +803,28 @@ context_front_end (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
       off += K;
     }
   proj = g_new (double, (gsize) od * D);
-  if (!vp_remap_fit_lda (g, U, Kt, x, D, od, cfg->context_reg, proj, error))
-    return FALSE;
+  {
+    SpliceCursor cur = { tr, vmean, vstd, 0, 1, 0 };
+
+    if (!vp_remap_fit_lda_rows (g, U, Kt, splice_rows, &cur, D, od, cfg->context_reg, proj, error))
+      return FALSE;
+    g_assert (cur.next == U);
+  }
+  /* the projected features, spliced again chunk by chunk */
   y = g_new (double, (gsize) U * od);
-  cblas_dgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) U, (int) od, (int) D, 1.0, x,
-      (int) D, proj, (int) D, 0.0, y, (int) od);
+  {
+    const guint C = 256;
+    SpliceCursor cur = { tr, vmean, vstd, 0, 1, 0 };
+
+    x = g_new (double, (gsize) C * D);
+    for (row = 0; row < U; row += C) {
+      guint nb = MIN (C, U - row);
+
+      splice_rows (row, nb, &cur, x);
+      cblas_dgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) nb, (int) od, (int) D, 1.0, x,
+          (int) D, proj, (int) D, 0.0, y + (gsize) row * od, (int) od);
+    }
+  }
   pmean = g_new (double, od);
   pstd = g_new (double, od);
   vp_zscore_fit (y, U, od, pmean, pstd);

@@ -1057,6 +1057,102 @@ test_puppet_voice_config (void)
   synthetic_clear (&syn);
 }
 
+/* LDA of soft classes (vp_remap_fit_lda, streamed over chunks of rows):
+ * three classes in 6 dimensions, separated along two directions, soft
+ * memberships. Checked against the scatters computed here from their
+ * definitions (centred sums): S_b v = λ S_w' v with S_w' the loaded S_w, λ in
+ * decreasing order, vᵀ S_w' v = N (unit within-class variance), different
+ * directions S_w'-orthogonal. 600 rows: three chunks of the streamed sums. */
+static void
+test_remap_lda (void)
+{
+  const guint n = 600, K = 3, D = 6, od = 2;
+  const double reg = 1e-3;
+  g_autoptr (GRand) r = g_rand_new_with_seed (31);
+  g_autofree double *x = g_new (double, n * D), *g = g_new (double, n * K);
+  g_autofree double *proj = g_new (double, od * D);
+  double sw[6][6] = { { 0 } }, sb[6][6] = { { 0 } }, mu[6] = { 0 }, mk[3][6] = { { 0 } };
+  double occ[3] = { 0 }, total = 0, tr = 0, lam[2];
+  g_autoptr (GError) err = NULL;
+
+  for (guint t = 0; t < n; t++) {
+    guint c = t % K;
+    double soft = 0.1 + 0.2 * g_rand_double (r);
+
+    for (guint j = 0; j < K; j++)
+      g[t * K + j] = j == c ? 1.0 - soft : soft / 2;
+    for (guint i = 0; i < D; i++)
+      x[t * D + i] = randn (r) * (1.0 + 0.3 * i);
+    x[t * D + 0] += 3.0 * c;                  /* the classes differ along x0 … */
+    x[t * D + 3] += c == 1 ? 2.0 : 0.0;       /* … and x3 */
+    x[t * D + 1] += 0.5 * x[t * D + 0];       /* correlated within class */
+  }
+  g_assert_true (vp_remap_fit_lda (g, n, K, x, D, od, reg, proj, &err));
+  g_assert_no_error (err);
+  /* the scatters from their definitions */
+  for (guint t = 0; t < n; t++)
+    for (guint j = 0; j < K; j++) {
+      occ[j] += g[t * K + j];
+      for (guint i = 0; i < D; i++)
+        mk[j][i] += g[t * K + j] * x[t * D + i];
+    }
+  for (guint j = 0; j < K; j++) {
+    total += occ[j];
+    for (guint i = 0; i < D; i++) {
+      mu[i] += mk[j][i];
+      mk[j][i] /= occ[j];
+    }
+  }
+  for (guint i = 0; i < D; i++)
+    mu[i] /= total;
+  for (guint t = 0; t < n; t++)
+    for (guint j = 0; j < K; j++)
+      for (guint a = 0; a < D; a++)
+        for (guint b = 0; b < D; b++)
+          sw[a][b] += g[t * K + j] * (x[t * D + a] - mk[j][a]) * (x[t * D + b] - mk[j][b]);
+  for (guint j = 0; j < K; j++)
+    for (guint a = 0; a < D; a++)
+      for (guint b = 0; b < D; b++)
+        sb[a][b] += occ[j] * (mk[j][a] - mu[a]) * (mk[j][b] - mu[b]);
+  for (guint a = 0; a < D; a++)
+    tr += sw[a][a];
+  for (guint a = 0; a < D; a++)
+    sw[a][a] += reg * tr / D + 1e-12 * total;
+  for (guint q = 0; q < od; q++) {
+    const double *v = proj + q * D;
+    double bv[6], wv[6], vwv = 0, vbv = 0, res = 0, norm = 0;
+
+    for (guint a = 0; a < D; a++) {
+      bv[a] = wv[a] = 0;
+      for (guint b = 0; b < D; b++) {
+        bv[a] += sb[a][b] * v[b];
+        wv[a] += sw[a][b] * v[b];
+      }
+      vwv += v[a] * wv[a];
+      vbv += v[a] * bv[a];
+    }
+    lam[q] = vbv / vwv;
+    for (guint a = 0; a < D; a++) {
+      res += (bv[a] - lam[q] * wv[a]) * (bv[a] - lam[q] * wv[a]);
+      norm += bv[a] * bv[a];
+    }
+    g_assert_cmpfloat (sqrt (res), <, 1e-8 * sqrt (norm));
+    g_assert_cmpfloat_with_epsilon (vwv, total, 1e-8 * total);
+    if (q > 0) {
+      double cross = 0;
+
+      for (guint a = 0; a < D; a++)
+        for (guint b = 0; b < D; b++)
+          cross += proj[a] * sw[a][b] * v[b];
+      g_assert_cmpfloat (fabs (cross), <, 1e-8 * total);
+    }
+  }
+  g_assert_cmpfloat (lam[0], >=, lam[1]);
+  g_assert_cmpfloat (lam[1], >, 0.05);   /* two real discriminant directions */
+  /* the most discriminant direction is mostly x0 − ½ x1 (the within-class correlation removed) */
+  g_assert_cmpfloat (fabs (proj[0]), >, fabs (proj[2]) + fabs (proj[4]) + fabs (proj[5]));
+}
+
 static void
 test_puppet_deterministic (void)
 {
@@ -1582,6 +1678,7 @@ main (int argc, char **argv)
   g_test_add_func ("/train/cancel-anneal", test_cancel_and_annealing);
   g_test_add_func ("/train/deterministic", test_bw_deterministic);
   g_test_add_func ("/train/remap", test_remap);
+  g_test_add_func ("/train/remap/lda", test_remap_lda);
   g_test_add_func ("/train/puppet/builtin", test_puppet_builtin);
   g_test_add_func ("/train/puppet/deterministic", test_puppet_deterministic);
   g_test_add_func ("/train/puppet/voice-config", test_puppet_voice_config);
