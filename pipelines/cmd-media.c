@@ -185,7 +185,7 @@ quoted_uri (const char *cmd, const char *input)
 /* The synthesis chain of a voice for animate and dub: "vpfeatures … ! vpgeodesic … ! face caps". */
 static gchar *
 synthesis_chain (const char *cmd, const VpPuppet *puppet, const char *puppet_loc,
-                 double exaggeration, guint latency, const char *rate)
+                 double exaggeration, guint latency, gboolean weighted, const char *rate)
 {
   g_autoptr (GError) error = NULL;
   g_autofree gchar *props = NULL, *pq = vp_cli_quote (puppet_loc);
@@ -194,9 +194,11 @@ synthesis_chain (const char *cmd, const VpPuppet *puppet, const char *puppet_loc
     vp_cli_fail (cmd, "%s", error->message);
     return NULL;
   }
-  return g_strdup_printf ("vpfeatures name=features %s ! vpviterbi puppet=%s latency=%u ! "
-      "vpgeodesic puppet=%s exaggeration=%g latency=%u ! %s%s%s", props, pq, latency, pq,
-      exaggeration, latency, VP_FACE_MEDIA_TYPE, rate ? ",framerate=" : "", rate ? rate : "");
+  return g_strdup_printf ("vpfeatures name=features %s ! vpviterbi puppet=%s latency=%u%s ! "
+      "vpgeodesic puppet=%s exaggeration=%g latency=%u%s ! %s%s%s", props, pq, latency,
+      weighted ? " posteriors=true" : "", pq, exaggeration, latency,
+      weighted ? " weighted=true" : "", VP_FACE_MEDIA_TYPE, rate ? ",framerate=" : "",
+      rate ? rate : "");
 }
 
 static int
@@ -480,7 +482,7 @@ cmd_animate (int argc, char **argv)
   g_autofree gchar *output = NULL, *image = NULL, *points = NULL, *rate = NULL, *regions = NULL;
   gdouble exaggeration = 1.0;
   gint latency = 0;
-  gboolean mesh = FALSE, no_teeth = FALSE;
+  gboolean mesh = FALSE, no_teeth = FALSE, weighted = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
     { "output", 'o', 0, G_OPTION_ARG_FILENAME, &output, "Video to write (.mp4, .mkv, .webm, .ogv, .avi, .mov, .y4m or frames/%05d.png)", "FILE" },
@@ -490,6 +492,7 @@ cmd_animate (int argc, char **argv)
     { "exaggeration", 'x', 0, G_OPTION_ARG_DOUBLE, &exaggeration, "Scale the motion (default 1)", "X" },
     { "regions", 0, 0, G_OPTION_ARG_STRING, &regions, "What follows the puppet: mouth, lower, face (default face)", "R" },
     { "latency", 0, 0, G_OPTION_ARG_INT, &latency, "Fixed-lag decoding in ms (default 0: whole utterances)", "MS" },
+    { "weighted", 0, 0, G_OPTION_ARG_NONE, &weighted, "Posterior-weighted synthesis: blend the states by their probability instead of following the single best path (smoother, closer to the truth in docs/results.md)", NULL },
     { "show-mesh", 0, 0, G_OPTION_ARG_NONE, &mesh, "Draw the warp mesh", NULL },
     { "no-teeth", 0, 0, G_OPTION_ARG_NONE, &no_teeth, "No teeth in the mouth interior", NULL },
     { NULL }
@@ -535,7 +538,7 @@ cmd_animate (int argc, char **argv)
   puppet = vp_cli_load_puppet (cmd, argv[1]);
   if (puppet == NULL)
     return VP_EXIT_FAILURE;
-  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, rate);
+  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, weighted, rate);
   if (chain == NULL)
     return VP_EXIT_FAILURE;
   uri = vp_cli_input_uri (argv[2], &error);
@@ -583,13 +586,14 @@ cmd_dub (int argc, char **argv)
   g_autofree gchar *output = NULL, *regions = NULL;
   gdouble exaggeration = 1.0;
   gint latency = 0;
-  gboolean head = FALSE;
+  gboolean head = FALSE, weighted = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
     { "output", 'o', 0, G_OPTION_ARG_FILENAME, &output, "Video to write (.mp4, .mkv, .webm, .ogv, .avi, .mov)", "FILE" },
     { "regions", 0, 0, G_OPTION_ARG_STRING, &regions, "What follows the new voice: mouth, lower (default), face", "R" },
     { "exaggeration", 'x', 0, G_OPTION_ARG_DOUBLE, &exaggeration, "Scale the motion (default 1)", "X" },
     { "latency", 0, 0, G_OPTION_ARG_INT, &latency, "Fixed-lag decoding in ms (default 0: whole utterances)", "MS" },
+    { "weighted", 0, 0, G_OPTION_ARG_NONE, &weighted, "Posterior-weighted synthesis: blend the states by their probability instead of following the single best path (smoother, closer to the truth in docs/results.md)", NULL },
     { "head-motion", 0, 0, G_OPTION_ARG_NONE, &head, "Also move the head with the puppet's predicted pose", NULL },
     { NULL }
   };
@@ -628,7 +632,7 @@ cmd_dub (int argc, char **argv)
   puppet = vp_cli_load_puppet (cmd, argv[1]);
   if (puppet == NULL)
     return VP_EXIT_FAILURE;
-  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, NULL);
+  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, weighted, NULL);
   if (chain == NULL)
     return VP_EXIT_FAILURE;
   film = quoted_uri (cmd, argv[2]);

@@ -30,8 +30,8 @@ utt=$(awk -F'\t' '$4 == "test-voice" { u = $1 } END { print u }' "$out/corpus/co
 wav="$out/corpus/$utt.wav"
 echo "== 3/3 animating the portrait with $wav"
 pipeline="filesrc location=$wav ! wavparse ! tee name=t \
-  t. ! queue ! audioconvert ! audioresample ! vpfeatures ! vpviterbi puppet=$out/actor.puppet \
-  ! vpgeodesic puppet=$out/actor.puppet ! facewarp image=$portrait puppet=$out/actor.puppet \
+  t. ! queue ! audioconvert ! audioresample ! vpfeatures ! vpviterbi puppet=$out/actor.puppet posteriors=true \
+  ! vpgeodesic puppet=$out/actor.puppet weighted=true ! facewarp image=$portrait puppet=$out/actor.puppet \
   ! videoconvert ! vp8enc deadline=1 ! webmmux name=mux ! filesink location=$out/demo.webm \
   t. ! queue max-size-buffers=0 max-size-time=0 max-size-bytes=0 ! audioconvert ! vorbisenc ! mux."
 echo "gst-launch-1.0 $pipeline"

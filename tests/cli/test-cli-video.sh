@@ -57,6 +57,13 @@ echo "# animate"
   --print-pipeline > log.txt 2> err.txt || { cat err.txt; fail "animate"; }
 grep -q "facewarp name=warp image=portrait.png" log.txt
 [ -s film.mkv ] || fail "film.mkv is empty"
+# --weighted: posterior-weighted synthesis (vpviterbi's posteriors into vpgeodesic), a different
+# film of the same length
+"$vp" animate talk.puppet a.wav --image portrait.png --image-points portrait.points -o filmw.mkv \
+  --weighted --print-pipeline > logw.txt 2> err.txt || { cat err.txt; fail "animate --weighted"; }
+grep -q "vpviterbi puppet=talk.puppet latency=0 posteriors=true" logw.txt || fail "--weighted: no posteriors"
+grep -q "weighted=true" logw.txt || fail "--weighted: vpgeodesic not weighted"
+[ -s filmw.mkv ] || fail "filmw.mkv is empty"
 mkdir frames
 "$vp" animate talk.puppet a.wav --image portrait.png --image-points portrait.points \
   -o 'frames/%05d.png' -x 1.5 -q
