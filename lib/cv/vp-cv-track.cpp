@@ -231,6 +231,67 @@ orient (const cv::Point2f &a, const cv::Point2f &b, const cv::Point2f &c)
   return (double) (b.x - a.x) * (c.y - a.y) - (double) (b.y - a.y) * (c.x - a.x);
 }
 
+/* Whether pixel (x, y) is inside triangle q (on an edge counts), for a
+ * triangle of signed area `area` (the orientation). */
+static inline bool
+in_triangle (const cv::Point2f q[3], double area, int x, int y)
+{
+  cv::Point2f c ((float) x, (float) y);
+  double e0 = orient (q[0], q[1], c), e1 = orient (q[1], q[2], c), e2 = orient (q[2], q[0], c);
+
+  if (area < 0) {
+    e0 = -e0;
+    e1 = -e1;
+    e2 = -e2;
+  }
+  return e0 >= 0 && e1 >= 0 && e2 >= 0;
+}
+
+/* The pixels of row y inside triangle q, within [x0, x1]: [*xa, *xb], the
+ * same set as in_triangle() on every pixel (each edge test is monotone in
+ * x, so the set is one span). False when empty. */
+static bool
+triangle_span (const cv::Point2f q[3], double area, int y, int x0, int x1, int *xa, int *xb)
+{
+  double lo = x0, hi = x1;
+  int a, b;
+
+  for (int k = 0; k < 3; k++) {
+    const cv::Point2f &p = q[k], &r = q[(k + 1) % 3];
+    /* the edge test as A + B x, oriented so that inside is >= 0 */
+    double sgn = area < 0 ? -1.0 : 1.0;
+    double B = -sgn * ((double) r.y - p.y);
+    double A = sgn * (((double) r.x - p.x) * ((double) y - p.y) + ((double) r.y - p.y) * p.x);
+
+    if (B > 0)
+      lo = std::max (lo, -A / B);
+    else if (B < 0)
+      hi = std::min (hi, -A / B);
+    else if (A < 0)
+      return false;
+  }
+  if (!(lo <= hi + 2))
+    return false;
+  a = (int) std::ceil (std::max (lo, (double) x0 - 1));
+  b = (int) std::floor (std::min (hi, (double) x1 + 1));
+  a = std::max (a, x0);
+  b = std::min (b, x1);
+  /* settle the ends with the exact test (rounding in -A / B) */
+  while (a > x0 && in_triangle (q, area, a - 1, y))
+    a--;
+  while (a <= b && !in_triangle (q, area, a, y))
+    a++;
+  while (b < x1 && b >= a && in_triangle (q, area, b + 1, y))
+    b++;
+  while (b >= a && !in_triangle (q, area, b, y))
+    b--;
+  if (a > b)
+    return false;
+  *xa = a;
+  *xb = b;
+  return true;
+}
+
 extern "C" gboolean
 vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outside, guint n,
     const float *src, const float *dst, const guint *tri, guint n_tri, guint n_track,
@@ -298,18 +359,14 @@ vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outsi
       y1 = std::min (r.height - 1, (int) std::ceil (std::max ({ q[0].y, q[1].y, q[2].y })));
       for (int y = y0; y <= y1; y++) {
         cv::Vec2f *row = flow->map.ptr<cv::Vec2f> (y);
+        int xa, xb;
 
-        for (int x = x0; x <= x1; x++) {
-          cv::Point2f c ((float) x, (float) y);
-          double e0 = orient (q[0], q[1], c), e1 = orient (q[1], q[2], c), e2 = orient (q[2], q[0], c);
-
-          if (area_dst < 0) {
-            e0 = -e0;
-            e1 = -e1;
-            e2 = -e2;
-          }
-          if (e0 < 0 || e1 < 0 || e2 < 0)
-            continue;
+        /* the row's pixels inside the triangle: a span (the edge tests are
+         * monotone in x), found from the edge lines, then settled with the
+         * exact per-pixel test at its ends */
+        if (!triangle_span (q, area_dst, y, x0, x1, &xa, &xb))
+          continue;
+        for (int x = xa; x <= xb; x++) {
           row[x][0] = (float) (m[0] * x + m[1] * y + m[2]);
           row[x][1] = (float) (m[3] * x + m[4] * y + m[5]);
         }

@@ -43,6 +43,7 @@
 static gint opt_frames = 120, opt_static = 40, opt_runs = 3, opt_base_runs = 1;
 static gchar *opt_sizes = NULL;
 static gboolean opt_no_facedetect = FALSE, opt_no_dlib = FALSE, opt_no_element = FALSE;
+static gboolean opt_digest = FALSE;
 
 static GOptionEntry entries[] = {
   { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the moving sequence", "N" },
@@ -55,6 +56,8 @@ static GOptionEntry entries[] = {
   { "no-dlib", 0, 0, G_OPTION_ARG_NONE, &opt_no_dlib, "skip per-frame dlib", NULL },
   { "no-element", 0, 0, G_OPTION_ARG_NONE, &opt_no_element, "skip the facetrack element (core only, "
     "e.g. for profiling)", NULL },
+  { "digest", 0, 0, G_OPTION_ARG_NONE, &opt_digest, "print a SHA-256 of the core's points on "
+    "every frame (to check that a speed-up changes nothing)", NULL },
   { NULL, 0, 0, G_OPTION_ARG_NONE, NULL, NULL, NULL },
 };
 
@@ -304,6 +307,7 @@ run_core (const Sequence &seq, double *cpu_fps)
     cfg.cascade = VP_TEST_CASCADE;
     cfg.shape_model = model;
     t = vp_tracker_new (&cfg, NULL);
+    GChecksum *sum = g_checksum_new (G_CHECKSUM_SHA256);
     for (size_t k = 0; k < seq.frames.size (); k++) {
       GstVideoInfo info;
       GstVideoFrame f;
@@ -319,12 +323,19 @@ run_core (const Sequence &seq, double *cpu_fps)
                      GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0), VP_CV_PIXELS_RGB };
       vp_tracker_process (t, &v, &res, NULL);
       gst_video_frame_unmap (&f);
+      if (opt_digest)
+        g_checksum_update (sum, (const guchar *) res.image_points,
+            sizeof (double) * 2 * res.n_points);
     }
     t1 = g_get_monotonic_time ();
     c1 = cpu_seconds ();
     best = std::max (best, (seq.frames.size () - 1) * 1e6 / (t1 - t0));
     best_cpu = std::max (best_cpu, (seq.frames.size () - 1) / (c1 - c0));
     vp_tracker_free (t);
+    if (opt_digest && r == 0)
+      g_print ("# core points, %dx%d, %zu frames: sha256 %s\n", seq.width, seq.height,
+          seq.frames.size (), g_checksum_get_string (sum));
+    g_checksum_free (sum);
   }
   *cpu_fps = best_cpu;
   return best;
