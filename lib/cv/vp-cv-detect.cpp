@@ -118,7 +118,12 @@ vp_cv_gray_set (VpCvGray *gray, const VpCvView *view, GError **error)
   if (!check_view (view, error))
     return FALSE;
   VP_CV_TRY (error, FALSE, "converting a frame to grey",
-    if (!convert_region (view, cv::Rect (0, 0, view->width, view->height), gray->mat, error))
+    bool ok = false;
+
+    vp_cv_serial ([&] {
+      ok = convert_region (view, cv::Rect (0, 0, view->width, view->height), gray->mat, error);
+    });
+    if (!ok)
       return FALSE;
   )
   return TRUE;
@@ -135,6 +140,7 @@ vp_cv_gray_set_region (VpCvGray *gray, const VpCvView *view, const VpCvRect *roi
     cv::Rect r = cv::Rect (roi->x, roi->y, roi->width, roi->height)
         & cv::Rect (0, 0, view->width, view->height);
     cv::Mat part;
+    bool ok = false;
 
     if (gray->mat.rows != view->height || gray->mat.cols != view->width
         || gray->mat.type () != CV_8UC1)
@@ -142,7 +148,8 @@ vp_cv_gray_set_region (VpCvGray *gray, const VpCvView *view, const VpCvRect *roi
     if (r.width <= 0 || r.height <= 0)
       return TRUE;
     part = gray->mat (r);
-    if (!convert_region (view, r, part, error))
+    vp_cv_serial ([&] { ok = convert_region (view, r, part, error); });
+    if (!ok)
       return FALSE;
     /* (convert_region writes into part's own memory: same size and type) */
     if (part.data != gray->mat (r).data)

@@ -10,6 +10,10 @@
 
 #include <dlib/image_processing/shape_predictor.h>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include "vp-cv-track-internal.hpp"
 
 /* One loaded model file. dlib::shape_predictor keeps its members private,
@@ -31,7 +35,8 @@ struct VpCvLevel {
   std::vector<guint32> tree_split;    /* per tree + 1: first split */
   std::vector<guint64> tree_leaf;     /* per tree: first leaf value */
   std::vector<float> leaves;          /* leaf vectors, dim floats each (while loading) */
-  std::vector<gint16> q;              /* the leaves, quantised: value = scale × q */
+  std::vector<gint16> q;              /* the leaves, quantised: value = scale × q (until packed) */
+  const gint16 *leaf_q = NULL;        /* the same, in the model's leaf store */
   float scale;
 };
 
@@ -53,10 +58,70 @@ quantise_level (VpCvLevel &lv)
   std::vector<float> ().swap (lv.leaves);
 }
 
+/* All levels' quantised leaves in one block (~22 MB for the 68-point
+ * model). Every prediction reads ~5000 leaves of 272 bytes scattered over
+ * it: with 4 KB pages nearly every one is a TLB miss and a page walk (the
+ * fetch-ahead then stalls on them), so on Linux the block is 2 MB-aligned
+ * and asks for transparent huge pages (11 pages instead of 5500). */
+struct VpCvLeafStore {
+  gint16 *data = NULL;
+  void *map = NULL;                   /* the mapping, when mapped */
+  size_t map_bytes = 0;
+
+  void alloc (size_t n) {
+    const size_t huge = (size_t) 2 << 20, bytes = std::max (n, (size_t) 1) * sizeof (gint16);
+
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (bytes >= huge) {
+      size_t len = (bytes + huge - 1) / huge * huge + huge;
+      void *m = mmap (NULL, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+
+      if (m != MAP_FAILED) {
+        guintptr at = ((guintptr) m + huge - 1) / huge * huge;
+
+        (void) madvise ((void *) at, len - (at - (guintptr) m), MADV_HUGEPAGE);
+        map = m;
+        map_bytes = len;
+        data = (gint16 *) at;
+        return;
+      }
+    }
+#endif
+    data = (gint16 *) g_malloc (bytes);
+  }
+  ~VpCvLeafStore () {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    if (map) {
+      munmap (map, map_bytes);
+      return;
+    }
+#endif
+    g_free (data);
+  }
+};
+
 struct VpCvModel {
   dlib::matrix<float, 0, 1> initial;
   std::vector<VpCvLevel> levels;
+  VpCvLeafStore leaf_store;
 };
+
+/* Moves every level's quantised leaves into the model's leaf store. */
+static void
+pack_leaves (VpCvModel &md)
+{
+  size_t total = 0, at = 0;
+
+  for (const VpCvLevel &lv : md.levels)
+    total += lv.q.size ();
+  md.leaf_store.alloc (total);
+  for (VpCvLevel &lv : md.levels) {
+    std::copy (lv.q.begin (), lv.q.end (), md.leaf_store.data + at);
+    lv.leaf_q = md.leaf_store.data + at;
+    at += lv.q.size ();
+    std::vector<gint16> ().swap (lv.q);
+  }
+}
 
 /* A loaded model as the C side sees it: refcounted, immutable, owned by
  * whoever loaded it (a tracker, or a cache in the GStreamer element). */
@@ -149,6 +214,7 @@ load_model_dlib (const std::string &path)
     lv.tree_split.push_back ((guint32) lv.split_thresh.size ());
     quantise_level (lv);
   }
+  pack_leaves (*model);
   return model;
 }
 
@@ -321,6 +387,7 @@ load_model_fast (const std::string &path)
     throw;
   }
   g_mapped_file_unref (file);
+  pack_leaves (*model);
   return model;
 }
 
@@ -589,11 +656,11 @@ vp_cv_landmarker_fit (VpCvLandmarker *lm, const VpCvGray *gray, const VpCvFaceBo
       }
       std::fill (lm->acc.begin (), lm->acc.end (), 0);
       for (size_t k = 0; k < n_trees; k++) {
-        const gint16 *leaf = &lv.q[lm->leaf[k]];
+        const gint16 *leaf = lv.leaf_q + lm->leaf[k];
         gint32 *acc = lm->acc.data ();
 
         if (k + 16 < n_trees) {
-          const char *ahead = (const char *) &lv.q[lm->leaf[k + 16]];
+          const char *ahead = (const char *) (lv.leaf_q + lm->leaf[k + 16]);
 
           for (long off = 0; off < dim * (long) sizeof (gint16); off += 64)
             __builtin_prefetch (ahead + off);

@@ -5,6 +5,7 @@
 
 #include <exception>
 #include <opencv2/core.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include <glib.h>
 
@@ -37,4 +38,18 @@ static inline cv::Rect
 vp_cv_clip_rect (const cv::Mat &m, int x, int y, int w, int h)
 {
   return cv::Rect (x, y, w, h) & cv::Rect (0, 0, m.cols, m.rows);
+}
+
+/* Runs f () without waking OpenCV's worker threads: inside a parallel_for_
+ * over one item, where OpenCV runs nested parallel loops serially.
+ * Tracking calls OpenCV on small regions (a few 10 000 pixels, 68 points)
+ * many times a frame; split over threads, each call costs more CPU in
+ * hand-offs and in the workers' spinning afterwards than it saves.
+ * (OpenCV's nesting flag is process-wide: another thread's OpenCV loop
+ * that starts meanwhile runs serially too.) */
+template <typename F>
+static inline void
+vp_cv_serial (F &&f)
+{
+  cv::parallel_for_ (cv::Range (0, 1), [&f] (const cv::Range &) { f (); });
 }

@@ -77,8 +77,10 @@ vp_cv_flow_set_target (VpCvFlow *flow, const VpCvGray *to, const VpCvRect *roi, 
       return FALSE;
     }
     flow->roi = r;
-    cv::buildOpticalFlowPyramid (to->mat (r), flow->pyramid,
-        cv::Size (flow->build_window, flow->build_window), flow->build_levels, false);
+    vp_cv_serial ([&] {
+      cv::buildOpticalFlowPyramid (to->mat (r), flow->pyramid,
+          cv::Size (flow->build_window, flow->build_window), flow->build_levels, false);
+    });
     flow->target = to;
   )
   return TRUE;
@@ -126,11 +128,13 @@ track_region (VpCvFlow *flow, const cv::Mat &src, guint n, float *pts_to, guint8
   const float ox = (float) r.x, oy = (float) r.y;
   const int half = flow->p.patch / 2;
 
-  cv::calcOpticalFlowPyrLK (src, flow->pyramid, flow->a, flow->b, flow->status, flow->err,
-      cv::Size (flow->p.window, flow->p.window), flow->p.levels,
-      cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS, flow->p.iterations,
-          flow->p.epsilon),
-      cv::OPTFLOW_USE_INITIAL_FLOW, 1e-4);
+  vp_cv_serial ([&] {
+    cv::calcOpticalFlowPyrLK (src, flow->pyramid, flow->a, flow->b, flow->status, flow->err,
+        cv::Size (flow->p.window, flow->p.window), flow->p.levels,
+        cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS, flow->p.iterations,
+            flow->p.epsilon),
+        cv::OPTFLOW_USE_INITIAL_FLOW, 1e-4);
+  });
   for (guint i = 0; i < n; i++) {
     const cv::Point2f &q = flow->b[i];
     bool ok = flow->status[i] && std::isfinite (q.x) && std::isfinite (q.y)
@@ -173,8 +177,10 @@ vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *warp, guin
     if (warp) {
       cv::Matx23d m (warp[0], warp[1], warp[2] - r.x, warp[3], warp[4], warp[5] - r.y);
 
-      cv::warpAffine (from->mat, flow->warped, m, r.size (), cv::INTER_LINEAR,
-          cv::BORDER_REPLICATE);
+      vp_cv_serial ([&] {
+        cv::warpAffine (from->mat, flow->warped, m, r.size (), cv::INTER_LINEAR,
+            cv::BORDER_REPLICATE);
+      });
       src = flow->warped;
     } else {
       if (from->mat.size () != flow->target->mat.size ()) {
@@ -374,8 +380,10 @@ vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outsi
     next:
       ;
     }
-    cv::remap (from->mat, flow->warped, flow->map, cv::noArray (), cv::INTER_LINEAR,
-        cv::BORDER_REPLICATE);
+    vp_cv_serial ([&] {
+      cv::remap (from->mat, flow->warped, flow->map, cv::noArray (), cv::INTER_LINEAR,
+          cv::BORDER_REPLICATE);
+    });
     n_track = std::min (n_track, n);
     flow->a.resize (n_track);
     flow->b.resize (n_track);

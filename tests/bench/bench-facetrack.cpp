@@ -341,6 +341,43 @@ run_core (const Sequence &seq, double *cpu_fps)
   return best;
 }
 
+/* The shape predictor alone (lib/cv, the dearest single step of tracking):
+ * fits per CPU second on the first frame, in the box of the true points. */
+static double
+run_predictor (const Sequence &seq, guint fits)
+{
+  VpCvLandmarker *lm = vp_cv_landmarker_new (model);
+  VpCvGray *g = vp_cv_gray_new ();
+  GstVideoInfo info;
+  GstVideoFrame f;
+  VpCvFaceBox box;
+  float pts[136], truth[136];
+  double c0, c1;
+
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_RGB, seq.width, seq.height);
+  gst_video_frame_map (&f, &info, seq.frames[0], GST_MAP_READ);
+  VpCvView v = { (const guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0), seq.width, seq.height,
+                 GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0), VP_CV_PIXELS_RGB };
+  vp_cv_gray_set (g, &v, NULL);
+  gst_video_frame_unmap (&f);
+  for (guint i = 0; i < 136; i++)
+    truth[i] = (float) seq.truth[0][i];
+  vp_cv_landmarker_box_of (lm, truth, NULL, 68, &box);
+  vp_cv_landmarker_fit (lm, g, &box, pts, NULL);
+  c0 = cpu_seconds ();
+  for (guint k = 0; k < fits; k++) {
+    VpCvFaceBox b = box;
+
+    /* a slightly different box each time, as in tracking */
+    b.cx += 0.01 * box.size * ((k % 5) - 2.0);
+    vp_cv_landmarker_fit (lm, g, &b, pts, NULL);
+  }
+  c1 = cpu_seconds ();
+  vp_cv_gray_free (g);
+  vp_cv_landmarker_free (lm);
+  return fits / (c1 - c0);
+}
+
 /* Per-frame dlib: HOG detector + shape predictor on every frame. */
 static double
 run_dlib (const Sequence &seq, std::vector<std::vector<double>> *pts, double *cpu_fps)
@@ -546,6 +583,8 @@ main (int argc, char **argv)
     core.fps = run_core (mov, &core.cpu_fps);
     g_print ("| %dx%d | facetrack's core alone (lib/, no GStreamer) | %.0f | %.0f | | | |\n", w, h,
         core.fps, core.cpu_fps);
+    g_print ("| %dx%d | shape predictor alone (one fit; every third frame in tracking) | | %.0f | | | "
+        "|\n", w, h, run_predictor (mov, 300));
     if (!opt_no_facedetect) {
       fd.fps = run_element ("facedetect", mov, NULL, &fd.cpu_fps);
       if (std::isnan (fd.fps))
