@@ -19,18 +19,21 @@ vp_cv_flow_params_init (VpCvFlowParams *params)
   params->patch = 15;
   params->iterations = 20;
   params->epsilon = 0.01;
+  params->keep_previous = FALSE;
 }
 
 struct _VpCvFlow {
   VpCvFlowParams p;
   int build_window, build_levels;     /* what the pyramids are built for */
   const VpCvGray *target = NULL;
-  cv::Rect roi;
-  std::vector<cv::Mat> pyramid;
+  cv::Rect roi, prev_roi;
+  std::vector<cv::Mat> pyramid, prev_pyramid;  /* with derivatives when keep_previous */
+  bool have_prev = false;
   cv::Mat warped, patch_a, patch_b, map;
   std::vector<cv::Point2f> a, b;
-  std::vector<uchar> status;
+  std::vector<uchar> status, ok;
   std::vector<float> err;
+  cv::Mat last_src0;                  /* the last track's source image (full resolution) */
 };
 
 extern "C" VpCvFlow *
@@ -66,6 +69,13 @@ extern "C" gboolean
 vp_cv_flow_set_target (VpCvFlow *flow, const VpCvGray *to, const VpCvRect *roi, GError **error)
 {
   g_return_val_if_fail (flow != NULL && to != NULL, FALSE);
+  if (flow->p.keep_previous && flow->target != NULL) {
+    std::swap (flow->pyramid, flow->prev_pyramid);
+    flow->prev_roi = flow->roi;
+    flow->have_prev = true;
+  } else {
+    flow->have_prev = false;
+  }
   flow->target = NULL;
   VP_CV_TRY (error, FALSE, "building an image pyramid",
     cv::Rect r = roi ? vp_cv_clip_rect (to->mat, roi->x, roi->y, roi->width, roi->height)
@@ -79,7 +89,8 @@ vp_cv_flow_set_target (VpCvFlow *flow, const VpCvGray *to, const VpCvRect *roi, 
     flow->roi = r;
     vp_cv_serial ([&] {
       cv::buildOpticalFlowPyramid (to->mat (r), flow->pyramid,
-          cv::Size (flow->build_window, flow->build_window), flow->build_levels, false);
+          cv::Size (flow->build_window, flow->build_window), flow->build_levels,
+          flow->p.keep_previous != FALSE);
     });
     flow->target = to;
   )
@@ -118,11 +129,30 @@ ncc_of (const cv::Mat &a, const cv::Mat &b)
   return (float) ((sab - sa * sb / n) / std::sqrt (va * vb));
 }
 
-/* LK from `src` (already in target-region coordinates, points a) into the
- * target; results (frame coordinates) into pts_to, status and ncc. */
+/* The correlation of the patches round the last track's points (a, in
+ * last_src0) and its results (b, in the target), for the points it kept. */
 static void
-track_region (VpCvFlow *flow, const cv::Mat &src, guint n, float *pts_to, guint8 *status,
-    float *ncc)
+patch_ncc (VpCvFlow *flow, guint n, float *ncc)
+{
+  for (guint i = 0; i < n; i++) {
+    ncc[i] = 0.f;
+    if (i >= flow->ok.size () || !flow->ok[i])
+      continue;
+    cv::getRectSubPix (flow->last_src0, cv::Size (flow->p.patch, flow->p.patch), flow->a[i],
+        flow->patch_a, CV_32F);
+    cv::getRectSubPix (flow->pyramid[0], cv::Size (flow->p.patch, flow->p.patch), flow->b[i],
+        flow->patch_b, CV_32F);
+    ncc[i] = ncc_of (flow->patch_a, flow->patch_b);
+  }
+}
+
+/* LK from `src` (an image, or a pyramid as buildOpticalFlowPyramid makes
+ * it; points a in its coordinates) into the target; results (frame
+ * coordinates) into pts_to, status and ncc. src0 is src's full-resolution
+ * image. */
+static void
+track_region (VpCvFlow *flow, cv::InputArray src, const cv::Mat &src0, guint n, float *pts_to,
+    guint8 *status, float *ncc)
 {
   const cv::Rect r = flow->roi;
   const float ox = (float) r.x, oy = (float) r.y;
@@ -135,27 +165,21 @@ track_region (VpCvFlow *flow, const cv::Mat &src, guint n, float *pts_to, guint8
             flow->p.epsilon),
         cv::OPTFLOW_USE_INITIAL_FLOW, 1e-4);
   });
+  flow->ok.resize (n);
   for (guint i = 0; i < n; i++) {
     const cv::Point2f &q = flow->b[i];
     bool ok = flow->status[i] && std::isfinite (q.x) && std::isfinite (q.y)
         && q.x >= half && q.y >= half && q.x < r.width - half && q.y < r.height - half;
 
-    status[i] = ok ? 1 : 0;
+    status[i] = flow->ok[i] = ok ? 1 : 0;
     if (ok) {
       pts_to[2 * i] = q.x + ox;
       pts_to[2 * i + 1] = q.y + oy;
     }
-    if (ncc == NULL)
-      continue;
-    ncc[i] = 0.f;
-    if (!ok)
-      continue;
-    cv::getRectSubPix (src, cv::Size (flow->p.patch, flow->p.patch), flow->a[i], flow->patch_a,
-        CV_32F);
-    cv::getRectSubPix (flow->pyramid[0], cv::Size (flow->p.patch, flow->p.patch), q,
-        flow->patch_b, CV_32F);
-    ncc[i] = ncc_of (flow->patch_a, flow->patch_b);
   }
+  flow->last_src0 = src0;
+  if (ncc)
+    patch_ncc (flow, n, ncc);
 }
 
 extern "C" gboolean
@@ -206,7 +230,56 @@ vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *warp, guin
       flow->b[i].x = pts_to[2 * i] - ox;
       flow->b[i].y = pts_to[2 * i + 1] - oy;
     }
-    track_region (flow, src, n, pts_to, status, ncc);
+    track_region (flow, src, src, n, pts_to, status, ncc);
+  )
+  return TRUE;
+}
+
+extern "C" gboolean
+vp_cv_flow_last_ncc (VpCvFlow *flow, guint n, float *ncc, GError **error)
+{
+  g_return_val_if_fail (flow != NULL && ncc != NULL, FALSE);
+  if (flow->target == NULL || flow->last_src0.empty ()) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "no track to correlate the patches of");
+    return FALSE;
+  }
+  VP_CV_TRY (error, FALSE, "correlating patches",
+    patch_ncc (flow, std::min ((size_t) n, flow->a.size ()), ncc);
+    for (guint i = (guint) std::min ((size_t) n, flow->a.size ()); i < n; i++)
+      ncc[i] = 0.f;
+  )
+  return TRUE;
+}
+
+extern "C" gboolean
+vp_cv_flow_track_previous (VpCvFlow *flow, guint n, const float *pts_from, float *pts_to,
+    guint8 *status, float *ncc, GError **error)
+{
+  g_return_val_if_fail (flow != NULL, FALSE);
+  if (flow->target == NULL || !flow->have_prev) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "no previous target frame to track from");
+    return FALSE;
+  }
+  if (flow->prev_roi.size () != flow->roi.size ()) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the previous target region (%d×%d) differs in size from the current one (%d×%d)",
+        flow->prev_roi.width, flow->prev_roi.height, flow->roi.width, flow->roi.height);
+    return FALSE;
+  }
+  if (n == 0)
+    return TRUE;
+  VP_CV_TRY (error, FALSE, "tracking points",
+    const cv::Rect r = flow->roi, pr = flow->prev_roi;
+
+    flow->a.resize (n);
+    flow->b.resize (n);
+    for (guint i = 0; i < n; i++) {
+      flow->a[i].x = pts_from[2 * i] - pr.x;
+      flow->a[i].y = pts_from[2 * i + 1] - pr.y;
+      flow->b[i].x = pts_to[2 * i] - r.x;
+      flow->b[i].y = pts_to[2 * i + 1] - r.y;
+    }
+    track_region (flow, flow->prev_pyramid, flow->prev_pyramid[0], n, pts_to, status, ncc);
   )
   return TRUE;
 }
@@ -393,7 +466,7 @@ vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outsi
       flow->b[i] = flow->a[i];
     }
     if (n_track > 0)
-      track_region (flow, flow->warped, n_track, pts_to, status, ncc);
+      track_region (flow, flow->warped, flow->warped, n_track, pts_to, status, ncc);
   )
   return TRUE;
 }

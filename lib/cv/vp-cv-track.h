@@ -15,6 +15,8 @@ typedef struct {
   gint   patch;       /* side of the patches compared by correlation (odd); default 15 */
   gint   iterations;  /* Gauss–Newton iterations per level; default 20 */
   double epsilon;     /* stop when a step is below this many pixels; default 0.01 */
+  gboolean keep_previous;  /* keep the target before the current one, with its image
+                            * derivatives, for vp_cv_flow_track_previous(); default FALSE */
 } VpCvFlowParams;
 
 void vp_cv_flow_params_init (VpCvFlowParams *params);
@@ -45,6 +47,16 @@ gboolean vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *w
                            const float *pts_from, float *pts_to, guint8 *status, float *ncc,
                            GError **error);
 
+/* Like vp_cv_flow_track() without a warp, from the frame that was the
+ * target before the current one (the flow needs keep_previous): its
+ * pyramid and derivatives, built then, are used again instead of being
+ * built from the frame once more. pts_from are coordinates in that frame.
+ * The caller knows whether that target is the frame it means (it set the
+ * targets); FALSE with an error when there is none, or when its region
+ * differs in size from the current one (LK needs the same size). */
+gboolean vp_cv_flow_track_previous (VpCvFlow *flow, guint n, const float *pts_from, float *pts_to,
+                                    guint8 *status, float *ncc, GError **error);
+
 /* Like vp_cv_flow_track(), but `from` is resampled by a piecewise-affine
  * warp: each triangle of tri (n_tri × 3 point indices) carries src (points
  * in `from`) onto dst (the same points in target coordinates); pixels
@@ -57,6 +69,12 @@ gboolean vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const doub
                                 guint n, const float *src, const float *dst, const guint *tri,
                                 guint n_tri, guint n_track, float *pts_to, guint8 *status,
                                 float *ncc, GError **error);
+
+/* The ncc of the last track call (vp_cv_flow_track*(), as they would give
+ * it), for a call made with ncc NULL: a caller that may track again
+ * computes it only for the track it keeps. n: that call's number of
+ * tracked points. Needs the source frame of that call alive, unchanged. */
+gboolean vp_cv_flow_last_ncc (VpCvFlow *flow, guint n, float *ncc, GError **error);
 
 /* Changes the LK window and pyramid levels used by later track calls; at
  * most those the flow was created with (its pyramids are built for them). */

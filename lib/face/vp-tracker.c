@@ -84,6 +84,12 @@ struct _VpTracker {
   gboolean new_key;
   guint    steps;           /* tracking steps since (re)initialisation */
   gboolean gray_full;       /* gray holds the whole frame (else the tracking region) */
+  VpCvRect roi;             /* this frame's tracking region */
+  VpCvRect target_roi;      /* the region of flow's last target */
+  gint     roi_w, roi_h;    /* its size (kept while it fits) */
+  gboolean target_now;      /* flow's target was set on this frame */
+  gboolean target_ok;       /* flow's target is the frame now in prev (set at the swap) */
+  gboolean target_prev;     /* on this frame: flow's previous target is prev */
   double   agreement;       /* the predictor's, at its last measurement (0…1) */
 
   /* result */
@@ -180,9 +186,11 @@ vp_tracker_new (const VpTrackerConfig *c, GError **error)
     vp_cv_flow_params_init (&fp);
     fp.window = FLOW_WINDOW;
     fp.levels = FLOW_LEVELS;
+    fp.keep_previous = TRUE;
     t->flow = vp_cv_flow_new (&fp);
     fp.window = MESH_WINDOW;
     fp.levels = MESH_LEVELS;
+    fp.keep_previous = FALSE;
     t->flow_mesh = vp_cv_flow_new (&fp);
   }
   if (!t->gray || !t->prev || !t->key || !t->flow || !t->flow_mesh) {
@@ -337,6 +345,7 @@ vp_tracker_reset (VpTracker *t)
   t->lost_frames = 0;
   t->init_pending = t->init_points != NULL;
   t->have_rel = FALSE;
+  t->target_now = t->target_ok = t->target_prev = FALSE;
   vp_springs_restart (t->springs, t->mean_all);
 }
 
@@ -643,23 +652,34 @@ cmp_float (const void *a, const void *b)
 }
 
 /* The region round the current points that tracking looks at: the face's
- * bounding box, 60 % of its size and 24 + extra pixels more on each side,
- * clipped to the frame. */
+ * bounding box, 60 % of its size and 24 pixels more on each side. Its size
+ * is kept from frame to frame while that is enough and at most 32 pixels
+ * more (else rounded up to a multiple of 16), and it is moved inside the
+ * frame rather than clipped: the previous frame's pyramid, built when it
+ * was the target, can then be tracked from again (LK wants both the same
+ * size). Clipped to the frame only when the frame is smaller. */
 static void
-track_region (const VpTracker *t, gint extra, VpCvRect *roi)
+track_region (VpTracker *t, VpCvRect *roi)
 {
   double x0, y0, x1, y1, margin;
+  gint w, h;
 
   bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
-  margin = 0.6 * MAX (x1 - x0, y1 - y0) + 24 + extra;
-  roi->x = (gint) floor (x0 - margin);
-  roi->y = (gint) floor (y0 - margin);
-  roi->width = (gint) ceil (x1 + margin) - roi->x;
-  roi->height = (gint) ceil (y1 + margin) - roi->y;
-  roi->width = MIN (roi->x + roi->width, t->width) - MAX (roi->x, 0);
-  roi->height = MIN (roi->y + roi->height, t->height) - MAX (roi->y, 0);
-  roi->x = MAX (roi->x, 0);
-  roi->y = MAX (roi->y, 0);
+  margin = 0.6 * MAX (x1 - x0, y1 - y0) + 24;
+  w = (gint) ceil (x1 - x0 + 2 * margin);
+  h = (gint) ceil (y1 - y0 + 2 * margin);
+  w = t->roi_w >= w && t->roi_w <= w + 32 ? t->roi_w : (w + 15) / 16 * 16;
+  h = t->roi_h >= h && t->roi_h <= h + 32 ? t->roi_h : (h + 15) / 16 * 16;
+  t->roi_w = w;
+  t->roi_h = h;
+  roi->x = (gint) floor (0.5 * (x0 + x1) - 0.5 * w);
+  roi->y = (gint) floor (0.5 * (y0 + y1) - 0.5 * h);
+  roi->width = w;
+  roi->height = h;
+  roi->x = CLAMP (roi->x, 0, MAX (t->width - w, 0));
+  roi->y = CLAMP (roi->y, 0, MAX (t->height - h, 0));
+  roi->width = MIN (roi->x + w, t->width) - roi->x;
+  roi->height = MIN (roi->y + h, t->height) - roi->y;
 }
 
 /* One tracking step from the previous frame; returns the confidence, or a
@@ -674,22 +694,29 @@ track_step (VpTracker *t, GError **error)
   VpCvRect roi;
   VpPose pose;
   double scale_ratio, rot_diff, median_ncc, confidence, agree = 0;
-  gboolean have_pred = FALSE;
+  gboolean have_pred = FALSE, use_prev;
 
   if (wg == NULL)
     wg = wg_heap = g_new (double, n);
 
   /* the region round the face, with room for motion */
-  track_region (t, 0, &roi);
+  roi = t->roi;
   if (roi.width < 32 || roi.height < 32)
     return 0.0;
   if (!vp_cv_flow_set_target (t->flow, t->gray, &roi, error))
     return -1.0;
+  t->target_now = TRUE;
+  use_prev = t->target_prev && t->target_roi.width == roi.width
+      && t->target_roi.height == roi.height;
+  t->target_roi = roi;
 
-  /* 1. from the previous frame */
+  /* 1. from the previous frame (through its pyramid, built then, when it
+   * was the target) */
   to_float (t->x, n, t->f_from);
   memcpy (t->f_ff, t->f_from, sizeof (float) * 2 * n);
-  if (!vp_cv_flow_track (t->flow, t->prev, NULL, n, t->f_from, t->f_ff, t->st_ff, t->ncc_ff,
+  if (use_prev
+      ? !vp_cv_flow_track_previous (t->flow, n, t->f_from, t->f_ff, t->st_ff, t->ncc_ff, error)
+      : !vp_cv_flow_track (t->flow, t->prev, NULL, n, t->f_from, t->f_ff, t->st_ff, t->ncc_ff,
           error))
     return -1.0;
 
@@ -726,6 +753,7 @@ track_step (VpTracker *t, GError **error)
      * through the refined estimates */
     VpPose p0;
     double ks, kr;
+    gboolean have_ncc = FALSE;
 
     vp_similarity_decompose (m_key, &ks, &kr, NULL, NULL);
     p0.scale = t->key_pose.scale * ks;
@@ -779,9 +807,11 @@ track_step (VpTracker *t, GError **error)
       double moved = 0;
       guint used = 0;
 
+      /* (patch correlation only for the pass that is kept: below) */
+      have_ncc = it + 1 == MESH_ITERS;
       memcpy (t->f_ff2, t->f_kf, sizeof (float) * 2 * n);
       if (!vp_cv_flow_track_mesh (t->flow_mesh, t->key, m_key, n + RING, t->f_from, t->f_kf,
-              t->tri, t->n_tri, n, t->f_kf, t->st_kf, t->ncc_kf, error))
+              t->tri, t->n_tri, n, t->f_kf, t->st_kf, have_ncc ? t->ncc_kf : NULL, error))
         return -1.0;
       for (guint i = 0; i < n; i++) {
         if (t->st_kf[i]) {
@@ -792,6 +822,8 @@ track_step (VpTracker *t, GError **error)
       if (used == 0 || moved / used < MESH_AGAIN)
         break;
     }
+    if (!have_ncc && !vp_cv_flow_last_ncc (t->flow_mesh, n, t->ncc_kf, error))
+      return -1.0;
   }
 
   /* measurements: the keyframe track and the previous-frame track, each
@@ -987,12 +1019,18 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
   g_return_val_if_fail (t != NULL && frame != NULL && res != NULL, FALSE);
   memset (res, 0, sizeof (*res));
   res->n_faces = -1;
+  t->target_prev = t->target_ok;
+  t->target_ok = t->target_now = FALSE;
   if (t->tracking && frame->width == t->width && frame->height == t->height) {
     /* only the pixels round the face (with room for the next frame's
      * region too), the rest is not looked at */
     VpCvRect r;
 
-    track_region (t, REGION_EXTRA, &r);
+    track_region (t, &t->roi);
+    r.x = t->roi.x - REGION_EXTRA;
+    r.y = t->roi.y - REGION_EXTRA;
+    r.width = t->roi.width + 2 * REGION_EXTRA;
+    r.height = t->roi.height + 2 * REGION_EXTRA;
     if (!vp_cv_gray_set_region (t->gray, frame, &r, error))
       return FALSE;
     t->gray_full = FALSE;
@@ -1071,5 +1109,6 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
   fill_result (t, flags, confidence, res);
   /* this frame is the next one's previous */
   vp_cv_gray_swap (t->prev, t->gray);
+  t->target_ok = t->target_now;
   return TRUE;
 }

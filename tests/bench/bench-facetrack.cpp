@@ -577,7 +577,7 @@ main (int argc, char **argv)
       ft.err = mean_error (pts, mov, &ft.found);
       run_element ("facetrack", sta, &pts, NULL);
       ft.jitter = jitter_of (pts);
-      g_print ("| %dx%d | facetrack (this project) | %.0f | %.0f | %.2f | %.3f | %u/%d |\n", w, h,
+      g_print ("| %dx%d | facetrack (this project) | %.0f | %.0f | %.3f | %.4f | %u/%d |\n", w, h,
           ft.fps, ft.cpu_fps, ft.err, ft.jitter, ft.found, opt_frames);
     }
     core.fps = run_core (mov, &core.cpu_fps);
