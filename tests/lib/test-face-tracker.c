@@ -7,7 +7,9 @@
 #include <glib.h>
 #include <glib/gstdio.h>
 
+#include "core/vp-error.h"
 #include "cv/vp-cv-landmarks.h"
+#include "cv/vp-cv-track.h"
 #include "face/vp-layout.h"
 #include "face/vp-tracker.h"
 #include "vp-test-face.h"
@@ -863,6 +865,109 @@ test_errors (void)
   }
 }
 
+/* The bridge's previous-frame tracking: from the pyramid kept when that
+ * frame was the target (another region of the same size) it finds the
+ * known motion, agrees with tracking from the frame itself, and its patch
+ * correlation can be had afterwards; mismatched regions are refused. */
+static void
+test_flow_previous (void)
+{
+  const double shift[2] = { 2.6, -1.7 };
+  g_autoptr (VpTestImage) ia = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (VpTestImage) ib = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (VpCvFlow) flow = NULL;
+  VpCvGray *ga = vp_cv_gray_new (), *gb = vp_cv_gray_new ();
+  VpCvFlowParams fp;
+  VpTestMotion mo;
+  VpCvView v;
+  GError *error = NULL;
+  double pa[136], pb[136], x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+  float from[136], to_prev[136], to_again[136], to_direct[136], ncc_a[68], ncc_b[68];
+  guint8 st_prev[68], st_direct[68];
+  double err = 0, agree = 0;
+  VpCvRect ra, rb, rc;
+  guint used = 0;
+
+  place (&mo, 1, 0, 0, 0);
+  vp_test_motion_forward (&mo, scene.src68, NULL, 68, pa);
+  vp_test_render (astro, &mo, 1, ia);
+  place (&mo, 1, 0, shift[0], shift[1]);
+  vp_test_motion_forward (&mo, scene.src68, NULL, 68, pb);
+  vp_test_render (astro, &mo, 1, ib);
+  view_of (ia, &v);
+  g_assert_true (vp_cv_gray_set (ga, &v, &error));
+  view_of (ib, &v);
+  g_assert_true (vp_cv_gray_set (gb, &v, &error));
+  g_assert_no_error (error);
+  for (guint i = 0; i < 68; i++) {
+    x0 = MIN (x0, pa[2 * i]);
+    x1 = MAX (x1, pa[2 * i]);
+    y0 = MIN (y0, pa[2 * i + 1]);
+    y1 = MAX (y1, pa[2 * i + 1]);
+  }
+  /* two regions of one size, 16 px apart (the pyramids sample alike) */
+  ra.x = (gint) x0 - 40;
+  ra.y = (gint) y0 - 40;
+  ra.width = (gint) (x1 - x0) + 80;
+  ra.height = (gint) (y1 - y0) + 80;
+  rb = ra;
+  rb.x += 16;
+  rb.y -= 16;
+
+  vp_cv_flow_params_init (&fp);
+  fp.window = 15;
+  fp.levels = 3;
+  fp.keep_previous = TRUE;
+  flow = vp_cv_flow_new (&fp);
+  g_assert_true (vp_cv_flow_set_target (flow, ga, &ra, &error));
+  for (guint i = 0; i < 136; i++)
+    from[i] = to_prev[i] = to_direct[i] = (float) pa[i];
+  /* nothing kept yet */
+  g_assert_false (vp_cv_flow_track_previous (flow, 68, from, to_prev, st_prev, NULL, &error));
+  g_assert_error (error, VP_ERROR, VP_ERROR_INVALID_ARG);
+  g_clear_error (&error);
+
+  g_assert_true (vp_cv_flow_set_target (flow, gb, &rb, &error));
+  g_assert_true (vp_cv_flow_track_previous (flow, 68, from, to_prev, st_prev, NULL, &error));
+  g_assert_no_error (error);
+  g_assert_true (vp_cv_flow_last_ncc (flow, 68, ncc_a, &error));
+  memcpy (to_again, from, sizeof to_again);
+  g_assert_true (vp_cv_flow_track_previous (flow, 68, from, to_again, st_prev, ncc_b, &error));
+  g_assert_no_error (error);
+  /* the same track, and the same correlations asked for afterwards or with it */
+  g_assert_cmpmem (to_again, sizeof to_again, to_prev, sizeof to_prev);
+  g_assert_cmpmem (ncc_a, sizeof ncc_a, ncc_b, sizeof ncc_b);
+  g_assert_true (vp_cv_flow_track (flow, ga, NULL, 68, from, to_direct, st_direct, ncc_a,
+          &error));
+  g_assert_no_error (error);
+  for (guint i = 0; i < 68; i++) {
+    if (!st_prev[i] || !st_direct[i])
+      continue;
+    err += hypot (to_prev[2 * i] - pb[2 * i], to_prev[2 * i + 1] - pb[2 * i + 1]);
+    agree = MAX (agree, hypot (to_prev[2 * i] - to_direct[2 * i],
+            to_prev[2 * i + 1] - to_direct[2 * i + 1]));
+    g_assert_cmpfloat (fabs (ncc_a[i] - ncc_b[i]), <, 0.02);
+    used++;
+  }
+  err /= MAX (used, 1);
+  g_test_message ("previous-frame LK from the kept pyramid: %u/68 points, mean error %.3f px "
+      "against the true shift (%.1f, %.1f), at most %.4f px from tracking the frame itself",
+      used, err, shift[0], shift[1], agree);
+  g_assert_cmpuint (used, >=, 60);
+  g_assert_cmpfloat (err, <, 0.2);
+  g_assert_cmpfloat (agree, <, 0.05);
+
+  /* a region of another size: refused, not an OpenCV assertion */
+  rc = rb;
+  rc.width += 16;
+  g_assert_true (vp_cv_flow_set_target (flow, ga, &rc, &error));
+  g_assert_false (vp_cv_flow_track_previous (flow, 68, from, to_prev, st_prev, NULL, &error));
+  g_assert_error (error, VP_ERROR, VP_ERROR_INVALID_ARG);
+  g_clear_error (&error);
+  vp_cv_gray_free (ga);
+  vp_cv_gray_free (gb);
+}
+
 int
 main (int argc, char **argv)
 {
@@ -883,6 +988,7 @@ main (int argc, char **argv)
   g_test_add_func ("/face/tracker/shared-model", test_shared_model);
   g_test_add_func ("/face/tracker/layout", test_layout);
   g_test_add_func ("/face/tracker/errors", test_errors);
+  g_test_add_func ("/face/tracker/flow-previous", test_flow_previous);
   ret = g_test_run ();
   vp_cv_shape_model_unref (model);
   vp_test_image_free (astro);
