@@ -234,7 +234,7 @@ gst_face_track_class_init (GstFaceTrackClass *klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_REFINE,
       g_param_spec_boolean ("refine", "Refine",
-          "Combine the shape predictor with the point trackers (every third frame; "
+          "Combine the shape predictor with the point trackers (every fourth frame; "
           "keeps the points from drifting; off: trackers and springs only)",
           DEFAULT_REFINE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));

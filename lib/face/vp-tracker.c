@@ -16,18 +16,18 @@
 #define NCC_FLOOR        0.5    /* below: a patch is no evidence */
 #define NCC_GOOD         0.9    /* above: full weight */
 #define FF_WEIGHT        0.25   /* previous-frame tracks count this much (they drift) */
-#define OUTLIER_SIGMAS   3.0
+#define OUTLIER_SIGMAS   4.5    /* a measurement further from the relaxed mesh is down-weighted */
 #define RING             12     /* points round the face that follow the head motion */
 #define RING_RADIUS      1.8    /* × the RMS radius of the face */
 #define MESH_ITERS       2      /* keyframe warps through the mesh per frame, at most */
 #define MESH_AGAIN       0.25   /* warp again if the points moved this much (px, mean) */
 #define MESH_WINDOW      9      /* LK window after the mesh warp (residual motion is small) */
 #define MESH_LEVELS      1
-#define MESH_MARGIN      24     /* pixels round the points the mesh passes look at */
+#define MESH_MARGIN      16     /* pixels round the points the mesh passes look at */
 #define REGION_EXTRA     16     /* pixels converted beyond the tracking region */
-#define PREDICT_EVERY    3      /* frames between predictor measurements while tracking */
+#define PREDICT_EVERY    4      /* frames between predictor measurements while tracking */
 #define FLOW_WINDOW      15     /* LK window from the previous frame */
-#define FLOW_LEVELS      3
+#define FLOW_LEVELS      2
 #define SPRING_K         4      /* neighbours per point */
 #define SPRING_PRIOR     0.05   /* edge σ before statistics (soft) */
 #define SPRING_FLOOR     0.006  /* added to every estimate */
@@ -859,7 +859,7 @@ track_step (VpTracker *t, GError **error)
   }
 
   /* 3. the shape predictor, seeded with the box the measurements imply
-   * (on every other frame: it is the dearest step, and a weak pull) */
+   * (on every fourth frame: it is the dearest step, and a weak pull) */
   if (t->lm && t->use_predictor && t->steps++ % PREDICT_EVERY == 0) {
     VpCvFaceBox box;
     VpPose p = pose;
@@ -885,7 +885,12 @@ track_step (VpTracker *t, GError **error)
   }
 
   /* 4. relax the spring mesh; points far from where it holds them are
-   * down-weighted and it is relaxed again */
+   * down-weighted and it is relaxed again. (Far: 4.5 σ of the measurement.
+   * The relaxed mesh is pulled towards the springs' rest shape, so where
+   * the face really deforms — an opening mouth — a good measurement lies
+   * off it too; at 3 σ those were taken for slips and the lip opening came
+   * out at 0.54 of the true one on /face/tracker/mouth-amplitude, at 4.5 σ
+   * 0.74, with the same error elsewhere.) */
   if (!vp_springs_relax (t->springs, &pose, t->z, t->w, t->tmp))
     return 0.0;
   for (guint it = 0; it < 2; it++) {

@@ -583,7 +583,7 @@ main (int argc, char **argv)
     core.fps = run_core (mov, &core.cpu_fps);
     g_print ("| %dx%d | facetrack's core alone (lib/, no GStreamer) | %.0f | %.0f | | | |\n", w, h,
         core.fps, core.cpu_fps);
-    g_print ("| %dx%d | shape predictor alone (one fit; every third frame in tracking) | | %.0f | | | "
+    g_print ("| %dx%d | shape predictor alone (one fit; every fourth frame in tracking) | | %.0f | | | "
         "|\n", w, h, run_predictor (mov, 300));
     if (!opt_no_facedetect) {
       fd.fps = run_element ("facedetect", mov, NULL, &fd.cpu_fps);

@@ -865,6 +865,97 @@ test_errors (void)
   }
 }
 
+/* Strong mouth articulation (a talking face opening its mouth by up to a
+ * third of the inter-ocular distance, twice): the tracked lip opening must
+ * follow the true one with its amplitude, not damped by springs and
+ * predictor towards the rest shape. Amplitude: the regression slope of the
+ * tracked opening on the true one (1 = undamped). */
+static double
+opening (const double *p, const guint (*pairs)[2], guint n)
+{
+  double o = 0;
+
+  for (guint k = 0; k < n; k++)
+    o += hypot (p[2 * pairs[k][1]] - p[2 * pairs[k][0]], p[2 * pairs[k][1] + 1] - p[2 * pairs[k][0] + 1]);
+  return o / n;
+}
+
+static void
+motion_talk (guint t, guint T, VpTestMotion *mo, double *disp, VpTestField *f, double *rot,
+    double *scale)
+{
+  double ph = (double) t / (T - 1);
+  double open = 1.5 * (0.5 - 0.5 * cos (4 * G_PI * ph));
+  double iod_src = vp_test_iod (scene.src68), ctrl[2 * VP_TEST_MAX_CTRL], cd[2 * VP_TEST_MAX_CTRL];
+  guint n;
+
+  place (mo, 1, 2 * G_PI / 180 * sin (2 * G_PI * ph), 0.02 * scene.width * sin (2 * G_PI * ph), 0);
+  n = vp_test_expression (scene.src68, open, 0, ctrl, cd);
+  memcpy (disp, cd, sizeof (double) * 136);
+  g_assert_true (vp_test_field_init (f, ctrl, cd, n, scene.face, 2.2 * iod_src, 3));
+}
+
+static void
+test_mouth_amplitude (void)
+{
+  static const guint inner[][2] = { { 61, 67 }, { 62, 66 }, { 63, 65 } };
+  static const guint outer[][2] = { { 50, 58 }, { 51, 57 }, { 52, 56 } };
+  static const guint jaw[][2] = { { 33, 8 }, { 33, 7 }, { 33, 9 } };
+  static const struct { const char *name; const guint (*pairs)[2]; } parts[] = {
+    { "inner lips", inner }, { "outer lips", outer }, { "chin", jaw } };
+  g_autoptr (VpTracker) t = new_tracker (NULL);
+  g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (GRand) rand = g_rand_new_with_seed (5);
+  const guint T = vp_test_light () ? 40 : 90;
+  double sg[3] = { 0 }, so[3] = { 0 }, sgg[3] = { 0 }, sgo[3] = { 0 }, slope[3];
+
+  for (guint k = 0; k < T; k++) {
+    VpTestMotion mo;
+    VpTestField field;
+    VpTrackResult res;
+    double truth[136], disp[136], rot, scale;
+
+    memset (&field, 0, sizeof field);
+    motion_talk (k, T, &mo, disp, &field, &rot, &scale);
+    mo.field = &field;
+    vp_test_motion_forward (&mo, scene.src68, disp, 68, truth);
+    vp_test_render (astro, &mo, 1, im);
+    vp_test_add_noise (im, 1.0, rand);
+    process (t, im, VP_CV_PIXELS_RGB, &res);
+    vp_test_field_clear (&field);
+    g_assert_true (res.flags & VP_TRACK_FOUND);
+    for (guint p = 0; p < 3; p++) {
+      double g = opening (truth, parts[p].pairs, 3), o = opening (res.image_points, parts[p].pairs, 3);
+
+      sg[p] += g;
+      so[p] += o;
+      sgg[p] += g * g;
+      sgo[p] += g * o;
+    }
+  }
+  for (guint p = 0; p < 3; p++) {
+    double vg = sgg[p] / T - (sg[p] / T) * (sg[p] / T), cgo = sgo[p] / T - (sg[p] / T) * (so[p] / T);
+
+    slope[p] = cgo / vg;
+    g_test_message ("talking (mouth opening up to %.0f px), %s: true opening %.1f +- %.1f px, "
+        "tracked amplitude %.3f of the true one", 1.5 * 0.228 * scene.iod, parts[p].name,
+        sg[p] / T, sqrt (vg), slope[p]);
+  }
+  /* 4.5 σ: 0.74, 0.88, 0.88 at 640×480 (light mode, a 36 px face:
+   * 0.48, 0.71, 0.87); with measurements taken for slips beyond 3 σ of
+   * the relaxed mesh, as before: 0.54, 0.85, 0.79 (0.33, 0.62, 0.70). The
+   * smaller face is damped more (a lip is a few pixels of texture). */
+  {
+    const gboolean light = vp_test_light ();
+
+    g_assert_cmpfloat (slope[0], >, light ? 0.42 : 0.65);
+    g_assert_cmpfloat (slope[1], >, light ? 0.66 : 0.80);
+    g_assert_cmpfloat (slope[2], >, light ? 0.80 : 0.83);
+  }
+  for (guint p = 0; p < 3; p++)
+    g_assert_cmpfloat (slope[p], <, 1.25);
+}
+
 /* The bridge's previous-frame tracking: from the pyramid kept when that
  * frame was the target (another region of the same size) it finds the
  * known motion, agrees with tracking from the frame itself, and its patch
@@ -989,6 +1080,7 @@ main (int argc, char **argv)
   g_test_add_func ("/face/tracker/layout", test_layout);
   g_test_add_func ("/face/tracker/errors", test_errors);
   g_test_add_func ("/face/tracker/flow-previous", test_flow_previous);
+  g_test_add_func ("/face/tracker/mouth-amplitude", test_mouth_amplitude);
   ret = g_test_run ();
   vp_cv_shape_model_unref (model);
   vp_test_image_free (astro);
