@@ -68,6 +68,9 @@ struct VpCvLeafStore {
   void *map = NULL;                   /* the mapping, when mapped */
   size_t map_bytes = 0;
 
+  VpCvLeafStore () = default;
+  VpCvLeafStore (const VpCvLeafStore &) = delete;
+  VpCvLeafStore &operator= (const VpCvLeafStore &) = delete;
   void alloc (size_t n) {
     const size_t huge = (size_t) 2 << 20, bytes = std::max (n, (size_t) 1) * sizeof (gint16);
 
