@@ -19,18 +19,21 @@ vp_cv_flow_params_init (VpCvFlowParams *params)
   params->patch = 15;
   params->iterations = 20;
   params->epsilon = 0.01;
+  params->keep_previous = FALSE;
 }
 
 struct _VpCvFlow {
   VpCvFlowParams p;
   int build_window, build_levels;     /* what the pyramids are built for */
   const VpCvGray *target = NULL;
-  cv::Rect roi;
-  std::vector<cv::Mat> pyramid;
+  cv::Rect roi, prev_roi;
+  std::vector<cv::Mat> pyramid, prev_pyramid;  /* with derivatives when keep_previous */
+  bool have_prev = false;
   cv::Mat warped, patch_a, patch_b, map;
   std::vector<cv::Point2f> a, b;
-  std::vector<uchar> status;
+  std::vector<uchar> status, ok;
   std::vector<float> err;
+  cv::Mat last_src0;                  /* the last track's source image (full resolution) */
 };
 
 extern "C" VpCvFlow *
@@ -66,6 +69,13 @@ extern "C" gboolean
 vp_cv_flow_set_target (VpCvFlow *flow, const VpCvGray *to, const VpCvRect *roi, GError **error)
 {
   g_return_val_if_fail (flow != NULL && to != NULL, FALSE);
+  if (flow->p.keep_previous && flow->target != NULL) {
+    std::swap (flow->pyramid, flow->prev_pyramid);
+    flow->prev_roi = flow->roi;
+    flow->have_prev = true;
+  } else {
+    flow->have_prev = false;
+  }
   flow->target = NULL;
   VP_CV_TRY (error, FALSE, "building an image pyramid",
     cv::Rect r = roi ? vp_cv_clip_rect (to->mat, roi->x, roi->y, roi->width, roi->height)
@@ -77,8 +87,11 @@ vp_cv_flow_set_target (VpCvFlow *flow, const VpCvGray *to, const VpCvRect *roi, 
       return FALSE;
     }
     flow->roi = r;
-    cv::buildOpticalFlowPyramid (to->mat (r), flow->pyramid,
-        cv::Size (flow->build_window, flow->build_window), flow->build_levels, false);
+    vp_cv_serial ([&] {
+      cv::buildOpticalFlowPyramid (to->mat (r), flow->pyramid,
+          cv::Size (flow->build_window, flow->build_window), flow->build_levels,
+          flow->p.keep_previous != FALSE);
+    });
     flow->target = to;
   )
   return TRUE;
@@ -116,42 +129,57 @@ ncc_of (const cv::Mat &a, const cv::Mat &b)
   return (float) ((sab - sa * sb / n) / std::sqrt (va * vb));
 }
 
-/* LK from `src` (already in target-region coordinates, points a) into the
- * target; results (frame coordinates) into pts_to, status and ncc. */
+/* The correlation of the patches round the last track's points (a, in
+ * last_src0) and its results (b, in the target), for the points it kept. */
 static void
-track_region (VpCvFlow *flow, const cv::Mat &src, guint n, float *pts_to, guint8 *status,
-    float *ncc)
+patch_ncc (VpCvFlow *flow, guint n, float *ncc)
+{
+  for (guint i = 0; i < n; i++) {
+    ncc[i] = 0.f;
+    if (i >= flow->ok.size () || !flow->ok[i])
+      continue;
+    cv::getRectSubPix (flow->last_src0, cv::Size (flow->p.patch, flow->p.patch), flow->a[i],
+        flow->patch_a, CV_32F);
+    cv::getRectSubPix (flow->pyramid[0], cv::Size (flow->p.patch, flow->p.patch), flow->b[i],
+        flow->patch_b, CV_32F);
+    ncc[i] = ncc_of (flow->patch_a, flow->patch_b);
+  }
+}
+
+/* LK from `src` (an image, or a pyramid as buildOpticalFlowPyramid makes
+ * it; points a in its coordinates) into the target; results (frame
+ * coordinates) into pts_to, status and ncc. src0 is src's full-resolution
+ * image. */
+static void
+track_region (VpCvFlow *flow, cv::InputArray src, const cv::Mat &src0, guint n, float *pts_to,
+    guint8 *status, float *ncc)
 {
   const cv::Rect r = flow->roi;
   const float ox = (float) r.x, oy = (float) r.y;
   const int half = flow->p.patch / 2;
 
-  cv::calcOpticalFlowPyrLK (src, flow->pyramid, flow->a, flow->b, flow->status, flow->err,
-      cv::Size (flow->p.window, flow->p.window), flow->p.levels,
-      cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS, flow->p.iterations,
-          flow->p.epsilon),
-      cv::OPTFLOW_USE_INITIAL_FLOW, 1e-4);
+  vp_cv_serial ([&] {
+    cv::calcOpticalFlowPyrLK (src, flow->pyramid, flow->a, flow->b, flow->status, flow->err,
+        cv::Size (flow->p.window, flow->p.window), flow->p.levels,
+        cv::TermCriteria (cv::TermCriteria::COUNT | cv::TermCriteria::EPS, flow->p.iterations,
+            flow->p.epsilon),
+        cv::OPTFLOW_USE_INITIAL_FLOW, 1e-4);
+  });
+  flow->ok.resize (n);
   for (guint i = 0; i < n; i++) {
     const cv::Point2f &q = flow->b[i];
     bool ok = flow->status[i] && std::isfinite (q.x) && std::isfinite (q.y)
         && q.x >= half && q.y >= half && q.x < r.width - half && q.y < r.height - half;
 
-    status[i] = ok ? 1 : 0;
+    status[i] = flow->ok[i] = ok ? 1 : 0;
     if (ok) {
       pts_to[2 * i] = q.x + ox;
       pts_to[2 * i + 1] = q.y + oy;
     }
-    if (ncc == NULL)
-      continue;
-    ncc[i] = 0.f;
-    if (!ok)
-      continue;
-    cv::getRectSubPix (src, cv::Size (flow->p.patch, flow->p.patch), flow->a[i], flow->patch_a,
-        CV_32F);
-    cv::getRectSubPix (flow->pyramid[0], cv::Size (flow->p.patch, flow->p.patch), q,
-        flow->patch_b, CV_32F);
-    ncc[i] = ncc_of (flow->patch_a, flow->patch_b);
   }
+  flow->last_src0 = src0;
+  if (ncc)
+    patch_ncc (flow, n, ncc);
 }
 
 extern "C" gboolean
@@ -173,8 +201,10 @@ vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *warp, guin
     if (warp) {
       cv::Matx23d m (warp[0], warp[1], warp[2] - r.x, warp[3], warp[4], warp[5] - r.y);
 
-      cv::warpAffine (from->mat, flow->warped, m, r.size (), cv::INTER_LINEAR,
-          cv::BORDER_REPLICATE);
+      vp_cv_serial ([&] {
+        cv::warpAffine (from->mat, flow->warped, m, r.size (), cv::INTER_LINEAR,
+            cv::BORDER_REPLICATE);
+      });
       src = flow->warped;
     } else {
       if (from->mat.size () != flow->target->mat.size ()) {
@@ -200,7 +230,56 @@ vp_cv_flow_track (VpCvFlow *flow, const VpCvGray *from, const double *warp, guin
       flow->b[i].x = pts_to[2 * i] - ox;
       flow->b[i].y = pts_to[2 * i + 1] - oy;
     }
-    track_region (flow, src, n, pts_to, status, ncc);
+    track_region (flow, src, src, n, pts_to, status, ncc);
+  )
+  return TRUE;
+}
+
+extern "C" gboolean
+vp_cv_flow_last_ncc (VpCvFlow *flow, guint n, float *ncc, GError **error)
+{
+  g_return_val_if_fail (flow != NULL && ncc != NULL, FALSE);
+  if (flow->target == NULL || flow->last_src0.empty ()) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "no track to correlate the patches of");
+    return FALSE;
+  }
+  VP_CV_TRY (error, FALSE, "correlating patches",
+    patch_ncc (flow, std::min ((size_t) n, flow->a.size ()), ncc);
+    for (guint i = (guint) std::min ((size_t) n, flow->a.size ()); i < n; i++)
+      ncc[i] = 0.f;
+  )
+  return TRUE;
+}
+
+extern "C" gboolean
+vp_cv_flow_track_previous (VpCvFlow *flow, guint n, const float *pts_from, float *pts_to,
+    guint8 *status, float *ncc, GError **error)
+{
+  g_return_val_if_fail (flow != NULL, FALSE);
+  if (flow->target == NULL || !flow->have_prev) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "no previous target frame to track from");
+    return FALSE;
+  }
+  if (flow->prev_roi.size () != flow->roi.size ()) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the previous target region (%d×%d) differs in size from the current one (%d×%d)",
+        flow->prev_roi.width, flow->prev_roi.height, flow->roi.width, flow->roi.height);
+    return FALSE;
+  }
+  if (n == 0)
+    return TRUE;
+  VP_CV_TRY (error, FALSE, "tracking points",
+    const cv::Rect r = flow->roi, pr = flow->prev_roi;
+
+    flow->a.resize (n);
+    flow->b.resize (n);
+    for (guint i = 0; i < n; i++) {
+      flow->a[i].x = pts_from[2 * i] - pr.x;
+      flow->a[i].y = pts_from[2 * i + 1] - pr.y;
+      flow->b[i].x = pts_to[2 * i] - r.x;
+      flow->b[i].y = pts_to[2 * i + 1] - r.y;
+    }
+    track_region (flow, flow->prev_pyramid, flow->prev_pyramid[0], n, pts_to, status, ncc);
   )
   return TRUE;
 }
@@ -229,6 +308,67 @@ static inline double
 orient (const cv::Point2f &a, const cv::Point2f &b, const cv::Point2f &c)
 {
   return (double) (b.x - a.x) * (c.y - a.y) - (double) (b.y - a.y) * (c.x - a.x);
+}
+
+/* Whether pixel (x, y) is inside triangle q (on an edge counts), for a
+ * triangle of signed area `area` (the orientation). */
+static inline bool
+in_triangle (const cv::Point2f q[3], double area, int x, int y)
+{
+  cv::Point2f c ((float) x, (float) y);
+  double e0 = orient (q[0], q[1], c), e1 = orient (q[1], q[2], c), e2 = orient (q[2], q[0], c);
+
+  if (area < 0) {
+    e0 = -e0;
+    e1 = -e1;
+    e2 = -e2;
+  }
+  return e0 >= 0 && e1 >= 0 && e2 >= 0;
+}
+
+/* The pixels of row y inside triangle q, within [x0, x1]: [*xa, *xb], the
+ * same set as in_triangle() on every pixel (each edge test is monotone in
+ * x, so the set is one span). False when empty. */
+static bool
+triangle_span (const cv::Point2f q[3], double area, int y, int x0, int x1, int *xa, int *xb)
+{
+  double lo = x0, hi = x1;
+  int a, b;
+
+  for (int k = 0; k < 3; k++) {
+    const cv::Point2f &p = q[k], &r = q[(k + 1) % 3];
+    /* the edge test as A + B x, oriented so that inside is >= 0 */
+    double sgn = area < 0 ? -1.0 : 1.0;
+    double B = -sgn * ((double) r.y - p.y);
+    double A = sgn * (((double) r.x - p.x) * ((double) y - p.y) + ((double) r.y - p.y) * p.x);
+
+    if (B > 0)
+      lo = std::max (lo, -A / B);
+    else if (B < 0)
+      hi = std::min (hi, -A / B);
+    else if (A < 0)
+      return false;
+  }
+  if (!(lo <= hi + 2))
+    return false;
+  a = (int) std::ceil (std::max (lo, (double) x0 - 1));
+  b = (int) std::floor (std::min (hi, (double) x1 + 1));
+  a = std::max (a, x0);
+  b = std::min (b, x1);
+  /* settle the ends with the exact test (rounding in -A / B) */
+  while (a > x0 && in_triangle (q, area, a - 1, y))
+    a--;
+  while (a <= b && !in_triangle (q, area, a, y))
+    a++;
+  while (b < x1 && b >= a && in_triangle (q, area, b + 1, y))
+    b++;
+  while (b >= a && !in_triangle (q, area, b, y))
+    b--;
+  if (a > b)
+    return false;
+  *xa = a;
+  *xb = b;
+  return true;
 }
 
 extern "C" gboolean
@@ -298,18 +438,14 @@ vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outsi
       y1 = std::min (r.height - 1, (int) std::ceil (std::max ({ q[0].y, q[1].y, q[2].y })));
       for (int y = y0; y <= y1; y++) {
         cv::Vec2f *row = flow->map.ptr<cv::Vec2f> (y);
+        int xa, xb;
 
-        for (int x = x0; x <= x1; x++) {
-          cv::Point2f c ((float) x, (float) y);
-          double e0 = orient (q[0], q[1], c), e1 = orient (q[1], q[2], c), e2 = orient (q[2], q[0], c);
-
-          if (area_dst < 0) {
-            e0 = -e0;
-            e1 = -e1;
-            e2 = -e2;
-          }
-          if (e0 < 0 || e1 < 0 || e2 < 0)
-            continue;
+        /* the row's pixels inside the triangle: a span (the edge tests are
+         * monotone in x), found from the edge lines, then settled with the
+         * exact per-pixel test at its ends */
+        if (!triangle_span (q, area_dst, y, x0, x1, &xa, &xb))
+          continue;
+        for (int x = xa; x <= xb; x++) {
           row[x][0] = (float) (m[0] * x + m[1] * y + m[2]);
           row[x][1] = (float) (m[3] * x + m[4] * y + m[5]);
         }
@@ -317,8 +453,10 @@ vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outsi
     next:
       ;
     }
-    cv::remap (from->mat, flow->warped, flow->map, cv::noArray (), cv::INTER_LINEAR,
-        cv::BORDER_REPLICATE);
+    vp_cv_serial ([&] {
+      cv::remap (from->mat, flow->warped, flow->map, cv::noArray (), cv::INTER_LINEAR,
+          cv::BORDER_REPLICATE);
+    });
     n_track = std::min (n_track, n);
     flow->a.resize (n_track);
     flow->b.resize (n_track);
@@ -328,7 +466,7 @@ vp_cv_flow_track_mesh (VpCvFlow *flow, const VpCvGray *from, const double *outsi
       flow->b[i] = flow->a[i];
     }
     if (n_track > 0)
-      track_region (flow, flow->warped, n_track, pts_to, status, ncc);
+      track_region (flow, flow->warped, flow->warped, n_track, pts_to, status, ncc);
   )
   return TRUE;
 }

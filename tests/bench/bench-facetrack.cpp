@@ -43,6 +43,7 @@
 static gint opt_frames = 120, opt_static = 40, opt_runs = 3, opt_base_runs = 1;
 static gchar *opt_sizes = NULL;
 static gboolean opt_no_facedetect = FALSE, opt_no_dlib = FALSE, opt_no_element = FALSE;
+static gboolean opt_digest = FALSE;
 
 static GOptionEntry entries[] = {
   { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the moving sequence", "N" },
@@ -55,6 +56,8 @@ static GOptionEntry entries[] = {
   { "no-dlib", 0, 0, G_OPTION_ARG_NONE, &opt_no_dlib, "skip per-frame dlib", NULL },
   { "no-element", 0, 0, G_OPTION_ARG_NONE, &opt_no_element, "skip the facetrack element (core only, "
     "e.g. for profiling)", NULL },
+  { "digest", 0, 0, G_OPTION_ARG_NONE, &opt_digest, "print a SHA-256 of the core's points on "
+    "every frame (to check that a speed-up changes nothing)", NULL },
   { NULL, 0, 0, G_OPTION_ARG_NONE, NULL, NULL, NULL },
 };
 
@@ -304,6 +307,7 @@ run_core (const Sequence &seq, double *cpu_fps)
     cfg.cascade = VP_TEST_CASCADE;
     cfg.shape_model = model;
     t = vp_tracker_new (&cfg, NULL);
+    GChecksum *sum = g_checksum_new (G_CHECKSUM_SHA256);
     for (size_t k = 0; k < seq.frames.size (); k++) {
       GstVideoInfo info;
       GstVideoFrame f;
@@ -319,15 +323,59 @@ run_core (const Sequence &seq, double *cpu_fps)
                      GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0), VP_CV_PIXELS_RGB };
       vp_tracker_process (t, &v, &res, NULL);
       gst_video_frame_unmap (&f);
+      if (opt_digest)
+        g_checksum_update (sum, (const guchar *) res.image_points,
+            sizeof (double) * 2 * res.n_points);
     }
     t1 = g_get_monotonic_time ();
     c1 = cpu_seconds ();
     best = std::max (best, (seq.frames.size () - 1) * 1e6 / (t1 - t0));
     best_cpu = std::max (best_cpu, (seq.frames.size () - 1) / (c1 - c0));
     vp_tracker_free (t);
+    if (opt_digest && r == 0)
+      g_print ("# core points, %dx%d, %zu frames: sha256 %s\n", seq.width, seq.height,
+          seq.frames.size (), g_checksum_get_string (sum));
+    g_checksum_free (sum);
   }
   *cpu_fps = best_cpu;
   return best;
+}
+
+/* The shape predictor alone (lib/cv, the dearest single step of tracking):
+ * fits per CPU second on the first frame, in the box of the true points. */
+static double
+run_predictor (const Sequence &seq, guint fits)
+{
+  VpCvLandmarker *lm = vp_cv_landmarker_new (model);
+  VpCvGray *g = vp_cv_gray_new ();
+  GstVideoInfo info;
+  GstVideoFrame f;
+  VpCvFaceBox box;
+  float pts[136], truth[136];
+  double c0, c1;
+
+  gst_video_info_set_format (&info, GST_VIDEO_FORMAT_RGB, seq.width, seq.height);
+  gst_video_frame_map (&f, &info, seq.frames[0], GST_MAP_READ);
+  VpCvView v = { (const guint8 *) GST_VIDEO_FRAME_PLANE_DATA (&f, 0), seq.width, seq.height,
+                 GST_VIDEO_FRAME_PLANE_STRIDE (&f, 0), VP_CV_PIXELS_RGB };
+  vp_cv_gray_set (g, &v, NULL);
+  gst_video_frame_unmap (&f);
+  for (guint i = 0; i < 136; i++)
+    truth[i] = (float) seq.truth[0][i];
+  vp_cv_landmarker_box_of (lm, truth, NULL, 68, &box);
+  vp_cv_landmarker_fit (lm, g, &box, pts, NULL);
+  c0 = cpu_seconds ();
+  for (guint k = 0; k < fits; k++) {
+    VpCvFaceBox b = box;
+
+    /* a slightly different box each time, as in tracking */
+    b.cx += 0.01 * box.size * ((k % 5) - 2.0);
+    vp_cv_landmarker_fit (lm, g, &b, pts, NULL);
+  }
+  c1 = cpu_seconds ();
+  vp_cv_gray_free (g);
+  vp_cv_landmarker_free (lm);
+  return fits / (c1 - c0);
 }
 
 /* Per-frame dlib: HOG detector + shape predictor on every frame. */
@@ -529,12 +577,14 @@ main (int argc, char **argv)
       ft.err = mean_error (pts, mov, &ft.found);
       run_element ("facetrack", sta, &pts, NULL);
       ft.jitter = jitter_of (pts);
-      g_print ("| %dx%d | facetrack (this project) | %.0f | %.0f | %.2f | %.3f | %u/%d |\n", w, h,
+      g_print ("| %dx%d | facetrack (this project) | %.0f | %.0f | %.3f | %.4f | %u/%d |\n", w, h,
           ft.fps, ft.cpu_fps, ft.err, ft.jitter, ft.found, opt_frames);
     }
     core.fps = run_core (mov, &core.cpu_fps);
     g_print ("| %dx%d | facetrack's core alone (lib/, no GStreamer) | %.0f | %.0f | | | |\n", w, h,
         core.fps, core.cpu_fps);
+    g_print ("| %dx%d | shape predictor alone (one fit; every fourth frame in tracking) | | %.0f | | | "
+        "|\n", w, h, run_predictor (mov, 300));
     if (!opt_no_facedetect) {
       fd.fps = run_element ("facedetect", mov, NULL, &fd.cpu_fps);
       if (std::isnan (fd.fps))
