@@ -16,13 +16,13 @@ export GST_REGISTRY="$dir/registry.bin"
 # over-fits the few training sentences (docs/results.md)
 "$corpus_bin" -o "$dir/c" --seed 3 --voices 4 --sentences 20 > /dev/null
 "$eval_bin" "$dir/c" --iterations 30 --train-context=-4,-2,0,2,4 --train-context-dims 20 \
-  --save-puppet "$dir/p.puppet" > "$dir/r1" 2> /dev/null
+  --save-puppet "$dir/p.puppet" --network > "$dir/r1" 2> /dev/null
 "$eval_bin" "$dir/c" --iterations 30 > "$dir/r2" 2> /dev/null
 "$eval_bin" "$dir/c" --iterations 30 --train-context= > "$dir/r0" 2> /dev/null
 cat "$dir/r1"
 grep -q "the trainer's context front end (20 dims)" "$dir/r1" \
   || { echo "FAILED: the trainer did not build its context front end"; exit 1; }
-s1=$(grep '^summary' "$dir/r1"); s2=$(grep '^summary' "$dir/r2"); s0=$(grep '^summary' "$dir/r0")
+s1=$(grep '^summary ' "$dir/r1"); s2=$(grep '^summary ' "$dir/r2"); s0=$(grep '^summary ' "$dir/r0")
 [ "$s1" = "$s2" ] || { echo "same seed gave different numbers (or the default is not the context front end):"; echo "$s1"; echo "$s2"; exit 1; }
 echo "plain front end: $s0"
 
@@ -59,6 +59,12 @@ check "posterior-weighted synthesis no worse than Viterbi (within 5 %)" \
 # "not worse" is asserted
 check "entropy rate entropic no higher than conventional (within 5 %)" "rent < 1.05 * rml"
 check "the context front end beats the plain one on held-out voices (by 10 %)" "postv < 0.9 * postv0"
+# the reference row (a nonlinear regression, not the product): trained and far below the mean face
+net=$(grep '^summary_network' "$dir/r1") || { echo "FAILED: no voice network row"; exit 1; }
+awk -v e="$(echo "$net" | tr ' ' '\n' | sed -n 's/^err=//p')" \
+    -v ev="$(echo "$net" | tr ' ' '\n' | sed -n 's/^err_voice=//p')" 'BEGIN { exit !(e < 0.6 && ev < 0.7) }' \
+  || { echo "FAILED: voice network ($net)"; exit 1; }
+echo "ok: the voice network reference row ($net)"
 
 # the analyzer's spliced-context front end (voice config "context-*") decodes
 # exactly what the plain analyzer decodes on the features projected by vp-eval

@@ -57,6 +57,7 @@
 #include "model/vp-synthesizer.h"
 #include "train/vp-train.h"
 #include "train/vp-remap.h"
+#include "vp-mlp.h"
 
 #define FPS_N 30000
 #define FPS_D 1001
@@ -874,6 +875,106 @@ ridge_predict (const Ridge *r, const VpPuppet *pp, const Utt *u)
   return out;
 }
 
+/* ---- --network: a nonlinear regression from voice frames t−8…t+8 --------- */
+
+#define NET_CTX 8
+
+typedef struct {
+  const Ridge *z;        /* the ridge's z-score of the raw features */
+  GPtrArray *utts;
+  const guint *utt_of, *t_of;
+} NetRows;
+
+static void
+net_row (const Ridge *z, const Utt *u, guint t, double *x)
+{
+  guint V = u->Vraw, c = 0;
+
+  for (gint o = -NET_CTX; o <= NET_CTX; o++) {
+    gint tt = CLAMP ((gint) t + o, 0, (gint) u->T - 1);
+
+    for (guint i = 0; i < V; i++)
+      x[c++] = (u->raw[(gsize) tt * V + i] - z->mean[i]) / z->std[i];
+  }
+}
+
+static void
+net_rows (guint64 r, gpointer user_data, double *x)
+{
+  const NetRows *nr = user_data;
+
+  net_row (nr->z, nr->utts->pdata[nr->utt_of[r]], nr->t_of[r], x);
+}
+
+typedef struct {
+  VpMlp *mlp;
+  double scale;   /* targets: (points − mean face) / scale */
+} Net;
+
+/* The network of docs/results.md log item 16 (128 ReLU units, dropout 0.3,
+ * Adam, 30 epochs), trained on the training utterances' landmarks. */
+static Net
+net_train (const Ridge *z, const VpPuppet *pp, GPtrArray *utts, guint32 seed)
+{
+  GArray *uo = g_array_new (FALSE, FALSE, sizeof (guint)), *to = g_array_new (FALSE, FALSE, sizeof (guint));
+  GArray *y = g_array_new (FALSE, FALSE, sizeof (double));
+  VpMlpConfig mc;
+  Net net = { NULL, 0 };
+  NetRows nr;
+  double ss = 0;
+  g_autoptr (GError) error = NULL;
+
+  for (guint i = 0; i < utts->len; i++) {
+    Utt *u = utts->pdata[i];
+
+    if (strcmp (u->split, "train") != 0)
+      continue;
+    for (guint t = 0; t < u->T; t++) {
+      g_array_append_val (uo, i);
+      g_array_append_val (to, t);
+      for (guint k = 0; k < 2 * NP; k++) {
+        double v = u->points[(gsize) t * 2 * NP + k] - pp->mean_face[k];
+
+        g_array_append_val (y, v);
+        ss += v * v;
+      }
+    }
+  }
+  net.scale = sqrt (ss / MAX (y->len, 1));
+  for (guint i = 0; i < y->len; i++)
+    g_array_index (y, double, i) /= net.scale;
+  nr = (NetRows) { z, utts, (const guint *) uo->data, (const guint *) to->data };
+  vp_mlp_config_init (&mc);
+  mc.seed = seed;
+  net.mlp = vp_mlp_train (&mc, (2 * NET_CTX + 1) * ((Utt *) utts->pdata[0])->Vraw, 2 * NP, uo->len,
+      net_rows, &nr, (const double *) y->data, &error);
+  if (net.mlp == NULL) {
+    fprintf (stderr, "vp-eval: the voice network: %s\n", error->message);
+    exit (1);
+  }
+  g_array_unref (uo);
+  g_array_unref (to);
+  g_array_unref (y);
+  return net;
+}
+
+static float *
+net_predict (const Net *net, const Ridge *z, const VpPuppet *pp, const Utt *u)
+{
+  guint D = net->mlp->n_in;
+  float *out = g_new (float, (gsize) u->T * 2 * NP);
+  g_autofree double *x = g_new (double, (gsize) u->T * D);
+  g_autofree double *y = g_new (double, (gsize) u->T * 2 * NP);
+  g_autofree double *h = g_new (double, (gsize) u->T * net->mlp->n_hidden);
+
+  for (guint t = 0; t < u->T; t++)
+    net_row (z, u, t, x + (gsize) t * D);
+  vp_mlp_forward (net->mlp, x, u->T, y, h);
+  for (gsize i = 0; i < (gsize) u->T * 2 * NP; i++)
+    out[i] = (float) (pp->mean_face[i % (2 * NP)] + net->scale * y[i]);
+  return out;
+}
+
 /* ---- --train-landmarks ------------------------------------------------------ */
 
 typedef struct {
@@ -932,11 +1033,12 @@ use_tracked (GPtrArray *utts, const char *dir, TrackErr err[3])
 
 /* ---- main ----------------------------------------------------------------- */
 
-enum { M_MEAN, M_ORACLE, M_RIDGE, M_ML, M_ENT, M_ENT_POST, N_METHODS };
+enum { M_MEAN, M_ORACLE, M_RIDGE, M_ML, M_ENT, M_ENT_POST, M_NET, N_METHODS };
 static const char *const method_names[N_METHODS] = {
   "mean face", "state sequence (oracle, from the true face)", "ridge regression, ±5 frames of audio",
   "conventional HMM (maximum likelihood), Viterbi", "entropic puppet, Viterbi",
   "entropic puppet, posterior-weighted",
+  "voice network, ±8 frames of audio straight to the landmarks (reference, not the product)",
 };
 
 int
@@ -948,6 +1050,8 @@ main (int argc, char **argv)
   gint deltas = 0, lda_dims = 0;
   gchar *context = NULL, *kinds_opt = NULL, *train_context = NULL, *train_landmarks = NULL;
   gchar *dump = NULL;
+  gboolean network = FALSE;
+  Net net = { NULL, 0 };
   TrackErr terr[3];
   double lda_reg = 1e-3;
   double shrink = 0.0, ridge_lambda = 10.0;
@@ -973,6 +1077,7 @@ main (int argc, char **argv)
     { "lda-reg", 0, 0, G_OPTION_ARG_DOUBLE, &lda_reg, "LDA within-class loading (default 1e-3)", "R" },
     { "emission-scale", 0, 0, G_OPTION_ARG_DOUBLE, &emission_scale, "Emission weight κ of the analyzer (default: the puppet's)", "K" },
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
+    { "network", 0, 0, G_OPTION_ARG_NONE, &network, "Also score a nonlinear regression (voice network, ±8 frames, 128 units) from the voice straight to the landmarks", NULL },
     { "dump", 0, 0, G_OPTION_ARG_FILENAME, &dump, "Experiment: write raw features, oracle and voice-decoded states and posteriors of the entropic puppet per utterance to DIR", "DIR" },
     { "train-landmarks", 0, 0, G_OPTION_ARG_FILENAME, &train_landmarks, "Train from DIR/<id>.csv (e.g. tracked, vp-untrack) instead of the ground truth; scores stay against the truth", "DIR" },
     { NULL }
@@ -1088,6 +1193,8 @@ main (int argc, char **argv)
       diagnose (ent, utts, sn, "entropic");
     }
   ridge = ridge_train (ent, utts, ridge_lambda);
+  if (network)
+    net = net_train (&ridge, ent, utts, (guint32) seed);
   memset (ps, 0, sizeof ps);
 
   for (int sp = 0; sp < 2; sp++) {
@@ -1120,6 +1227,11 @@ main (int argc, char **argv)
       y = ridge_predict (&ridge, ent, u);
       score_add (&sc[M_RIDGE], u->points, y, u->T, ent->mean_face);
       g_free (y);
+      if (net.mlp != NULL) {
+        y = net_predict (&net, &ridge, ent, u);
+        score_add (&sc[M_NET], u->points, y, u->T, ent->mean_face);
+        g_free (y);
+      }
 
       decode_voice (ml, u, st_ml, post_ml, &ps[sp][0]);
       y = synthesise (ml, st_ml, NULL, u->T);
@@ -1165,7 +1277,7 @@ main (int argc, char **argv)
   }
   printf ("\n| model | held-out sentences: Err | RMSE | lip r | held-out voices: Err | RMSE | lip r |\n");
   printf ("|---|---|---|---|---|---|---|\n");
-  for (int m = 0; m < N_METHODS; m++)
+  for (int m = 0; m < (net.mlp != NULL ? N_METHODS : M_NET); m++)
     printf ("| %s | %.3f | %.4f | %.2f | %.3f | %.4f | %.2f |\n", method_names[m],
         res[0][m].err, res[0][m].rmse, res[0][m].r, res[1][m].err, res[1][m].rmse, res[1][m].r);
 
@@ -1217,6 +1329,10 @@ main (int argc, char **argv)
       res[1][M_MEAN].err, res[1][M_ORACLE].err,
       ps[1][1].frames ? ps[1][1].path_entropy / ps[1][1].frames : 0,
       ps[1][0].frames ? ps[1][0].path_entropy / ps[1][0].frames : 0);
+  if (net.mlp != NULL) {
+    printf ("summary_network err=%.5f err_voice=%.5f\n", res[0][M_NET].err, res[1][M_NET].err);
+    vp_mlp_free (net.mlp);
+  }
   if (train_landmarks != NULL && terr[0].frames > 0)
     printf ("summary_tracker rmse=%.5f rmse_mouth=%.5f frames=%" G_GUINT64_FORMAT "\n",
         sqrt (terr[0].sq / ((double) terr[0].frames * NP)),
