@@ -248,6 +248,24 @@ vp_features_config_n_dims (const VpFeaturesConfig *cfg)
   return n;
 }
 
+gint
+vp_features_config_group_offset (const VpFeaturesConfig *cfg, VpFeatureKind kind)
+{
+  VpFeaturesConfig c;
+  guint off = 0;
+
+  if (!config_resolve (cfg, &c, NULL))
+    return -1;
+  for (guint i = 0; i < VP_FEATURE_N_KINDS; i++) {
+    if (!(c.kinds & (1u << i)))
+      continue;
+    if (kind == (1u << i))
+      return (gint) off;
+    off += group_dims (i, &c);
+  }
+  return -1;
+}
+
 static void
 make_names (VpFeatures *f)
 {

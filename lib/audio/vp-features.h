@@ -82,6 +82,9 @@ gboolean vp_feature_kinds_from_string (const gchar *str, guint *kinds, GError **
 
 /* Vector length for cfg (after defaults are resolved), 0 if cfg is invalid. */
 guint vp_features_config_n_dims (const VpFeaturesConfig *cfg);
+/* Offset of a group inside cfg's vector (as vp_features_group_offset() of a
+ * VpFeatures made from cfg), −1 if not selected or cfg is invalid. */
+gint vp_features_config_group_offset (const VpFeaturesConfig *cfg, VpFeatureKind kind);
 
 typedef struct VpFeatures VpFeatures;
 

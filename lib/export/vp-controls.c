@@ -5,7 +5,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "audio/vp-features.h"
 #include "core/vp-error.h"
 
 gboolean
@@ -152,43 +151,6 @@ vp_trajectory_csv_read_frame (const gchar *text, const gchar *name, guint64 fram
   g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s: no frame %" G_GUINT64_FORMAT, name,
       frame);
   return FALSE;
-}
-
-gint
-vp_puppet_energy_index (const VpPuppet *puppet)
-{
-  gint32 idx;
-  guint kinds = 0;
-  guint32 order = 0;
-  VpFeaturesConfig cfg;
-  VpFeatures *f;
-  gint off = -1;
-
-  if (puppet->voice_config != NULL
-      && g_variant_lookup (puppet->voice_config, "energy-index", "i", &idx)) {
-    g_autoptr (GVariant) cm = g_variant_lookup_value (puppet->voice_config, "context-mean",
-        G_VARIANT_TYPE ("ad"));
-    /* with the context front end it indexes the raw features (context-mean/std) */
-    guint n = cm != NULL ? (guint) g_variant_n_children (cm) : puppet->voice_dims;
-
-    return idx >= 0 && (guint) idx < n ? idx : -1;
-  }
-  /* not recorded: the total energy of vpfeatures' bands group, when the kinds say where it is */
-  if (puppet->voice_kinds == NULL || !vp_feature_kinds_from_string (puppet->voice_kinds, &kinds, NULL)
-      || !(kinds & VP_FEATURE_BANDS))
-    return -1;
-  vp_features_config_init (&cfg);
-  cfg.kinds = kinds;
-  if (puppet->voice_config != NULL && g_variant_lookup (puppet->voice_config, "lpc-order", "u", &order))
-    cfg.lpc_order = order;
-  if (vp_features_config_n_dims (&cfg) != puppet->voice_dims)
-    return -1;
-  f = vp_features_new (&cfg, NULL);
-  if (f != NULL) {
-    off = vp_features_group_offset (f, VP_FEATURE_BANDS);
-    vp_features_free (f);
-  }
-  return off >= 0 ? off + 2 : -1;   /* E_low, E_mid, E_tot, voicing */
 }
 
 guint8

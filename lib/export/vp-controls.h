@@ -32,11 +32,6 @@ void vp_face_track_add_expression (VpFaceTrack *track, const float *delta, doubl
 gboolean vp_trajectory_csv_read_frame (const gchar *text, const gchar *name, guint64 frame,
                                        const VpPuppet *puppet, float *points, GError **error);
 
-/* The voice dimension holding log energy: the voice config's energy-index,
- * else the total energy of vpfeatures' bands group when the puppet's kinds
- * include it; −1 when unknown. */
-gint vp_puppet_energy_index (const VpPuppet *puppet);
-
 /* Silence per frame from raw voice features, the rule vpviterbi uses:
  * z-scored energy below the voice config's silence-threshold (default −1):
  * 1 silent, 0 voiced, 2 when the energy dimension is unknown. */

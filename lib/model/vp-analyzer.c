@@ -1,6 +1,5 @@
 /* voicepuppet — analysis: features → states. */
 #include "vp-analyzer.h"
-#include "export/vp-controls.h"
 
 #include <math.h>
 #include <string.h>

@@ -123,4 +123,11 @@ void vp_puppet_points (const VpPuppet *puppet, const double *const *coeffs,
  * tests and the README's demo. */
 VpPuppet *vp_puppet_new_builtin (guint n_parts);
 
+/* The voice dimension holding log energy (for silence cuts): the voice
+ * config's energy-index, else (puppets from before it was recorded) the
+ * total energy of vpfeatures' bands group where the puppet's kinds place
+ * it; −1 when unknown. With the context front end it indexes the raw
+ * features. */
+gint vp_puppet_energy_index (const VpPuppet *puppet);
+
 G_END_DECLS

@@ -215,6 +215,29 @@ test_kinds_and_names (void)
   g_assert_cmpstr (vp_features_dim_name (f, 73), ==, "bands.voicing");
   g_assert_cmpint (vp_features_group_offset (f, VP_FEATURE_FORMANTS), ==, 63);
   vp_features_free (f);
+  /* the offsets from the configuration alone agree with an instance's, for
+   * every group of several selections and LPC orders */
+  {
+    static const guint sel[] = { VP_FEATURE_ALL, VP_FEATURE_DEFAULT, VP_FEATURE_BANDS,
+        VP_FEATURE_LPC | VP_FEATURE_BANDS, VP_FEATURE_RASTA_PLP | VP_FEATURE_FORMANTS };
+    static const guint orders[] = { 0, 7, 12 };
+
+    for (guint a = 0; a < G_N_ELEMENTS (sel); a++)
+      for (guint o = 0; o < G_N_ELEMENTS (orders); o++) {
+        vp_features_config_init (&cfg);
+        cfg.kinds = sel[a];
+        cfg.lpc_order = orders[o];
+        f = vp_features_new (&cfg, &error);
+        g_assert_no_error (error);
+        for (guint k = 0; k < VP_FEATURE_N_KINDS; k++)
+          g_assert_cmpint (vp_features_config_group_offset (&cfg, 1u << k), ==,
+              vp_features_group_offset (f, 1u << k));
+        vp_features_free (f);
+      }
+    vp_features_config_init (&cfg);
+    cfg.fps_n = 0;   /* invalid */
+    g_assert_cmpint (vp_features_config_group_offset (&cfg, VP_FEATURE_BANDS), ==, -1);
+  }
 
   /* the default: lpc-cepstra, rasta-plp, formants, bands */
   vp_features_config_init (&cfg);
