@@ -792,18 +792,26 @@ typedef struct {
   double *mean, *std;   /* V: z-score of the training features */
 } Ridge;
 
-static void
-ridge_row (const Ridge *r, const Utt *u, guint t, double *row)
+/* Raw frames t−ctx … t+ctx (clamped to the utterance), z-scored with the
+ * ridge's statistics, into x; returns the count, (2 ctx + 1) V. */
+static guint
+splice_z (const Ridge *r, const Utt *u, guint t, gint ctx, double *x)
 {
   guint V = u->Vraw, c = 0;
 
-  for (gint o = -CTX; o <= CTX; o++) {
+  for (gint o = -ctx; o <= ctx; o++) {
     gint tt = CLAMP ((gint) t + o, 0, (gint) u->T - 1);
 
     for (guint i = 0; i < V; i++)
-      row[c++] = (u->raw[(gsize) tt * V + i] - r->mean[i]) / r->std[i];
+      x[c++] = (u->raw[(gsize) tt * V + i] - r->mean[i]) / r->std[i];
   }
-  row[c] = 1.0;
+  return c;
+}
+
+static void
+ridge_row (const Ridge *r, const Utt *u, guint t, double *row)
+{
+  row[splice_z (r, u, t, CTX, row)] = 1.0;
 }
 
 static Ridge
@@ -886,24 +894,11 @@ typedef struct {
 } NetRows;
 
 static void
-net_row (const Ridge *z, const Utt *u, guint t, double *x)
-{
-  guint V = u->Vraw, c = 0;
-
-  for (gint o = -NET_CTX; o <= NET_CTX; o++) {
-    gint tt = CLAMP ((gint) t + o, 0, (gint) u->T - 1);
-
-    for (guint i = 0; i < V; i++)
-      x[c++] = (u->raw[(gsize) tt * V + i] - z->mean[i]) / z->std[i];
-  }
-}
-
-static void
 net_rows (guint64 r, gpointer user_data, double *x)
 {
   const NetRows *nr = user_data;
 
-  net_row (nr->z, nr->utts->pdata[nr->utt_of[r]], nr->t_of[r], x);
+  splice_z (nr->z, nr->utts->pdata[nr->utt_of[r]], nr->t_of[r], NET_CTX, x);
 }
 
 typedef struct {
@@ -968,7 +963,7 @@ net_predict (const Net *net, const Ridge *z, const VpPuppet *pp, const Utt *u)
   g_autofree double *h = g_new (double, (gsize) u->T * net->mlp->n_hidden);
 
   for (guint t = 0; t < u->T; t++)
-    net_row (z, u, t, x + (gsize) t * D);
+    splice_z (z, u, t, NET_CTX, x + (gsize) t * D);
   vp_mlp_forward (net->mlp, x, u->T, y, h);
   for (gsize i = 0; i < (gsize) u->T * 2 * NP; i++)
     out[i] = (float) (pp->mean_face[i % (2 * NP)] + net->scale * y[i]);
