@@ -735,15 +735,6 @@ part_metadata (const Part *p)
   return g_variant_dict_end (&d);
 }
 
-/* The spliced-context front end (VpTrainConfig.context_*): row t of the
- * used frames gets [z_{t+o_1}; …; z_{t+o_m}], z the voice z-scored with
- * vmean/vstd and neighbours clamped to the sequence's frames 0..T−1 —
- * exactly what vp_analyzer computes at run time on an utterance. LDA on the
- * facial occupancy of all parts (their γ side by side), the projected
- * features z-scored into the puppet's voice_mean/std and *zvoice (replaced,
- * U × context dims), the voice config given the "context-*" keys. The
- * energy index and silence threshold keep referring to the raw features
- * (z-scored with context-mean/std = vmean/vstd), as the analyzer reads them. */
 /* Rows of the spliced context, made on demand (vp_remap_fit_lda_rows). */
 typedef struct {
   const VpTrain *tr;
@@ -779,6 +770,15 @@ splice_rows (guint first, guint n, gpointer user_data, double *x)
   c->next += n;
 }
 
+/* The spliced-context front end (VpTrainConfig.context_*): row t of the
+ * used frames gets [z_{t+o_1}; …; z_{t+o_m}], z the voice z-scored with
+ * vmean/vstd and neighbours clamped to the sequence's frames 0..T−1 —
+ * exactly what vp_analyzer computes at run time on an utterance. LDA on the
+ * facial occupancy of all parts (their γ side by side), the projected
+ * features z-scored into the puppet's voice_mean/std and *zvoice (replaced,
+ * U × context dims), the voice config given the "context-*" keys. The
+ * energy index and silence threshold keep referring to the raw features
+ * (z-scored with context-mean/std = vmean/vstd), as the analyzer reads them. */
 static gboolean
 context_front_end (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
                    const double *vmean, const double *vstd, VpPuppet *pp, double **zvoice,
