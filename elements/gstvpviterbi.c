@@ -43,6 +43,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_viterbi_debug);
 #define DEFAULT_POSTERIORS  FALSE
 #define DEFAULT_SILENCE     1000
 #define DEFAULT_EMISSION_SCALE 0.0
+#define DEFAULT_POST_MESSAGES  TRUE
 
 /* Flag bit on queued timestamps (2^63 ns is ~292 years, never a real PTS). */
 #define VP_PENDING_DISCONT (G_GUINT64_CONSTANT (1) << 63)
@@ -54,6 +55,7 @@ enum {
   PROP_POSTERIORS,
   PROP_SILENCE,
   PROP_EMISSION_SCALE,
+  PROP_POST_MESSAGES,
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -119,6 +121,13 @@ gst_vp_viterbi_class_init (GstVpViterbiClass *klass)
           "next frame",
           0.0, 1.0, DEFAULT_EMISSION_SCALE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_POST_MESSAGES,
+      g_param_spec_boolean ("post-messages", "Post messages",
+          "Post a \"vpviterbi\" element message with each decoded utterance's log-likelihood and "
+          "entropy rate (costs a forward-backward pass per utterance, about a tenth of the "
+          "synthesis time, unless posteriors are on anyway)",
+          DEFAULT_POST_MESSAGES,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -151,6 +160,7 @@ gst_vp_viterbi_init (GstVpViterbi *self)
   self->posteriors = DEFAULT_POSTERIORS;
   self->silence_ms = DEFAULT_SILENCE;
   self->emission_scale = DEFAULT_EMISSION_SCALE;
+  self->post_messages = DEFAULT_POST_MESSAGES;
   self->pending_pts = g_array_new (FALSE, FALSE, sizeof (GstClockTime));
   vp_features_info_init (&self->in_info);
   vp_states_info_init (&self->out_info);
@@ -193,6 +203,9 @@ gst_vp_viterbi_set_property (GObject *object, guint prop_id, const GValue *value
       self->emission_scale = g_value_get_double (value);
       self->emission_scale_changed = TRUE;
       break;
+    case PROP_POST_MESSAGES:
+      self->post_messages = g_value_get_boolean (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -221,6 +234,9 @@ gst_vp_viterbi_get_property (GObject *object, guint prop_id, GValue *value, GPar
       break;
     case PROP_EMISSION_SCALE:
       g_value_set_double (value, self->emission_scale);
+      break;
+    case PROP_POST_MESSAGES:
+      g_value_set_boolean (value, self->post_messages);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -418,8 +434,14 @@ gst_vp_viterbi_post_stats (GstVpViterbi *self)
   VpFbStats stats;
   guint n_frames;
   GstStructure *s;
+  gboolean post;
 
-  if (self->analyzer == NULL || !vp_analyzer_get_stats (self->analyzer, &n_frames, &stats))
+  GST_OBJECT_LOCK (self);
+  post = self->post_messages;
+  GST_OBJECT_UNLOCK (self);
+  /* not asked: the analyzer never runs the forward-backward for them */
+  if (!post || self->analyzer == NULL
+      || !vp_analyzer_get_stats (self->analyzer, &n_frames, &stats))
     return;
   s = gst_structure_new ("vpviterbi",
       "frames", G_TYPE_UINT, n_frames,

@@ -24,6 +24,7 @@ struct _GstVpViterbi {
   gdouble  emission_scale;           /* 0: the puppet's */
   gboolean emission_scale_changed;   /* apply before the next frame */
   gdouble  puppet_emission_scale;    /* the puppet's own (voice config), for 0 */
+  gboolean post_messages;
 
   /* streaming state, under the stream lock */
   VpPuppet      *puppet;

@@ -58,6 +58,7 @@ static double opt_seconds = 60.0;
 static gboolean opt_no_video = FALSE;
 static gint opt_runs = 5;
 static gchar *opt_dump = NULL;
+static gboolean opt_stats = FALSE;
 
 static GOptionEntry entries[] = {
   { "puppet", 0, 0, G_OPTION_ARG_FILENAME, &opt_puppet, "puppet file (default: built-in)", "FILE" },
@@ -65,6 +66,8 @@ static GOptionEntry entries[] = {
   { "seconds", 0, 0, G_OPTION_ARG_DOUBLE, &opt_seconds, "seconds of audio (default 60)", "S" },
   { "no-video", 0, 0, G_OPTION_ARG_NONE, &opt_no_video, "skip the 720p video rows", NULL },
   { "runs", 0, 0, G_OPTION_ARG_INT, &opt_runs, "runs, the median is reported (default 5)", "N" },
+  { "stats", 0, 0, G_OPTION_ARG_NONE, &opt_stats,
+    "also compute the utterance statistics, as vpviterbi does for its bus message", NULL },
   { "dump", 0, 0, G_OPTION_ARG_FILENAME, &opt_dump,
     "write the last run's features, states and points to PREFIX.{features,states,points}", "PREFIX" },
   G_OPTION_ENTRY_NULL
@@ -204,6 +207,12 @@ analyse (const VpPuppet *pp, const float *voice, guint T, guint stride)
   for (guint t = 0; t < T; t++)
     vp_analyzer_push (an, voice + (gsize) t * stride);
   vp_analyzer_finish (an);
+  if (opt_stats) {
+    VpFbStats fs;
+    guint nf;
+
+    vp_analyzer_get_stats (an, &nf, &fs);
+  }
   while (n < T && vp_analyzer_pop (an, st + (gsize) n * pp->n_parts, NULL))
     n++;
   g_assert (n == T);

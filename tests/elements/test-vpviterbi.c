@@ -617,6 +617,34 @@ GST_START_TEST (test_segment_stats_message)
   gst_object_unref (bus);
   gst_object_unref (e);
   gst_harness_teardown (h);
+
+  /* post-messages=false: the same states, no message */
+  {
+    GPtrArray *out_on = run_viterbi ("", feat, T), *out_off;
+    GstElement *e2 = gst_element_factory_make ("vpviterbi", NULL);
+    GstHarness *h2;
+    GstBus *bus2;
+
+    g_object_set (e2, "puppet", "builtin", "post-messages", FALSE, NULL);
+    h2 = gst_harness_new_with_element (e2, "sink", "src");
+    bus2 = vp_test_attach_bus (e2);
+    gst_harness_set_src_caps_str (h2, FEATURE_CAPS);
+    vp_test_push_frames (h2, feat, T, 8, FPS_N, FPS_D);
+    gst_harness_push_event (h2, gst_event_new_eos ());
+    out_off = vp_test_pull_all (h2);
+    fail_unless (gst_bus_pop_filtered (bus2, GST_MESSAGE_ELEMENT) == NULL);
+    fail_unless_equals_int (out_off->len, T);
+    fail_unless_equals_int (out_on->len, T);
+    for (guint t = 0; t < T; t++)
+      fail_unless_equals_int (vp_test_buffer_state (g_ptr_array_index (out_off, t), 0),
+          vp_test_buffer_state (g_ptr_array_index (out_on, t), 0));
+    g_ptr_array_unref (out_on);
+    g_ptr_array_unref (out_off);
+    gst_element_set_bus (e2, NULL);
+    gst_object_unref (bus2);
+    gst_object_unref (e2);
+    gst_harness_teardown (h2);
+  }
 }
 GST_END_TEST;
 
