@@ -42,6 +42,7 @@
  * prints the tracker's own error (RMSE of those landmarks against the
  * truth, face units and % of the inter-ocular distance, all points and the
  * mouth 48–67) over the utterances DIR has. */
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -667,6 +668,19 @@ oracle_states (const VpPuppet *pp, const Utt *u, guint32 *states)
   }
 }
 
+/* fopen or exit with the reason (an experiment tool: no partial recovery). */
+static FILE *
+open_or_die (const char *path, const char *mode)
+{
+  FILE *f = fopen (path, mode);
+
+  if (f == NULL) {
+    fprintf (stderr, "vp-eval: cannot write %s: %s\n", path, g_strerror (errno));
+    exit (1);
+  }
+  return f;
+}
+
 /* --dump: per utterance <id>.raw (T × Vraw float32), <id>.states (oracle
  * and voice-decoded state of part 0, one line per frame), <id>.post (T × K
  * float32 voice posteriors); hmm.txt: K, π, dense A of part 0; index.tsv. */
@@ -680,7 +694,7 @@ dump_utterances (const VpPuppet *pp, GPtrArray *utts, const char *dir)
   FILE *f, *idx;
 
   g_mkdir_with_parents (dir, 0755);
-  f = fopen (hp, "w");
+  f = open_or_die (hp, "w");
   fprintf (f, "%u\n", h->n_states);
   for (guint i = 0; i < h->n_states; i++)
     fprintf (f, "%.17g%c", h->pi[i], i + 1 < h->n_states ? ' ' : '\n');
@@ -688,7 +702,7 @@ dump_utterances (const VpPuppet *pp, GPtrArray *utts, const char *dir)
     for (guint j = 0; j < h->n_states; j++)
       fprintf (f, "%.17g%c", vp_hmm_transition (h, i, j), j + 1 < h->n_states ? ' ' : '\n');
   fclose (f);
-  idx = fopen (ip, "w");
+  idx = open_or_die (ip, "w");
   for (guint i = 0; i < utts->len; i++) {
     Utt *u = utts->pdata[i];
     g_autofree guint32 *orc = g_new (guint32, (gsize) u->T * pp->n_parts);
@@ -702,13 +716,13 @@ dump_utterances (const VpPuppet *pp, GPtrArray *utts, const char *dir)
 
     oracle_states (pp, u, orc);
     decode_voice (pp, u, st, post, &dummy);
-    f = fopen (rp, "wb");
+    f = open_or_die (rp, "wb");
     fwrite (u->raw, sizeof (float), (gsize) u->T * u->Vraw, f);
     fclose (f);
-    f = fopen (pp_, "wb");
+    f = open_or_die (pp_, "wb");
     fwrite (post, sizeof (float), (gsize) u->T * K, f);
     fclose (f);
-    f = fopen (sp, "w");
+    f = open_or_die (sp, "w");
     for (guint t = 0; t < u->T; t++)
       fprintf (f, "%u %u\n", orc[(gsize) t * pp->n_parts], st[(gsize) t * pp->n_parts]);
     fclose (f);
