@@ -17,6 +17,7 @@ vp_lib_sources = [
   'model/vp-analyzer.c',
   'model/vp-synthesizer.c',
   'model/vp-sample.c',
+  'model/vp-mlp.c',
   'face/vp-layout.c',
 ]
 

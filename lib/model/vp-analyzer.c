@@ -6,6 +6,8 @@
 #include <cblas.h>
 #include <lapacke.h>
 
+#include "vp-mlp.h"
+
 struct _VpAnalyzer {
   const VpPuppet *puppet;
   guint n_parts, n_states, dims;
@@ -42,6 +44,18 @@ struct _VpAnalyzer {
   double *ring;             /* span × in_dims */
   guint64 n_in, n_out;      /* frames pushed / emitted in this utterance */
   double *spliced;          /* n_off · in_dims */
+  /* the voice network (voice config "network-*"), else net = NULL. Its input
+   * is the ring (z-scored like the context front end's) spliced at noff;
+   * a batch of frames is run at once and the guide targets queue in order
+   * until their states are popped. */
+  VpMlp *net;
+  guint n_noff, G;
+  gint *noff;
+  double *out_mean, *out_scale;   /* G */
+  double *nx, *nh, *ny;           /* batch × n_noff·in_dims, × hidden, × G */
+  GArray *guide;                  /* float, G per frame */
+  guint guide_head;               /* frames of guide already popped */
+  gboolean ring_on;               /* ring in use: context front end or network */
 };
 
 #define VP_ANALYZER_BATCH 64
@@ -80,18 +94,132 @@ context_init (VpAnalyzer *an, GVariant *vc)
   an->n_off = (guint) no;
   an->in_dims = (guint) nm;
   an->off = g_new (gint, no);
-  an->min_off = an->max_off = 0;
-  for (gsize i = 0; i < no; i++) {
+  for (gsize i = 0; i < no; i++)
     an->off[i] = o[i];
-    an->min_off = MIN (an->min_off, o[i]);
-    an->max_off = MAX (an->max_off, o[i]);
-  }
   an->in_mean = g_memdup2 (m, sizeof (double) * nm);
   an->in_std = g_memdup2 (sd, sizeof (double) * nm);
   an->proj = g_memdup2 (pr, sizeof (double) * np);
-  an->span = (guint) (an->max_off - an->min_off + 1);
-  an->ring = g_new0 (double, (gsize) an->span * nm);
   an->spliced = g_new0 (double, no * nm);
+}
+
+static const double *
+lookup_ad (GVariant *vc, const char *key, gsize *n, GVariant **hold)
+{
+  *hold = g_variant_lookup_value (vc, key, G_VARIANT_TYPE ("ad"));
+  if (*hold == NULL) {
+    *n = 0;
+    return NULL;
+  }
+  return g_variant_get_fixed_array (*hold, n, sizeof (double));
+}
+
+static gboolean
+all_finite (const double *x, gsize n)
+{
+  for (gsize i = 0; i < n; i++)
+    if (!isfinite (x[i]))
+      return FALSE;
+  return TRUE;
+}
+
+/* The voice network from the voice config (after context_init): offsets
+ * "ai", input z-score "ad" × 2 (must equal the ring's: context-mean/std, or
+ * the plain voice_mean/std), weights, output mean/scale. Anything
+ * inconsistent leaves the analyzer without it. */
+static void
+network_init (VpAnalyzer *an, GVariant *vc)
+{
+  g_autoptr (GVariant) vo = g_variant_lookup_value (vc, "network-offsets", G_VARIANT_TYPE ("ai"));
+  g_autoptr (GVariant) hm = NULL, hs = NULL, hw1 = NULL, hb1 = NULL, hw2 = NULL, hb2 = NULL;
+  g_autoptr (GVariant) hom = NULL, hos = NULL;
+  gsize no, nm, ns, nw1, nb1, nw2, nb2, nom, nos;
+  const double *m, *sd, *w1, *b1, *w2, *b2, *om, *os;
+  const double *ring_mean = an->n_off > 0 ? an->in_mean : an->puppet->voice_mean;
+  const double *ring_std = an->n_off > 0 ? an->in_std : an->puppet->voice_std;
+  const gint32 *o;
+  guint V = an->in_dims, H, G, Din;
+
+  if (vo == NULL)
+    return;
+  o = g_variant_get_fixed_array (vo, &no, sizeof (gint32));
+  m = lookup_ad (vc, "network-mean", &nm, &hm);
+  sd = lookup_ad (vc, "network-std", &ns, &hs);
+  w1 = lookup_ad (vc, "network-w1", &nw1, &hw1);
+  b1 = lookup_ad (vc, "network-b1", &nb1, &hb1);
+  w2 = lookup_ad (vc, "network-w2", &nw2, &hw2);
+  b2 = lookup_ad (vc, "network-b2", &nb2, &hb2);
+  om = lookup_ad (vc, "network-out-mean", &nom, &hom);
+  os = lookup_ad (vc, "network-out-scale", &nos, &hos);
+  H = (guint) nb1;
+  G = (guint) nb2;
+  Din = (guint) (no * V);
+  if (no == 0 || no > 64 || nm != V || ns != V || H == 0 || G == 0 || nw1 != (gsize) H * Din
+      || nw2 != (gsize) G * H || nom != G || nos != G)
+    return;
+  {   /* G = Σ part dims */
+    guint sum = 0;
+
+    for (guint p = 0; p < an->n_parts; p++)
+      sum += vp_puppet_part_dim (&an->puppet->parts[p]);
+    if (sum != G)
+      return;
+  }
+  for (gsize i = 0; i < no; i++)
+    if (o[i] < -1000 || o[i] > 1000)
+      return;
+  for (guint i = 0; i < V; i++)   /* the ring's z-score, exactly */
+    if (m[i] != ring_mean[i] || sd[i] != ring_std[i])
+      return;
+  if (!all_finite (w1, nw1) || !all_finite (b1, nb1) || !all_finite (w2, nw2)
+      || !all_finite (b2, nb2) || !all_finite (om, nom) || !all_finite (os, nos))
+    return;
+  an->net = g_new0 (VpMlp, 1);
+  an->net->n_in = Din;
+  an->net->n_hidden = H;
+  an->net->n_out = G;
+  an->net->w1 = g_memdup2 (w1, sizeof (double) * nw1);
+  an->net->b1 = g_memdup2 (b1, sizeof (double) * nb1);
+  an->net->w2 = g_memdup2 (w2, sizeof (double) * nw2);
+  an->net->b2 = g_memdup2 (b2, sizeof (double) * nb2);
+  an->out_mean = g_memdup2 (om, sizeof (double) * G);
+  an->out_scale = g_memdup2 (os, sizeof (double) * G);
+  an->G = G;
+  an->n_noff = (guint) no;
+  an->noff = g_new (gint, no);
+  for (gsize i = 0; i < no; i++)
+    an->noff[i] = o[i];
+  an->guide = g_array_new (FALSE, FALSE, sizeof (float));
+  if (an->n_off == 0) {   /* the ring z-scores with the plain voice_mean/std */
+    an->in_mean = g_memdup2 (ring_mean, sizeof (double) * V);
+    an->in_std = g_memdup2 (ring_std, sizeof (double) * V);
+  }
+}
+
+/* The ring of z-scored input frames both front ends splice from. */
+static void
+ring_init (VpAnalyzer *an)
+{
+  guint nb = an->batch ? VP_ANALYZER_BATCH : 1;
+
+  an->ring_on = an->n_off > 0 || an->net != NULL;
+  if (!an->ring_on)
+    return;
+  an->min_off = an->max_off = 0;
+  for (guint k = 0; k < an->n_off; k++) {
+    an->min_off = MIN (an->min_off, an->off[k]);
+    an->max_off = MAX (an->max_off, an->off[k]);
+  }
+  for (guint k = 0; an->net != NULL && k < an->n_noff; k++) {
+    an->min_off = MIN (an->min_off, an->noff[k]);
+    an->max_off = MAX (an->max_off, an->noff[k]);
+  }
+  an->span = (guint) (an->max_off - an->min_off + 1);
+  an->ring = g_new0 (double, (gsize) an->span * an->in_dims);
+  if (an->net != NULL) {
+    an->nx = g_new (double, (gsize) nb * an->net->n_in);
+    an->nh = g_new (double, (gsize) nb * an->net->n_hidden);
+    an->ny = g_new (double, (gsize) nb * an->G);
+  }
 }
 
 /* W and c of part p (see the struct); left NULL if an inverse fails. */
@@ -123,6 +251,13 @@ stack_part (VpAnalyzer *an, guint p)
 
 VpAnalyzer *
 vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint silence_frames)
+{
+  return vp_analyzer_new_full (puppet, lag, posteriors, silence_frames, TRUE);
+}
+
+VpAnalyzer *
+vp_analyzer_new_full (const VpPuppet *puppet, guint lag, gboolean posteriors,
+                      guint silence_frames, gboolean network)
 {
   VpAnalyzer *an = g_new0 (VpAnalyzer, 1);
   guint kmax = 0;
@@ -167,6 +302,9 @@ vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors, guint s
   an->in_dims = an->dims;
   if (puppet->voice_config != NULL)
     context_init (an, puppet->voice_config);
+  if (puppet->voice_config != NULL && network)
+    network_init (an, puppet->voice_config);
+  ring_init (an);
   /* the voice config's "energy-index", else (puppets trained before it was
    * recorded) the total energy of vpfeatures' bands group as the kinds place
    * it; with the context front end it refers to the raw input features,
@@ -204,6 +342,15 @@ vp_analyzer_free (VpAnalyzer *an)
   g_free (an->proj);
   g_free (an->ring);
   g_free (an->spliced);
+  vp_mlp_free (an->net);
+  g_free (an->noff);
+  g_free (an->out_mean);
+  g_free (an->out_scale);
+  g_free (an->nx);
+  g_free (an->nh);
+  g_free (an->ny);
+  if (an->guide != NULL)
+    g_array_unref (an->guide);
   g_free (an);
 }
 
@@ -248,6 +395,17 @@ flush_batch (VpAnalyzer *an)
   if (nb == 0)
     return;
   an->nb = 0;
+  if (an->net != NULL) {
+    guint G = an->G;
+
+    vp_mlp_forward (an->net, an->nx, nb, an->ny, an->nh);
+    for (guint f = 0; f < nb; f++)
+      for (guint a = 0; a < G; a++) {
+        float v = (float) (an->out_mean[a] + an->out_scale[a] * an->ny[(gsize) f * G + a]);
+
+        g_array_append_val (an->guide, v);
+      }
+  }
   for (guint p = 0; p < an->n_parts; p++) {
     const VpPuppetPart *part = &pp->parts[p];
     guint k = part->hmm->n_states;
@@ -286,6 +444,18 @@ flush_batch (VpAnalyzer *an)
 static void
 emit (VpAnalyzer *an)
 {
+  if (an->net != NULL) {   /* the network's splice of frame n_out (ring mode only) */
+    guint V = an->in_dims;
+    double *row = an->nx + (gsize) an->nb * an->net->n_in;
+    guint64 last = an->n_in - 1;
+
+    for (guint k = 0; k < an->n_noff; k++) {
+      gint64 t = (gint64) an->n_out + an->noff[k];
+      guint64 tt = t < 0 ? 0 : (guint64) t > last ? last : (guint64) t;
+
+      memcpy (row + (gsize) k * V, an->ring + (gsize) (tt % an->span) * V, sizeof (double) * V);
+    }
+  }
   memcpy (an->zb + (gsize) an->nb * an->dims, an->z, sizeof (double) * an->dims);
   an->nb++;
   if (!an->batch || an->nb == VP_ANALYZER_BATCH)
@@ -300,6 +470,12 @@ emit_context (VpAnalyzer *an, guint64 last)
   const VpPuppet *pp = an->puppet;
   guint V = an->in_dims, D = an->n_off * V;
 
+  if (an->n_off == 0) {   /* plain features, ring kept for the network */
+    memcpy (an->z, an->ring + (gsize) (an->n_out % an->span) * V, sizeof (double) * V);
+    emit (an);
+    an->n_out++;
+    return;
+  }
   for (guint k = 0; k < an->n_off; k++) {
     gint64 t = (gint64) an->n_out + an->off[k];
     guint64 tt = t < 0 ? 0 : (guint64) t > last ? last : (guint64) t;
@@ -325,7 +501,7 @@ vp_analyzer_push (VpAnalyzer *an, const float *features)
   guint flags = 0;
   double energy;
 
-  if (an->n_off > 0) {
+  if (an->ring_on) {
     double *slot = an->ring + (gsize) (an->n_in % an->span) * an->in_dims;
 
     for (guint i = 0; i < an->in_dims; i++) {
@@ -380,6 +556,12 @@ vp_analyzer_push (VpAnalyzer *an, const float *features)
 gboolean
 vp_analyzer_pop (VpAnalyzer *an, guint32 *states, float *posteriors)
 {
+  return vp_analyzer_pop_guided (an, states, posteriors, NULL);
+}
+
+gboolean
+vp_analyzer_pop_guided (VpAnalyzer *an, guint32 *states, float *posteriors, float *guide)
+{
   guint offset = 0;
 
   /* All decoders share the lag, so they decide the same frames together. */
@@ -396,7 +578,25 @@ vp_analyzer_pop (VpAnalyzer *an, guint32 *states, float *posteriors)
         posteriors[offset + j] = (float) an->post[j];
     offset += k;
   }
+  if (an->net != NULL) {
+    /* every frame the decoders saw went through the network first */
+    g_assert ((gsize) (an->guide_head + 1) * an->G <= an->guide->len);
+    if (guide != NULL)
+      memcpy (guide, &g_array_index (an->guide, float, (gsize) an->guide_head * an->G),
+          sizeof (float) * an->G);
+    an->guide_head++;
+    if (an->guide_head >= 1024 && (gsize) an->guide_head * an->G * 2 >= an->guide->len) {
+      g_array_remove_range (an->guide, 0, an->guide_head * an->G);
+      an->guide_head = 0;
+    }
+  }
   return TRUE;
+}
+
+guint
+vp_analyzer_guide_dims (const VpAnalyzer *an)
+{
+  return an->net != NULL ? an->G : 0;
 }
 
 void
@@ -404,7 +604,7 @@ vp_analyzer_finish (VpAnalyzer *an)
 {
   if (!an->in_utterance)
     return;
-  while (an->n_off > 0 && an->n_out < an->n_in)
+  while (an->ring_on && an->n_out < an->n_in)
     emit_context (an, an->n_in - 1);
   flush_batch (an);
   an->n_in = an->n_out = 0;
@@ -421,6 +621,9 @@ vp_analyzer_reset (VpAnalyzer *an)
   an->nb = 0;
   an->in_utterance = FALSE;
   an->n_in = an->n_out = 0;
+  if (an->guide != NULL)
+    g_array_set_size (an->guide, 0);
+  an->guide_head = 0;
   an->silent_run = 0;
   an->split_done = FALSE;
 }
@@ -450,7 +653,7 @@ vp_puppet_input_dims (const VpPuppet *puppet)
 guint
 vp_analyzer_context_lookahead (const VpAnalyzer *an)
 {
-  return an->n_off > 0 ? (guint) an->max_off : 0;
+  return an->ring_on ? (guint) an->max_off : 0;
 }
 
 gboolean

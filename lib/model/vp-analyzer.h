@@ -40,6 +40,10 @@ typedef enum {
  * frames (0 = never; ignored when the puppet has no energy dimension). */
 VpAnalyzer *vp_analyzer_new (const VpPuppet *puppet, guint lag, gboolean posteriors,
                              guint silence_frames);
+/* network = FALSE ignores the puppet's voice network (no guide targets, and
+ * its look-ahead is not waited for). vp_analyzer_new uses TRUE. */
+VpAnalyzer *vp_analyzer_new_full (const VpPuppet *puppet, guint lag, gboolean posteriors,
+                                  guint silence_frames, gboolean network);
 void vp_analyzer_free (VpAnalyzer *an);
 
 guint vp_analyzer_n_parts (const VpAnalyzer *an);
@@ -49,7 +53,8 @@ gboolean vp_analyzer_can_split (const VpAnalyzer *an);
 
 /* Features per pushed frame: voice_dims, or V_in with the context front end. */
 guint vp_analyzer_input_dims (const VpAnalyzer *an);
-/* Extra frames of look-ahead of the context front end (0 without it). */
+/* Extra frames of look-ahead of the context front end and the voice network
+ * (the larger of their last offsets; 0 without either). */
 guint vp_analyzer_context_lookahead (const VpAnalyzer *an);
 /* vp_analyzer_input_dims() of an analyzer of this (validated) puppet: the
  * raw features per frame it must be fed (what vpfeatures must produce). */
@@ -60,6 +65,15 @@ guint vp_analyzer_push (VpAnalyzer *an, const float *features);
 /* Next decided frame: n_parts global state indices, and (if enabled and
  * posteriors != NULL) n_states posteriors (each part's block sums to 1). */
 gboolean vp_analyzer_pop (VpAnalyzer *an, guint32 *states, float *posteriors);
+/* The puppet's voice network, when it has one (voice config "network-*",
+ * vp-train.h): its prediction of the coefficients of every part (Σ_p n_pc +
+ * n_pose values, parts in order) for each frame, the guide targets of
+ * vp_synthesizer_push_guided. 0: no network (or network = FALSE). */
+guint vp_analyzer_guide_dims (const VpAnalyzer *an);
+/* vp_analyzer_pop, and the frame's guide target (guide_dims floats) when
+ * guide != NULL and the analyzer has a network. */
+gboolean vp_analyzer_pop_guided (VpAnalyzer *an, guint32 *states, float *posteriors,
+                                 float *guide);
 void vp_analyzer_finish (VpAnalyzer *an);
 void vp_analyzer_reset (VpAnalyzer *an);
 guint vp_analyzer_pending (const VpAnalyzer *an);

@@ -99,4 +99,23 @@ gboolean vp_synth_posterior (const VpSynth *synth, const double *gamma, guint T,
                              double alpha, const double *y_prev, double *y,
                              GError **error);
 
+/* A per-frame target for the positions next to the states: frame t adds
+ * ½ Σ_a prec[a] (y_t,a − target[t·D + a])² to the objective, i.e. prec to
+ * the position block's diagonal of P_t and prec ⊙ target_t to its
+ * information. This is how a continuous voice → face regression (the
+ * puppet's voice network) steers the state trajectory: the states keep the
+ * dynamics, the target pulls the positions. prec: D values ≥ 0, finite. */
+typedef struct {
+  const double *target;   /* T × D */
+  const double *prec;     /* D */
+} VpSynthGuide;
+
+/* vp_synth_path (gamma NULL) or vp_synth_posterior (states ignored) with a
+ * guide (may be NULL: then exactly those). VP_ERROR_INVALID_ARG for a
+ * negative or non-finite guide precision, VP_ERROR_NUMERIC for a non-finite
+ * target value. */
+gboolean vp_synth_guided (const VpSynth *synth, const guint *states, const double *gamma,
+                          const VpSynthGuide *guide, guint T, double alpha,
+                          const double *y_prev, double *y, GError **error);
+
 G_END_DECLS

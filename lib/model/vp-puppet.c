@@ -369,3 +369,47 @@ vp_puppet_energy_index (const VpPuppet *puppet)
   off = vp_features_config_group_offset (&cfg, VP_FEATURE_BANDS);
   return off >= 0 ? off + 2 : -1;   /* E_low, E_mid, E_tot, voicing */
 }
+
+double
+vp_puppet_guide_weight (const VpPuppet *puppet)
+{
+  double w;
+  g_autoptr (GVariant) r = puppet->voice_config != NULL
+      ? g_variant_lookup_value (puppet->voice_config, "network-residual", G_VARIANT_TYPE ("ad"))
+      : NULL;
+
+  if (r == NULL || !g_variant_lookup (puppet->voice_config, "network-weight", "d", &w)
+      || !isfinite (w) || w < 0.0)
+    return 0.0;
+  return w;
+}
+
+gboolean
+vp_puppet_guide_precision (const VpPuppet *puppet, double weight, double *prec)
+{
+  g_autoptr (GVariant) r = NULL;
+  const double *res;
+  gsize n;
+  guint G = 0;
+
+  if (puppet->voice_config == NULL)
+    return FALSE;
+  r = g_variant_lookup_value (puppet->voice_config, "network-residual", G_VARIANT_TYPE ("ad"));
+  if (r == NULL)
+    return FALSE;
+  for (guint p = 0; p < puppet->n_parts; p++)
+    G += vp_puppet_part_dim (&puppet->parts[p]);
+  res = g_variant_get_fixed_array (r, &n, sizeof (double));
+  if (n != G)
+    return FALSE;
+  if (weight < 0.0)
+    weight = vp_puppet_guide_weight (puppet);
+  if (!isfinite (weight))
+    return FALSE;
+  for (guint a = 0; a < G; a++)
+    if (!(res[a] > 0.0) || !isfinite (res[a]))
+      return FALSE;
+  for (guint a = 0; a < G; a++)
+    prec[a] = weight / res[a];
+  return TRUE;
+}

@@ -130,4 +130,12 @@ VpPuppet *vp_puppet_new_builtin (guint n_parts);
  * features. */
 gint vp_puppet_energy_index (const VpPuppet *puppet);
 
+/* The guide's precisions for a puppet with a voice network (voice config
+ * "network-residual", "network-weight"): prec[a] = weight / residual[a] for
+ * the Σ_p n_pc + n_pose coefficients. weight < 0 takes the puppet's
+ * "network-weight". FALSE (prec untouched) without a usable network. */
+gboolean vp_puppet_guide_precision (const VpPuppet *puppet, double weight, double *prec);
+/* The puppet's default guide weight (0 without a network). */
+double vp_puppet_guide_weight (const VpPuppet *puppet);
+
 G_END_DECLS

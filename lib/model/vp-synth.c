@@ -278,16 +278,10 @@ vp_synth_posterior_frame (guint t, gpointer data, const double **prec, const dou
   *info = si;
 }
 
-gboolean
-vp_synth_posterior (const VpSynth *synth, const double *gamma, guint T,
-                    double alpha, const double *y_prev, double *y, GError **error)
+static gboolean
+vp_synth_check_gamma (const VpSynth *synth, const double *gamma, guint T, GError **error)
 {
-  const guint K = synth != NULL ? synth->n_states : 0;
-  VpGeodesicParams params;
-  VpSynthPostCtx ctx;
-
-  g_return_val_if_fail (synth != NULL, FALSE);
-  g_return_val_if_fail (T == 0 || (gamma != NULL && y != NULL), FALSE);
+  const guint K = synth->n_states;
 
   for (guint t = 0; t < T; t++) {
     const double *row = gamma + (gsize) t * K;
@@ -311,6 +305,21 @@ vp_synth_posterior (const VpSynth *synth, const double *gamma, guint T,
       return FALSE;
     }
   }
+  return TRUE;
+}
+
+gboolean
+vp_synth_posterior (const VpSynth *synth, const double *gamma, guint T,
+                    double alpha, const double *y_prev, double *y, GError **error)
+{
+  VpGeodesicParams params;
+  VpSynthPostCtx ctx;
+
+  g_return_val_if_fail (synth != NULL, FALSE);
+  g_return_val_if_fail (T == 0 || (gamma != NULL && y != NULL), FALSE);
+
+  if (!vp_synth_check_gamma (synth, gamma, T, error))
+    return FALSE;
   params.dim = synth->dim;
   params.alpha = alpha;
   params.diagonal = synth->diagonal;
@@ -318,4 +327,91 @@ vp_synth_posterior (const VpSynth *synth, const double *gamma, guint T,
   ctx.gamma = gamma;
   ctx.marginal_first = (y_prev == NULL);
   return vp_geodesic_solve_info (&params, T, vp_synth_posterior_frame, &ctx, y_prev, y, error);
+}
+
+/* ---- guided ---- */
+
+typedef struct {
+  VpSynthPathCtx      path;
+  VpSynthPostCtx      post;
+  const VpSynthGuide *guide;
+} VpSynthGuidedCtx;
+
+static void
+vp_synth_guided_frame (guint t, gpointer data, const double **prec, const double **info,
+                       double *sp, double *si)
+{
+  const VpSynthGuidedCtx *c = data;
+  const VpSynth *sy = c->path.synth;
+  const guint D = sy->dim, n = 2 * D;
+  const double *tg = c->guide->target + (gsize) t * D;
+
+  if (c->post.gamma != NULL)
+    vp_synth_posterior_frame (t, (gpointer) &c->post, prec, info, sp, si);
+  else
+    vp_synth_path_frame (t, (gpointer) &c->path, prec, info, sp, si);
+  /* the state tables are shared: copy before adding the guide */
+  if (*prec != sp) {
+    if (sy->diagonal)
+      for (guint i = 0; i < n; i++)
+        sp[(gsize) i * n + i] = (*prec)[(gsize) i * n + i];
+    else
+      memcpy (sp, *prec, sizeof (double) * n * n);
+  }
+  if (*info != si)
+    memcpy (si, *info, sizeof (double) * n);
+  for (guint a = 0; a < D; a++) {
+    sp[(gsize) a * n + a] += c->guide->prec[a];
+    si[a] += c->guide->prec[a] * tg[a];
+  }
+  *prec = sp;
+  *info = si;
+}
+
+gboolean
+vp_synth_guided (const VpSynth *synth, const guint *states, const double *gamma,
+                 const VpSynthGuide *guide, guint T, double alpha,
+                 const double *y_prev, double *y, GError **error)
+{
+  VpGeodesicParams params;
+  VpSynthGuidedCtx ctx;
+
+  g_return_val_if_fail (synth != NULL, FALSE);
+  g_return_val_if_fail (T == 0 || ((states != NULL || gamma != NULL) && y != NULL), FALSE);
+
+  if (guide == NULL)
+    return gamma != NULL ? vp_synth_posterior (synth, gamma, T, alpha, y_prev, y, error)
+        : vp_synth_path (synth, states, T, alpha, y_prev, y, error);
+  g_return_val_if_fail (guide->prec != NULL && (T == 0 || guide->target != NULL), FALSE);
+  for (guint a = 0; a < synth->dim; a++)
+    if (!isfinite (guide->prec[a]) || guide->prec[a] < 0.0) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+                   "synth: guide precision %u is %g (must be finite and ≥ 0)", a, guide->prec[a]);
+      return FALSE;
+    }
+  for (gsize i = 0; i < (gsize) T * synth->dim; i++)
+    if (!isfinite (guide->target[i])) {
+      g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC,
+                   "synth: guide target at frame %u is NaN or infinite", (guint) (i / synth->dim));
+      return FALSE;
+    }
+  if (gamma != NULL) {
+    if (!vp_synth_check_gamma (synth, gamma, T, error))
+      return FALSE;
+  } else {
+    for (guint t = 0; t < T; t++)
+      if (states[t] >= synth->n_states) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+                     "synth: state %u at frame %u is out of range (the model has %u states)",
+                     states[t], t, synth->n_states);
+        return FALSE;
+      }
+  }
+  params.dim = synth->dim;
+  params.alpha = alpha;
+  params.diagonal = synth->diagonal;
+  ctx.path = (VpSynthPathCtx) { synth, states };
+  ctx.post = (VpSynthPostCtx) { synth, gamma, y_prev == NULL };
+  ctx.guide = guide;
+  return vp_geodesic_solve_info (&params, T, vp_synth_guided_frame, &ctx, y_prev, y, error);
 }

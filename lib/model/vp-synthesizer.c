@@ -22,6 +22,9 @@ struct _VpSynthesizer {
   /* input state frames of the current utterance, from in_base on */
   GArray *in_states;        /* guint32, n_parts per frame */
   GArray *in_post;          /* float, n_states per frame (use_posteriors only) */
+  GArray *in_guide;         /* double, guide_dims per frame (guide on only) */
+  double *guide_prec;       /* guide_dims, or NULL: off */
+  guint guide_dims;
   guint64 in_base, n_in;
   /* output */
   guint64 emitted;          /* output frames of this utterance already solved */
@@ -76,7 +79,9 @@ vp_synthesizer_new (const VpPuppet *puppet, const VpSynthesizerConfig *config, G
       return NULL;
     }
     sy->y_prev[p] = g_new0 (double, d);
+    sy->guide_dims += d;
   }
+  sy->in_guide = g_array_new (FALSE, FALSE, sizeof (double));
   sy->in_states = g_array_new (FALSE, FALSE, sizeof (guint32));
   sy->in_post = g_array_new (FALSE, FALSE, sizeof (float));
   return sy;
@@ -97,6 +102,9 @@ vp_synthesizer_free (VpSynthesizer *sy)
     g_array_unref (sy->in_states);
   if (sy->in_post)
     g_array_unref (sy->in_post);
+  if (sy->in_guide)
+    g_array_unref (sy->in_guide);
+  g_free (sy->guide_prec);
   g_free (sy->synth);
   g_free (sy->y_prev);
   g_free (sy->coeff);
@@ -116,6 +124,35 @@ guint
 vp_synthesizer_n_points (const VpSynthesizer *sy)
 {
   return sy->n_points;
+}
+
+void
+vp_synthesizer_set_guide (VpSynthesizer *sy, const double *prec)
+{
+  gboolean on = FALSE;
+
+  for (guint i = 0; prec != NULL && i < sy->guide_dims; i++)
+    on |= prec[i] > 0.0;
+  g_clear_pointer (&sy->guide_prec, g_free);
+  if (on) {
+    sy->guide_prec = g_new (double, sy->guide_dims);
+    for (guint i = 0; i < sy->guide_dims; i++)
+      sy->guide_prec[i] = isfinite (prec[i]) && prec[i] > 0.0 ? prec[i] : 0.0;
+  }
+  /* frames pushed before keep no guide: the current utterance restarts its
+   * guide column from here (missing targets are the frames' own states) */
+}
+
+gboolean
+vp_synthesizer_has_guide (const VpSynthesizer *sy)
+{
+  return sy->guide_prec != NULL;
+}
+
+guint
+vp_synthesizer_guide_dims (const VpSynthesizer *sy)
+{
+  return sy->guide_dims;
 }
 
 /* Input frame for output frame k of the utterance: nearest in time,
@@ -168,8 +205,9 @@ solve_range (VpSynthesizer *sy, guint64 end, guint64 emit_upto, GError **error)
 {
   guint64 k0 = sy->emitted, n = end - k0, n_emit = emit_upto - k0;
   g_autofree guint *path = NULL;
-  g_autofree double *gamma = NULL;
+  g_autofree double *gamma = NULL, *target = NULL, *prec = NULL;
   double **y;
+  guint goff = 0;
   gboolean ok = TRUE;
 
   if (n == 0)
@@ -178,6 +216,10 @@ solve_range (VpSynthesizer *sy, guint64 end, guint64 emit_upto, GError **error)
   path = g_new (guint, n);
   if (sy->cfg.use_posteriors)
     gamma = g_new (double, n * sy->n_states);
+  if (sy->guide_prec != NULL) {
+    target = g_new (double, n * sy->guide_dims);
+    prec = g_new (double, sy->guide_dims);
+  }
 
   for (guint p = 0; p < sy->n_parts && ok; p++) {
     guint kk = sy->k[p];
@@ -197,12 +239,36 @@ solve_range (VpSynthesizer *sy, guint64 end, guint64 emit_upto, GError **error)
           gamma[i * kk + s] = sum > 0.0 ? gamma[i * kk + s] / sum : (s == path[i] ? 1.0 : 0.0);
       }
     }
-    if (gamma != NULL)
+    if (target != NULL) {
+      /* frames pushed while the guide was off have no target: they get
+       * precision 0 through a target equal to nothing, so use the whole
+       * guide only when every frame of the range carries one */
+      guint d = sy->dim[p];
+      guint64 have = sy->in_guide->len / sy->guide_dims;
+      VpSynthGuide g = { target, prec };
+      gboolean all = TRUE;
+
+      for (guint64 i = 0; i < n; i++) {
+        guint64 j = input_for_output (sy, k0 + i) - sy->in_base;
+
+        if (j >= have) {
+          all = FALSE;
+          break;
+        }
+        memcpy (target + i * d, &g_array_index (sy->in_guide, double, j * sy->guide_dims + goff),
+            sizeof (double) * d);
+      }
+      memcpy (prec, sy->guide_prec + goff, sizeof (double) * d);
+      goff += d;
+      ok = vp_synth_guided (sy->synth[p], path, gamma, all ? &g : NULL, n, sy->alpha,
+          sy->have_prev ? sy->y_prev[p] : NULL, y[p], error);
+    } else if (gamma != NULL) {
       ok = vp_synth_posterior (sy->synth[p], gamma, n, sy->alpha,
           sy->have_prev ? sy->y_prev[p] : NULL, y[p], error);
-    else
+    } else {
       ok = vp_synth_path (sy->synth[p], path, n, sy->alpha,
           sy->have_prev ? sy->y_prev[p] : NULL, y[p], error);
+    }
   }
 
   for (guint64 i = 0; ok && i < n_emit; i++) {
@@ -249,6 +315,10 @@ solve_range (VpSynthesizer *sy, guint64 end, guint64 emit_upto, GError **error)
         g_array_remove_range (sy->in_states, 0, (guint) (drop * sy->n_parts));
         if (sy->cfg.use_posteriors)
           g_array_remove_range (sy->in_post, 0, (guint) (drop * sy->n_states));
+        if (sy->in_guide->len >= drop * sy->guide_dims)
+          g_array_remove_range (sy->in_guide, 0, (guint) (drop * sy->guide_dims));
+        else
+          g_array_set_size (sy->in_guide, 0);
         sy->in_base += drop;
       }
     }
@@ -263,6 +333,13 @@ gboolean
 vp_synthesizer_push (VpSynthesizer *sy, const guint32 *states, const float *posteriors,
                      GError **error)
 {
+  return vp_synthesizer_push_guided (sy, states, posteriors, NULL, error);
+}
+
+gboolean
+vp_synthesizer_push_guided (VpSynthesizer *sy, const guint32 *states, const float *posteriors,
+                            const float *guide, GError **error)
+{
   for (guint p = 0; p < sy->n_parts; p++)
     if (states[p] < sy->offset[p] || states[p] >= sy->offset[p] + sy->k[p]) {
       g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
@@ -275,9 +352,28 @@ vp_synthesizer_push (VpSynthesizer *sy, const guint32 *states, const float *post
         "posterior-weighted synthesis needs state posteriors");
     return FALSE;
   }
+  if (sy->guide_prec != NULL && guide == NULL) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "guided synthesis needs the guide's target for every frame");
+    return FALSE;
+  }
   g_array_append_vals (sy->in_states, states, sy->n_parts);
   if (sy->cfg.use_posteriors)
     g_array_append_vals (sy->in_post, posteriors, sy->n_states);
+  if (sy->guide_prec != NULL) {
+    /* keep the guide column aligned with the state frames */
+    guint64 want = (sy->n_in - sy->in_base) * sy->guide_dims;
+
+    if (sy->in_guide->len < want) {
+      g_array_set_size (sy->in_guide, 0);   /* frames without a target: none of them guided */
+    }
+    if (sy->in_guide->len == want)
+      for (guint i = 0; i < sy->guide_dims; i++) {
+        double v = isfinite (guide[i]) ? guide[i] : 0.0;
+
+        g_array_append_val (sy->in_guide, v);
+      }
+  }
   sy->n_in++;
 
   if (sy->cfg.lag != VP_DECODER_WHOLE) {
@@ -314,6 +410,7 @@ start_utterance (VpSynthesizer *sy)
   sy->in_base = 0;
   g_array_set_size (sy->in_states, 0);
   g_array_set_size (sy->in_post, 0);
+  g_array_set_size (sy->in_guide, 0);
 }
 
 gboolean

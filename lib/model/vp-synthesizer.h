@@ -37,6 +37,20 @@ guint vp_synthesizer_n_points (const VpSynthesizer *sy);
 gboolean vp_synthesizer_push (VpSynthesizer *sy, const guint32 *states, const float *posteriors,
                               GError **error);
 
+/* The guide (vp_synth_guided): a per-frame target for the coefficients of
+ * every part (Σ_p n_pc + n_pose values, parts in order), for example the
+ * puppet's voice network. prec: one precision per coefficient (copied;
+ * NULL or all zero switches the guide off). While it is on, every frame must
+ * be pushed with vp_synthesizer_push_guided. */
+void vp_synthesizer_set_guide (VpSynthesizer *sy, const double *prec);
+gboolean vp_synthesizer_has_guide (const VpSynthesizer *sy);
+guint vp_synthesizer_guide_dims (const VpSynthesizer *sy);
+/* vp_synthesizer_push with the frame's guide target (guide_dims floats, may
+ * be NULL only while the guide is off). */
+gboolean vp_synthesizer_push_guided (VpSynthesizer *sy, const guint32 *states,
+                                     const float *posteriors, const float *guide,
+                                     GError **error);
+
 typedef struct {
   guint64 index;        /* output frame index since the last reset */
   float   confidence;   /* posterior of the chosen states when known, else 1 */

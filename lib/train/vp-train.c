@@ -21,6 +21,7 @@
 #include "vp-baumwelch.h"
 #include "vp-pca.h"
 #include "vp-remap.h"
+#include "model/vp-mlp.h"
 
 #define N_POSE 4
 
@@ -71,7 +72,13 @@ vp_train_config_init (VpTrainConfig *cfg)
     .n_context = 5,
     .context_dims = 20,
     .context_reg = 1e-3,
+    .n_network = 17,
+    .network_hidden = 128,
+    .network_epochs = 30,
+    .network_weight = 8.0,
   };
+  for (gint k = 0; k < 17; k++)
+    cfg->network_offsets[k] = k - 8;
 }
 
 gboolean
@@ -162,6 +169,22 @@ vp_train_new (const VpTrainConfig *cfg, GError **error)
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
         "the context front end needs at least one dimension and a non-negative LDA loading");
     return NULL;
+  }
+  if (cfg->network_hidden > 0) {
+    if (cfg->n_network == 0 || cfg->n_network > VP_TRAIN_MAX_NETWORK_CONTEXT
+        || cfg->network_epochs == 0 || !(cfg->network_weight >= 0.0)
+        || !isfinite (cfg->network_weight) || cfg->network_hidden > 4096) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "the voice network needs 1 to %d frame offsets, 1 to 4096 hidden units, at least one "
+          "epoch and a finite guide weight ≥ 0", VP_TRAIN_MAX_NETWORK_CONTEXT);
+      return NULL;
+    }
+    for (guint k = 0; k < cfg->n_network; k++)
+      if (cfg->network_offsets[k] < -100 || cfg->network_offsets[k] > 100) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+            "voice network offset %d is outside [-100, 100] frames", cfg->network_offsets[k]);
+        return NULL;
+      }
   }
   tr = g_new0 (VpTrain, 1);
   tr->cfg = *cfg;
@@ -368,6 +391,7 @@ typedef struct {
   double      *scale, *offset;   /* D */
   VpBwModel   *model;
   VpBwResult   res;
+  double      *pos;        /* U × (C + Q): the unscaled positions of the used frames */
   guint        states_requested;
   /* diagnostics */
   VpPerplexity pp_stat, pp_occ;
@@ -378,6 +402,7 @@ static void
 part_clear (Part *p)
 {
   g_free (p->points);
+  g_free (p->pos);
   vp_pca_free (p->pca);
   g_free (p->scale);
   g_free (p->offset);
@@ -528,6 +553,10 @@ train_part (VpTrain *tr, Part *p, guint index, ProgressFwd *fwd, GError **error)
       base += sq->T;
     }
   }
+
+  p->pos = g_new (double, (gsize) U * Cq);
+  for (guint t = 0; t < U; t++)
+    memcpy (p->pos + (gsize) t * Cq, obs + (gsize) t * p->D, sizeof (double) * Cq);
 
   /* block scaling: one factor per group, pose positions centred */
   var = g_new0 (double, p->D);
@@ -853,6 +882,142 @@ context_front_end (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
   return TRUE;
 }
 
+/* ---- the voice network ---- */
+
+typedef struct {
+  const VpTrain *tr;
+  const double *vmean, *vstd;
+  const guint *seq_of, *t_of;   /* used frame → sequence, frame */
+} NetRows;
+
+static void
+net_row (guint64 r, gpointer user_data, double *x)
+{
+  const NetRows *nr = user_data;
+  const VpTrainConfig *cfg = &nr->tr->cfg;
+  const Seq *sq = g_ptr_array_index (nr->tr->seqs, nr->seq_of[r]);
+  guint V = cfg->voice_dims;
+
+  for (guint k = 0; k < cfg->n_network; k++) {
+    gint64 tt = CLAMP ((gint64) nr->t_of[r] + cfg->network_offsets[k], 0, (gint64) sq->T - 1);
+
+    for (guint i = 0; i < V; i++)
+      x[(gsize) k * V + i] = (sq->voice[(gsize) tt * V + i] - nr->vmean[i]) / nr->vstd[i];
+  }
+}
+
+static gboolean
+net_progress (guint epoch, gpointer user_data)
+{
+  ProgressFwd *f = user_data;
+
+  f->prog.iteration = epoch;
+  return report (f, "network");
+}
+
+/* Trains the voice network on the used frames (inputs: the voice z-scored
+ * with vmean/vstd and spliced at the network offsets, clamped to each
+ * sequence, as vp_analyzer splices an utterance; targets: the positions of
+ * every part side by side, standardised) and stores it in the voice config. */
+static gboolean
+network_stage (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
+               const double *vmean, const double *vstd, VpPuppet *pp, ProgressFwd *fwd,
+               GError **error)
+{
+  const VpTrainConfig *cfg = &tr->cfg;
+  guint V = cfg->voice_dims, G = 0, Din = cfg->n_network * V;
+  g_autofree guint *seq_of = g_new (guint, U), *t_of = g_new (guint, U);
+  g_autofree double *y = NULL, *ymean = NULL, *ysd = NULL, *resid = NULL;
+  g_autofree gint32 *o = g_new (gint32, cfg->n_network);
+  g_autoptr (VpMlp) mlp = NULL;
+  VpMlpConfig mc;
+  NetRows nr = { tr, vmean, vstd, seq_of, t_of };
+  GVariantDict d;
+  guint row = 0;
+
+  for (guint q = 0; q < n_parts; q++)
+    G += parts[q].C + parts[q].Q;
+  for (guint s = 0; s < tr->seqs->len; s++) {
+    const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+    for (guint t = 1; sq->T >= 2 && t < sq->T; t++, row++) {
+      seq_of[row] = s;
+      t_of[row] = t;
+    }
+  }
+  g_assert (row == U);
+  y = g_new (double, (gsize) U * G);
+  for (guint q = 0, off = 0; q < n_parts; off += parts[q].C + parts[q].Q, q++) {
+    guint Cq = parts[q].C + parts[q].Q;
+
+    for (guint t = 0; t < U; t++)
+      memcpy (y + (gsize) t * G + off, parts[q].pos + (gsize) t * Cq, sizeof (double) * Cq);
+  }
+  ymean = g_new (double, G);
+  ysd = g_new (double, G);
+  vp_zscore_fit (y, U, G, ymean, ysd);
+  for (guint t = 0; t < U; t++)
+    for (guint a = 0; a < G; a++)
+      y[(gsize) t * G + a] = (y[(gsize) t * G + a] - ymean[a]) / ysd[a];
+
+  vp_mlp_config_init (&mc);
+  mc.hidden = cfg->network_hidden;
+  mc.epochs = cfg->network_epochs;
+  mc.seed = cfg->seed ^ 0x6e6574u;
+  mc.progress = net_progress;
+  mc.progress_data = fwd;
+  fwd->prog.max_iterations = cfg->network_epochs;
+  mlp = vp_mlp_train (&mc, Din, G, U, net_row, &nr, y, error);
+  if (mlp == NULL)
+    return FALSE;
+
+  /* residual variance on the training frames, in position units */
+  resid = g_new0 (double, G);
+  {
+    const guint C = 256;
+    g_autofree double *x = g_new (double, (gsize) C * Din), *h = g_new (double, (gsize) C * mlp->n_hidden);
+    g_autofree double *yp = g_new (double, (gsize) C * G);
+
+    for (guint r0 = 0; r0 < U; r0 += C) {
+      guint nb = MIN (C, U - r0);
+
+      for (guint r = 0; r < nb; r++)
+        net_row (r0 + r, &nr, x + (gsize) r * Din);
+      vp_mlp_forward (mlp, x, nb, yp, h);
+      for (guint r = 0; r < nb; r++)
+        for (guint a = 0; a < G; a++) {
+          double e = (yp[(gsize) r * G + a] - y[(gsize) (r0 + r) * G + a]) * ysd[a];
+
+          resid[a] += e * e / U;
+        }
+    }
+  }
+  for (guint a = 0; a < G; a++)
+    resid[a] = MAX (resid[a], 1e-12 * ysd[a] * ysd[a]);
+
+  for (guint k = 0; k < cfg->n_network; k++)
+    o[k] = cfg->network_offsets[k];
+  g_variant_dict_init (&d, pp->voice_config);
+#define AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
+  g_variant_dict_insert_value (&d, "network-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, o, cfg->n_network, sizeof (gint32)));
+  AD ("network-mean", vmean, V);
+  AD ("network-std", vstd, V);
+  AD ("network-w1", mlp->w1, (gsize) mlp->n_hidden * Din);
+  AD ("network-b1", mlp->b1, mlp->n_hidden);
+  AD ("network-w2", mlp->w2, (gsize) G * mlp->n_hidden);
+  AD ("network-b2", mlp->b2, G);
+  AD ("network-out-mean", ymean, G);
+  AD ("network-out-scale", ysd, G);
+  AD ("network-residual", resid, G);
+#undef AD
+  g_variant_dict_insert (&d, "network-weight", "d", cfg->network_weight);
+  g_clear_pointer (&pp->voice_config, g_variant_unref);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  return TRUE;
+}
+
 VpPuppet *
 vp_train_run (VpTrain *tr, VpTrainProgressFunc func, gpointer user_data, GError **error)
 {
@@ -983,6 +1148,14 @@ vp_train_run (VpTrain *tr, VpTrainProgressFunc func, gpointer user_data, GError 
   for (guint q = 0; q < n_parts; q++)
     if (!store_part (tr, &parts[q], &pp->parts[q], zvoice, U, pp->voice_dims, error))
       goto out;
+  if (cfg->network_hidden > 0) {
+    /* the raw features' z-score: context-mean/std, or the plain voice_mean/std */
+    const double *nm = vmean != NULL ? vmean : pp->voice_mean;
+    const double *ns = vstd != NULL ? vstd : pp->voice_std;
+
+    if (!network_stage (tr, parts, n_parts, U, nm, ns, pp, &fwd, error))
+      goto out;
+  }
 
   {
     GVariantDict meta;

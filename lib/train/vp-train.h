@@ -28,6 +28,7 @@ typedef enum {
 } VpTrainPrior;
 
 #define VP_TRAIN_MAX_CONTEXT 16
+#define VP_TRAIN_MAX_NETWORK_CONTEXT 32
 
 typedef struct {
   /* the streams */
@@ -68,6 +69,19 @@ typedef struct {
   guint        n_context;
   guint        context_dims;
   double       context_reg;     /* LDA within-class loading (default 1e-3) */
+  /* the voice network (docs/training.md, "The guide"): a regression from the
+   * z-scored voice spliced at network_offsets straight to the coefficients
+   * of every part (one hidden layer of network_hidden ReLU units, dropout,
+   * Adam, network_epochs passes), stored in the voice config ("network-*")
+   * with its residual variance on the training frames and the default guide
+   * weight network_weight. At synthesis it pulls the state trajectory
+   * towards its prediction (vp_synth_guided). network_hidden = 0 turns it
+   * off. Default offsets −8…8, 128 units, 30 epochs, weight 8. */
+  gint         network_offsets[VP_TRAIN_MAX_NETWORK_CONTEXT];   /* each in [−100, 100] */
+  guint        n_network;
+  guint        network_hidden;
+  guint        network_epochs;
+  double       network_weight;
 } VpTrainConfig;
 
 void vp_train_config_init (VpTrainConfig *config);
@@ -100,7 +114,8 @@ guint64 vp_train_n_frames (const VpTrain *train);        /* usable: Σ (T − 1)
 
 typedef struct {
   const gchar *stage;          /* "pca", "init", "em", "extinction" (an epoch of an extinction
-                                  trial: a candidate with a state removed), "remap", "done" */
+                                  trial: a candidate with a state removed), "remap", "network"
+                                  (iteration: the network's epoch), "done" */
   guint        part, n_parts;
   const gchar *part_name;
   guint        iteration, max_iterations;

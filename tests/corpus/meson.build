@@ -6,7 +6,7 @@ if espeak_dep.found()
 endif
 vp_untrack = executable('vp-untrack', 'vp-untrack.c', dependencies : [vp_lib_dep])
 if zlib_dep.found() and fs.exists('../../lib/train/vp-train.c')
-  vp_eval = executable('vp-eval', 'vp-eval.c', 'vp-mlp.c', dependencies : [vp_lib_dep, zlib_dep])
+  vp_eval = executable('vp-eval', 'vp-eval.c', dependencies : [vp_lib_dep, zlib_dep])
 endif
 
 if espeak_dep.found() and zlib_dep.found() and fs.exists('../../lib/train/vp-train.c')

@@ -58,7 +58,7 @@
 #include "model/vp-synthesizer.h"
 #include "train/vp-train.h"
 #include "train/vp-remap.h"
-#include "vp-mlp.h"
+#include "model/vp-mlp.h"
 
 #define FPS_N 30000
 #define FPS_D 1001
@@ -483,6 +483,8 @@ static gboolean train_split = FALSE;
 static gboolean train_anneal = FALSE;
 /* --context experiment: u->voice holds the features projected here */
 static gboolean voice_projected = FALSE;
+static gboolean no_guide = FALSE;
+static double guide_weight = -1.0;   /* < 0: the puppet's */
 
 static VpPuppet *
 train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint iters,
@@ -511,6 +513,8 @@ train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint it
   cfg.anneal = cfg.anneal || train_anneal;
   cfg.prior = prior;
   cfg.seed = seed;
+  if (prior == VP_TRAIN_PRIOR_ML || no_guide)
+    cfg.network_hidden = 0;   /* the conventional row is the paper's model */
   cfg.max_iterations = iters;
   if (train_ctx_n >= 0) {
     cfg.n_context = (guint) train_ctx_n;
@@ -583,6 +587,39 @@ synthesise (const VpPuppet *pp, const guint32 *states, const float *post, guint 
   return out;
 }
 
+/* Posterior-weighted synthesis guided by the puppet's voice network
+ * (guide: T × guide dims from the analyzer; weight < 0: the puppet's). */
+static float *
+synthesise_guided (const VpPuppet *pp, const guint32 *states, const float *post, guint T,
+    const float *guide, double weight)
+{
+  VpSynthesizerConfig cfg = { FPS_N, FPS_D, FPS_N, FPS_D, VP_DECODER_WHOLE, post != NULL, 1.0 };
+  g_autoptr (GError) error = NULL;
+  VpSynthesizer *sy = vp_synthesizer_new (pp, &cfg, &error);
+  float *out = g_new (float, (gsize) T * 2 * NP);
+  guint n = 0, K = vp_puppet_total_states (pp), G;
+  g_autofree double *prec = NULL;
+  VpSynthFrame fr;
+
+  g_assert (sy != NULL);
+  G = vp_synthesizer_guide_dims (sy);
+  prec = g_new (double, G);
+  if (!vp_puppet_guide_precision (pp, weight, prec))
+    g_error ("the puppet has no voice network");
+  vp_synthesizer_set_guide (sy, prec);
+  for (guint t = 0; t < T; t++)
+    if (!vp_synthesizer_push_guided (sy, states + (gsize) t * pp->n_parts,
+            post ? post + (gsize) t * K : NULL, guide + (gsize) t * G, &error))
+      g_error ("%s", error->message);
+  if (!vp_synthesizer_finish (sy, &error))
+    g_error ("%s", error->message);
+  while (n < T && vp_synthesizer_pop (sy, &fr, out + (gsize) n * 2 * NP))
+    n++;
+  g_assert (n == T);
+  vp_synthesizer_free (sy);
+  return out;
+}
+
 typedef struct {
   double path_entropy;
   guint64 frames;
@@ -592,8 +629,10 @@ typedef struct {
 /* Voice → states with the puppet's analyzer (whole utterance). */
 static double emission_scale = 0.0;   /* 0: the puppet's */
 
+/* guide: T × guide dims of the voice network (may be NULL). */
 static void
-decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, PathStats *ps)
+decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, float *guide,
+    PathStats *ps)
 {
   VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, TRUE, 0);
   VpFbStats st;
@@ -609,8 +648,9 @@ decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, Pa
   for (guint t = 0; t < u->T; t++)
     vp_analyzer_push (an, raw ? u->raw + (gsize) t * u->Vraw : u->voice + (gsize) t * u->V);
   vp_analyzer_finish (an);
-  while (vp_analyzer_pop (an, states + (gsize) n * pp->n_parts,
-          post + (gsize) n * vp_puppet_total_states (pp)))
+  while (vp_analyzer_pop_guided (an, states + (gsize) n * pp->n_parts,
+          post + (gsize) n * vp_puppet_total_states (pp),
+          guide != NULL ? guide + (gsize) n * vp_analyzer_guide_dims (an) : NULL))
     n++;
   g_assert (n == u->T);
   if (vp_analyzer_get_stats (an, &nf, &st)) {
@@ -715,7 +755,7 @@ dump_utterances (const VpPuppet *pp, GPtrArray *utts, const char *dir)
     PathStats dummy = { 0, };
 
     oracle_states (pp, u, orc);
-    decode_voice (pp, u, st, post, &dummy);
+    decode_voice (pp, u, st, post, NULL, &dummy);
     f = open_or_die (rp, "wb");
     fwrite (u->raw, sizeof (float), (gsize) u->T * u->Vraw, f);
     fclose (f);
@@ -1042,11 +1082,12 @@ use_tracked (GPtrArray *utts, const char *dir, TrackErr err[3])
 
 /* ---- main ----------------------------------------------------------------- */
 
-enum { M_MEAN, M_ORACLE, M_RIDGE, M_ML, M_ENT, M_ENT_POST, M_NET, N_METHODS };
+enum { M_MEAN, M_ORACLE, M_RIDGE, M_ML, M_ENT, M_ENT_POST, M_GUIDED, M_NET, N_METHODS };
 static const char *const method_names[N_METHODS] = {
   "mean face", "state sequence (oracle, from the true face)", "ridge regression, ±5 frames of audio",
   "conventional HMM (maximum likelihood), Viterbi", "entropic puppet, Viterbi",
   "entropic puppet, posterior-weighted",
+  "entropic puppet, posterior-weighted, guided by its voice network (the product)",
   "voice network, ±8 frames of audio straight to the landmarks (reference, not the product)",
 };
 
@@ -1086,6 +1127,8 @@ main (int argc, char **argv)
     { "lda-reg", 0, 0, G_OPTION_ARG_DOUBLE, &lda_reg, "LDA within-class loading (default 1e-3)", "R" },
     { "emission-scale", 0, 0, G_OPTION_ARG_DOUBLE, &emission_scale, "Emission weight κ of the analyzer (default: the puppet's)", "K" },
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
+    { "no-guide", 0, 0, G_OPTION_ARG_NONE, &no_guide, "Train the entropic puppet without its voice network (no guided row)", NULL },
+    { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "Weight of the voice network's guide (default: the puppet's)", "W" },
     { "network", 0, 0, G_OPTION_ARG_NONE, &network, "Also score a nonlinear regression (voice network, ±8 frames, 128 units) from the voice straight to the landmarks", NULL },
     { "dump", 0, 0, G_OPTION_ARG_FILENAME, &dump, "Experiment: write raw features, oracle and voice-decoded states and posteriors of the entropic puppet per utterance to DIR", "DIR" },
     { "train-landmarks", 0, 0, G_OPTION_ARG_FILENAME, &train_landmarks, "Train from DIR/<id>.csv (e.g. tracked, vp-untrack) instead of the ground truth; scores stay against the truth", "DIR" },
@@ -1102,6 +1145,7 @@ main (int argc, char **argv)
   double t_ent, t_ml;
   Ridge ridge;
   guint64 train_frames = 0;
+  guint G = 0;   /* guide dims of the entropic puppet's voice network */
 
   g_option_context_add_main_entries (ctx, entries, NULL);
   if (!g_option_context_parse (ctx, &argc, &argv, &error) || argc < 2) {
@@ -1170,9 +1214,9 @@ main (int argc, char **argv)
 
       if (strcmp (u->split, "test-sentence") != 0)
         continue;
-      decode_voice (ent, u, s0, p0, &dummy);
+      decode_voice (ent, u, s0, p0, NULL, &dummy);
       attach_context (ent, off, m, cmean, cstd, Vin, proj);
-      decode_voice (ent, u, s1, p0, &dummy);
+      decode_voice (ent, u, s1, p0, NULL, &dummy);
       for (guint t = 0; t < u->T; t++)
         differ += s0[t * ent->n_parts] != s1[t * ent->n_parts];
       fprintf (stderr, "diagnose: context front end in the analyzer vs projected here: %u of %u "
@@ -1205,6 +1249,12 @@ main (int argc, char **argv)
   if (network)
     net = net_train (&ridge, ent, utts, (guint32) seed);
   memset (ps, 0, sizeof ps);
+  {
+    VpAnalyzer *an = vp_analyzer_new (ent, VP_DECODER_WHOLE, FALSE, 0);
+
+    G = vp_analyzer_guide_dims (an);
+    vp_analyzer_free (an);
+  }
 
   for (int sp = 0; sp < 2; sp++) {
     Score sc[N_METHODS];
@@ -1220,6 +1270,7 @@ main (int argc, char **argv)
       g_autofree guint32 *st_ml = g_new (guint32, (gsize) u->T * ml->n_parts);
       g_autofree float *post_ml = g_new (float, (gsize) u->T * Kml);
       g_autofree float *y = NULL;
+      g_autofree float *guide = G > 0 ? g_new (float, (gsize) u->T * G) : NULL;
 
       if (strcmp (u->split, splits[sp]) != 0)
         continue;
@@ -1242,17 +1293,22 @@ main (int argc, char **argv)
         g_free (y);
       }
 
-      decode_voice (ml, u, st_ml, post_ml, &ps[sp][0]);
+      decode_voice (ml, u, st_ml, post_ml, NULL, &ps[sp][0]);
       y = synthesise (ml, st_ml, NULL, u->T);
       score_add (&sc[M_ML], u->points, y, u->T, ent->mean_face);
       g_free (y);
 
-      decode_voice (ent, u, st, post, &ps[sp][1]);
+      decode_voice (ent, u, st, post, guide, &ps[sp][1]);
       y = synthesise (ent, st, NULL, u->T);
       score_add (&sc[M_ENT], u->points, y, u->T, ent->mean_face);
       g_free (y);
       y = synthesise (ent, st, post, u->T);
       score_add (&sc[M_ENT_POST], u->points, y, u->T, ent->mean_face);
+      if (guide != NULL) {
+        g_free (y);
+        y = synthesise_guided (ent, st, post, u->T, guide, guide_weight);
+        score_add (&sc[M_GUIDED], u->points, y, u->T, ent->mean_face);
+      }
     }
     for (int m = 0; m < N_METHODS; m++)
       res[sp][m] = score_result (&sc[m]);
@@ -1287,7 +1343,8 @@ main (int argc, char **argv)
   printf ("\n| model | held-out sentences: Err | RMSE | lip r | held-out voices: Err | RMSE | lip r |\n");
   printf ("|---|---|---|---|---|---|---|\n");
   for (int m = 0; m < (net.mlp != NULL ? N_METHODS : M_NET); m++)
-    printf ("| %s | %.3f | %.4f | %.2f | %.3f | %.4f | %.2f |\n", method_names[m],
+    if (m != M_GUIDED || G > 0)
+      printf ("| %s | %.3f | %.4f | %.2f | %.3f | %.4f | %.2f |\n", method_names[m],
         res[0][m].err, res[0][m].rmse, res[0][m].r, res[1][m].err, res[1][m].rmse, res[1][m].r);
 
   printf ("\n| model | states (initial → final) | transitions | perplexity (stationary / occupancy) | context (frames, occupancy) | entropy rate, held-out sentences / voices (nats/frame) | bits/frame (model / zlib) | training time (s) |\n");
@@ -1338,6 +1395,8 @@ main (int argc, char **argv)
       res[1][M_MEAN].err, res[1][M_ORACLE].err,
       ps[1][1].frames ? ps[1][1].path_entropy / ps[1][1].frames : 0,
       ps[1][0].frames ? ps[1][0].path_entropy / ps[1][0].frames : 0);
+  if (G > 0)
+    printf ("summary_guided err=%.5f err_voice=%.5f\n", res[0][M_GUIDED].err, res[1][M_GUIDED].err);
   if (net.mlp != NULL) {
     printf ("summary_network err=%.5f err_voice=%.5f\n", res[0][M_NET].err, res[1][M_NET].err);
     vp_mlp_free (net.mlp);

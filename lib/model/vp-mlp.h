@@ -1,7 +1,7 @@
-/* voicepuppet — a small regression network, for vp-eval's reference row
- * "voice network" (docs/results.md, log item 16): how much of the face a
- * nonlinear map of the voice predicts without the discrete states. Not part
- * of the product (design-notes: the voice front end stays linear).
+/* voicepuppet — a small regression network: the puppet's voice network,
+ * which predicts the face coefficients from spliced voice frames and guides
+ * the state trajectory (vp-train.h, vp_synth_guided; docs/design-notes.md),
+ * and vp-eval's reference row "voice network".
  *
  * One hidden layer of rectified linear units, y = W2 relu(W1 x + b1) + b2,
  * trained by minibatch Adam on the squared error with dropout on the hidden
@@ -30,6 +30,10 @@ typedef struct {
   double  weight_decay;   /* L2 on the weights, not the biases (default 1e-4) */
   double  dropout;        /* probability of dropping a hidden unit in training (default 0.3) */
   guint32 seed;
+  /* called after each epoch (1-based); returning FALSE cancels the training
+   * (VP_ERROR_FAILED "cancelled"). May be NULL. */
+  gboolean (*progress) (guint epoch, gpointer user_data);
+  gpointer progress_data;
 } VpMlpConfig;
 
 void vp_mlp_config_init (VpMlpConfig *config);
@@ -39,7 +43,8 @@ typedef void (*VpMlpRowFunc) (guint64 row, gpointer user_data, double *x);
 
 /* Trains on n_rows rows with targets (n_rows × n_out, row-major). NULL with
  * VP_ERROR_INVALID_ARG for an empty problem or a bad configuration, with
- * VP_ERROR_NUMERIC if the weights stop being finite. */
+ * VP_ERROR_NUMERIC if the weights stop being finite, VP_ERROR_FAILED when
+ * the progress callback cancels. */
 VpMlp *vp_mlp_train (const VpMlpConfig *config, guint n_in, guint n_out, guint64 n_rows,
                      VpMlpRowFunc rows, gpointer user_data, const double *targets,
                      GError **error);

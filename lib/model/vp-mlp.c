@@ -202,6 +202,10 @@ vp_mlp_train (const VpMlpConfig *cfg, guint n_in, guint n_out, guint64 n_rows,
             "voice network: the weights diverged in epoch %u", ep + 1);
         return NULL;
       }
+    if (cfg->progress != NULL && !cfg->progress (ep + 1, cfg->progress_data)) {
+      g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "cancelled");
+      return NULL;
+    }
   }
   return g_steal_pointer (&m);
 }
