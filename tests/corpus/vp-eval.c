@@ -1173,8 +1173,10 @@ main (int argc, char **argv)
     train_ctx_n = (gint) tc.n_context;
     memcpy (train_ctx_off, tc.context_offsets, sizeof (gint) * tc.n_context);
   }
-  if (context != NULL)
+  if (context != NULL) {
     train_ctx_n = 0;   /* the experiment replaces the trainer's front end */
+    no_guide = TRUE;   /* and its voice network, which reads the raw features */
+  }
   utts = load_corpus (argv[1], &kinds);
   if (train_landmarks != NULL)
     use_tracked (utts, train_landmarks, terr);

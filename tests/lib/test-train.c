@@ -1462,7 +1462,16 @@ test_puppet_context (void)
     guint32 st;
 
     g_assert_cmpuint (vp_analyzer_input_dims (an), ==, V);
-    g_assert_cmpuint (vp_analyzer_context_lookahead (an), ==, 4);
+    /* the voice network (default offsets −8…8) waits longer than the
+     * context front end (−4…4); without it the look-ahead is the context's */
+    g_assert_cmpuint (vp_analyzer_context_lookahead (an), ==, 8);
+    {
+      VpAnalyzer *a2 = vp_analyzer_new_full (pp, VP_DECODER_WHOLE, FALSE, 0, FALSE);
+
+      g_assert_cmpuint (vp_analyzer_context_lookahead (a2), ==, 4);
+      g_assert_cmpuint (vp_analyzer_guide_dims (a2), ==, 0);
+      vp_analyzer_free (a2);
+    }
     g_assert_false (vp_analyzer_can_split (an));
     for (guint t = 0; t < sq->T; t++)
       for (guint r = 0; r < 20; r++)
