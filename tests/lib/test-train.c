@@ -1515,13 +1515,16 @@ test_puppet_context (void)
     g_assert_cmpfloat (e, <, 0.5);
   }
   /* fixed lag: the first frame is decided exactly the look-ahead later
-   * than with the plain front end */
+   * than with the plain front end without a voice network: 8 frames, the
+   * network's (offsets −8…8), which covers the context's 4 */
   cfg.n_context = 0;
+  cfg.network_hidden = 0;
   plain = train_on (&cfg, seqs, 3, &err);
   g_assert_no_error (err);
+  cfg.network_hidden = def.network_hidden;
   for (guint lag = 1; lag <= 6; lag += 5)
     g_assert_cmpuint (first_decision (pp, &seqs[0], lag), ==,
-        first_decision (plain, &seqs[0], lag) + 4);
+        first_decision (plain, &seqs[0], lag) + 8);
   /* bad settings */
   g_assert_false (vp_train_config_set_context (&cfg, "-4,x", &err));
   g_assert_error (err, VP_ERROR, VP_ERROR_INVALID_ARG);
@@ -1552,7 +1555,16 @@ test_puppet_context (void)
     g_assert_cmpuint (sp->parts[1].voice[0].dim, ==, 3 * V);
     an = vp_analyzer_new (sp, VP_DECODER_WHOLE, FALSE, 0);
     g_assert_cmpuint (vp_analyzer_input_dims (an), ==, V);
-    g_assert_cmpuint (vp_analyzer_context_lookahead (an), ==, 3);
+    g_assert_cmpuint (vp_analyzer_context_lookahead (an), ==, 8);   /* the network's */
+    {
+      VpAnalyzer *a2 = vp_analyzer_new_full (sp, VP_DECODER_WHOLE, FALSE, 0, FALSE);
+
+      g_assert_cmpuint (vp_analyzer_context_lookahead (a2), ==, 3);   /* the context's */
+      vp_analyzer_free (a2);
+    }
+    /* one network for both parts: its targets are their coefficients side by side */
+    g_assert_cmpuint (vp_analyzer_guide_dims (an), ==,
+        vp_puppet_part_dim (&sp->parts[0]) + vp_puppet_part_dim (&sp->parts[1]));
     for (guint t = 0; t < seqs[1].T; t++)
       vp_analyzer_push (an, seqs[1].voice + t * V);
     vp_analyzer_finish (an);
