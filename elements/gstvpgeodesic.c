@@ -13,7 +13,12 @@
  * the velocity terms are rescaled so motion keeps its speed at any rate.
  * With #GstVpGeodesic:weighted the trajectory uses every state in proportion
  * to its posterior (vpviterbi posteriors=true) instead of the single best
- * path. #GstVpGeodesic:exaggeration scales the motion away from the mean face.
+ * path. When the state stream carries the puppet's voice-network prediction
+ * (vpviterbi guide=true, the default; caps field guide), the trajectory is
+ * also pulled towards it with #GstVpGeodesic:guide-weight: the states give
+ * the dynamics, the network the shape (docs/design-notes.md). Both together
+ * score best (docs/results.md).
+ * #GstVpGeodesic:exaggeration scales the motion away from the mean face.
  * Points are in the normalised face frame of the puppet's layout.
  *
  * ## Example launch line
@@ -37,6 +42,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_geodesic_debug);
 #define DEFAULT_EXAGGERATION 1.0
 #define DEFAULT_LATENCY      0
 #define DEFAULT_WEIGHTED     FALSE
+#define DEFAULT_GUIDE_WEIGHT -1.0
 
 enum {
   PROP_0,
@@ -44,6 +50,7 @@ enum {
   PROP_EXAGGERATION,
   PROP_LATENCY,
   PROP_WEIGHTED,
+  PROP_GUIDE_WEIGHT,
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -102,6 +109,14 @@ gst_vp_geodesic_class_init (GstVpGeodesicClass *klass)
           "(needs vpviterbi posteriors=true)",
           DEFAULT_WEIGHTED,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_GUIDE_WEIGHT,
+      g_param_spec_double ("guide-weight", "Guide weight",
+          "How strongly the trajectory follows the voice network's prediction when the states "
+          "carry one (vpviterbi guide=true): its precision is this times the inverse of the "
+          "network's residual variance in training (-1 = the puppet's, normally 8; 0 = states "
+          "only). Takes effect from the next utterance",
+          -1.0, 1e6, DEFAULT_GUIDE_WEIGHT,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -133,6 +148,7 @@ gst_vp_geodesic_init (GstVpGeodesic *self)
   self->exaggeration = DEFAULT_EXAGGERATION;
   self->latency_ms = DEFAULT_LATENCY;
   self->weighted = DEFAULT_WEIGHTED;
+  self->guide_weight = DEFAULT_GUIDE_WEIGHT;
   vp_states_info_init (&self->in_info);
   vp_face_info_init (&self->out_info);
   gst_segment_init (&self->segment, GST_FORMAT_TIME);
@@ -169,6 +185,10 @@ gst_vp_geodesic_set_property (GObject *object, guint prop_id, const GValue *valu
     case PROP_WEIGHTED:
       self->weighted = g_value_get_boolean (value);
       break;
+    case PROP_GUIDE_WEIGHT:
+      self->guide_weight = g_value_get_double (value);
+      self->guide_changed = TRUE;
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -194,6 +214,9 @@ gst_vp_geodesic_get_property (GObject *object, guint prop_id, GValue *value, GPa
       break;
     case PROP_WEIGHTED:
       g_value_set_boolean (value, self->weighted);
+      break;
+    case PROP_GUIDE_WEIGHT:
+      g_value_set_double (value, self->guide_weight);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -256,6 +279,7 @@ gst_vp_geodesic_change_state (GstElement *element, GstStateChange transition)
       g_clear_pointer (&self->synth, vp_synthesizer_free);
       g_clear_pointer (&self->puppet, vp_puppet_free);
       g_clear_pointer (&self->points, g_free);
+      g_clear_pointer (&self->guide_buf, g_free);
       self->negotiated = FALSE;
       break;
     default:
@@ -280,8 +304,9 @@ gst_vp_geodesic_puppet_sink_caps (GstVpGeodesic *self)
   info.fps_n = self->puppet->fps_n;
   info.fps_d = self->puppet->fps_d;
   caps = vp_states_info_to_caps (&info);
-  /* with or without posteriors */
+  /* with or without posteriors and the guide */
   gst_structure_remove_field (gst_caps_get_structure (caps, 0), "posteriors");
+  gst_structure_remove_field (gst_caps_get_structure (caps, 0), "guide");
   return caps;
 }
 
@@ -385,6 +410,20 @@ gst_vp_geodesic_set_caps (GstVpGeodesic *self, GstCaps *caps)
         ("The puppet's face model cannot be used for synthesis: %s", error->message), (NULL));
     return FALSE;
   }
+  if (self->in_info.guide > 0
+      && (guint) self->in_info.guide != vp_synthesizer_guide_dims (self->synth)) {
+    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
+        ("The state stream carries %d guide values per frame, but the puppet's face has %u "
+            "coefficients: are vpviterbi and vpgeodesic using the same puppet?",
+            self->in_info.guide, vp_synthesizer_guide_dims (self->synth)),
+        ("caps %" GST_PTR_FORMAT, caps));
+    return FALSE;
+  }
+  GST_OBJECT_LOCK (self);
+  self->guide_changed = TRUE;   /* applied before the first frame */
+  GST_OBJECT_UNLOCK (self);
+  g_free (self->guide_buf);
+  self->guide_buf = g_new0 (gfloat, MAX (self->in_info.guide, 1));
   g_free (self->points);
   self->points = g_new0 (gfloat, 2 * (gsize) pp->n_points);
   self->in_utterance = FALSE;
@@ -395,6 +434,33 @@ gst_vp_geodesic_set_caps (GstVpGeodesic *self, GstCaps *caps)
 }
 
 /* ---- data flow ----------------------------------------------------------- */
+
+/* The guide weight, at an utterance's start: the synthesizer follows the
+ * stream's guide targets with precision weight / residual (the puppet's
+ * voice network), or not at all (weight 0, no guide in the stream, or a
+ * puppet without a usable network). */
+static void
+gst_vp_geodesic_apply_guide (GstVpGeodesic *self)
+{
+  gdouble w;
+  gboolean changed;
+  g_autofree double *prec = NULL;
+
+  GST_OBJECT_LOCK (self);
+  w = self->guide_weight;
+  changed = self->guide_changed;
+  self->guide_changed = FALSE;
+  GST_OBJECT_UNLOCK (self);
+  if (!changed)
+    return;
+  if (self->in_info.guide > 0 && w != 0.0) {
+    prec = g_new (double, vp_synthesizer_guide_dims (self->synth));
+    if (!vp_puppet_guide_precision (self->puppet, w, prec))
+      g_clear_pointer (&prec, g_free);
+  }
+  vp_synthesizer_set_guide (self->synth, prec);
+  GST_DEBUG_OBJECT (self, "guide %s (weight %g)", prec != NULL ? "on" : "off", w);
+}
 
 static GstFlowReturn
 gst_vp_geodesic_drain (GstVpGeodesic *self)
@@ -530,7 +596,12 @@ gst_vp_geodesic_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     guint32 *st = self->in_info.n_parts <= 16 ? states : g_new (guint32, self->in_info.n_parts);
 
     memcpy (st, frame, state_bytes);
+    if (self->in_info.guide > 0)
+      memcpy (self->guide_buf, frame + state_bytes
+          + (self->in_info.posteriors ? (gsize) self->in_info.n_states * sizeof (gfloat) : 0),
+          (gsize) self->in_info.guide * sizeof (gfloat));
     if (!self->in_utterance) {
+      gst_vp_geodesic_apply_guide (self);
       self->in_utterance = TRUE;
       self->utt_pts = pts + vp_frame_to_time (i, self->in_info.fps_n, self->in_info.fps_d);
       self->utt_index = self->n_out;
@@ -544,7 +615,8 @@ gst_vp_geodesic_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
         self->utt_on_grid = (g > self->utt_pts ? g - self->utt_pts : self->utt_pts - g) <= 2;
       }
     }
-    if (!vp_synthesizer_push (self->synth, st, post, &error)) {
+    if (!vp_synthesizer_push_guided (self->synth, st, post,
+            self->in_info.guide > 0 ? self->guide_buf : NULL, &error)) {
       GST_ELEMENT_ERROR (self, STREAM, FORMAT, ("Invalid facial state: %s", error->message),
           (NULL));
       ret = GST_FLOW_ERROR;

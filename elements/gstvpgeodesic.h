@@ -21,6 +21,8 @@ struct _GstVpGeodesic {
   gdouble  exaggeration;
   guint    latency_ms;
   gboolean weighted;
+  gdouble  guide_weight;
+  gboolean guide_changed;
 
   /* streaming state, under the stream lock */
   VpPuppet      *puppet;
@@ -39,6 +41,7 @@ struct _GstVpGeodesic {
   guint64        n_out;             /* output frames produced since the last reset */
   gboolean       discont;
   gfloat        *points;
+  gfloat        *guide_buf;         /* one frame's guide targets (aligned copy) */
 };
 
 GST_ELEMENT_REGISTER_DECLARE (vpgeodesic);

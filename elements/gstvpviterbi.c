@@ -44,6 +44,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_viterbi_debug);
 #define DEFAULT_SILENCE     1000
 #define DEFAULT_EMISSION_SCALE 0.0
 #define DEFAULT_POST_MESSAGES  TRUE
+#define DEFAULT_GUIDE          TRUE
 
 /* Flag bit on queued timestamps (2^63 ns is ~292 years, never a real PTS). */
 #define VP_PENDING_DISCONT (G_GUINT64_CONSTANT (1) << 63)
@@ -56,6 +57,7 @@ enum {
   PROP_SILENCE,
   PROP_EMISSION_SCALE,
   PROP_POST_MESSAGES,
+  PROP_GUIDE,
 };
 
 static GstStaticPadTemplate sink_template = GST_STATIC_PAD_TEMPLATE ("sink",
@@ -128,6 +130,13 @@ gst_vp_viterbi_class_init (GstVpViterbiClass *klass)
           "synthesis time, unless posteriors are on anyway)",
           DEFAULT_POST_MESSAGES,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_PLAYING));
+  g_object_class_install_property (gobject_class, PROP_GUIDE,
+      g_param_spec_boolean ("guide", "Guide",
+          "Run the puppet's voice network and send its prediction of the face with each frame "
+          "(caps field guide), which vpgeodesic follows together with the states; adds the "
+          "network's look-ahead (8 frames) to the latency. No effect for puppets without one",
+          DEFAULT_GUIDE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
 
   gst_element_class_add_static_pad_template (element_class, &sink_template);
   gst_element_class_add_static_pad_template (element_class, &src_template);
@@ -161,6 +170,7 @@ gst_vp_viterbi_init (GstVpViterbi *self)
   self->silence_ms = DEFAULT_SILENCE;
   self->emission_scale = DEFAULT_EMISSION_SCALE;
   self->post_messages = DEFAULT_POST_MESSAGES;
+  self->guide = DEFAULT_GUIDE;
   self->pending_pts = g_array_new (FALSE, FALSE, sizeof (GstClockTime));
   vp_features_info_init (&self->in_info);
   vp_states_info_init (&self->out_info);
@@ -206,6 +216,9 @@ gst_vp_viterbi_set_property (GObject *object, guint prop_id, const GValue *value
     case PROP_POST_MESSAGES:
       self->post_messages = g_value_get_boolean (value);
       break;
+    case PROP_GUIDE:
+      self->guide = g_value_get_boolean (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -238,6 +251,9 @@ gst_vp_viterbi_get_property (GObject *object, guint prop_id, GValue *value, GPar
     case PROP_POST_MESSAGES:
       g_value_set_boolean (value, self->post_messages);
       break;
+    case PROP_GUIDE:
+      g_value_set_boolean (value, self->guide);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -261,8 +277,15 @@ gst_vp_viterbi_open (GstVpViterbi *self)
   if (self->puppet == NULL) {
     vp_element_post_puppet_error (GST_ELEMENT (self), location, error);
   } else {
-    /* what its analyzer reads: the context front end changes both */
-    VpAnalyzer *an = vp_analyzer_new (self->puppet, VP_DECODER_WHOLE, FALSE, 0);
+    /* what its analyzer reads: the context front end and the voice network
+     * (when guide is on) change them */
+    gboolean guide;
+    VpAnalyzer *an;
+
+    GST_OBJECT_LOCK (self);
+    guide = self->guide;
+    GST_OBJECT_UNLOCK (self);
+    an = vp_analyzer_new_full (self->puppet, VP_DECODER_WHOLE, FALSE, 0, guide);
 
     self->input_dims = vp_analyzer_input_dims (an);
     self->lookahead = vp_analyzer_context_lookahead (an);
@@ -290,6 +313,7 @@ gst_vp_viterbi_close (GstVpViterbi *self)
   g_clear_pointer (&self->puppet, vp_puppet_free);
   g_clear_pointer (&self->state_buf, g_free);
   g_clear_pointer (&self->post_buf, g_free);
+  g_clear_pointer (&self->guide_buf, g_free);
   self->negotiated = FALSE;
 }
 
@@ -354,7 +378,7 @@ gst_vp_viterbi_set_caps (GstVpViterbi *self, GstCaps *caps)
 {
   VpPuppet *pp = self->puppet;
   guint latency_ms, silence_ms;
-  gboolean posteriors;
+  gboolean posteriors, guide;
   g_autoptr (GstCaps) out_caps = NULL;
 
   if (pp == NULL)
@@ -393,15 +417,16 @@ gst_vp_viterbi_set_caps (GstVpViterbi *self, GstCaps *caps)
   latency_ms = self->latency_ms;
   posteriors = self->posteriors;
   silence_ms = self->silence_ms;
+  guide = self->guide;
   GST_OBJECT_UNLOCK (self);
 
   self->lag = latency_ms == 0 ? VP_DECODER_WHOLE
       : (guint) gst_util_uint64_scale_ceil (latency_ms, self->in_info.fps_n,
           (guint64) self->in_info.fps_d * 1000);
   g_clear_pointer (&self->analyzer, vp_analyzer_free);
-  self->analyzer = vp_analyzer_new (pp, self->lag, posteriors,
+  self->analyzer = vp_analyzer_new_full (pp, self->lag, posteriors,
       latency_ms == 0 ? (guint) gst_util_uint64_scale_ceil (silence_ms, self->in_info.fps_n,
-          (guint64) self->in_info.fps_d * 1000) : 0);
+          (guint64) self->in_info.fps_d * 1000) : 0, guide);
   self->puppet_emission_scale = vp_analyzer_get_emission_scale (self->analyzer);
   GST_OBJECT_LOCK (self);
   self->emission_scale_changed = self->emission_scale > 0;   /* applied before the first frame */
@@ -411,12 +436,15 @@ gst_vp_viterbi_set_caps (GstVpViterbi *self, GstCaps *caps)
   self->out_info.n_states = (gint) vp_analyzer_n_states (self->analyzer);
   self->out_info.n_parts = (gint) vp_analyzer_n_parts (self->analyzer);
   self->out_info.posteriors = posteriors;
+  self->out_info.guide = (gint) vp_analyzer_guide_dims (self->analyzer);
   self->out_info.fps_n = self->in_info.fps_n;
   self->out_info.fps_d = self->in_info.fps_d;
   g_free (self->state_buf);
   g_free (self->post_buf);
   self->state_buf = g_new0 (guint32, self->out_info.n_parts);
   self->post_buf = g_new0 (gfloat, self->out_info.n_states);
+  g_free (self->guide_buf);
+  self->guide_buf = g_new0 (gfloat, MAX (self->out_info.guide, 1));
   g_array_set_size (self->pending_pts, 0);
   self->pending_head = 0;
 
@@ -460,7 +488,10 @@ gst_vp_viterbi_drain (GstVpViterbi *self)
   gsize frame_size = vp_states_info_frame_size (&self->out_info);
   gboolean with_post = self->out_info.posteriors;
 
-  while (vp_analyzer_pop (self->analyzer, self->state_buf, with_post ? self->post_buf : NULL)) {
+  gsize guide_at = state_bytes + (with_post ? (gsize) self->out_info.n_states * sizeof (gfloat) : 0);
+
+  while (vp_analyzer_pop_guided (self->analyzer, self->state_buf,
+          with_post ? self->post_buf : NULL, self->out_info.guide > 0 ? self->guide_buf : NULL)) {
     GstBuffer *out = gst_buffer_new_allocate (NULL, frame_size, NULL);
     GstClockTime pts;
 
@@ -474,6 +505,9 @@ gst_vp_viterbi_drain (GstVpViterbi *self)
     if (with_post)
       gst_buffer_fill (out, state_bytes, self->post_buf,
           (gsize) self->out_info.n_states * sizeof (gfloat));
+    if (self->out_info.guide > 0)
+      gst_buffer_fill (out, guide_at, self->guide_buf,
+          (gsize) self->out_info.guide * sizeof (gfloat));
     GST_BUFFER_PTS (out) = pts;
     GST_BUFFER_DURATION (out) = vp_frame_duration (self->out_offset, self->out_info.fps_n,
         self->out_info.fps_d);

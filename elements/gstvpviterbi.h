@@ -25,6 +25,7 @@ struct _GstVpViterbi {
   gboolean emission_scale_changed;   /* apply before the next frame */
   gdouble  puppet_emission_scale;    /* the puppet's own (voice config), for 0 */
   gboolean post_messages;
+  gboolean guide;
 
   /* streaming state, under the stream lock */
   VpPuppet      *puppet;
@@ -46,6 +47,7 @@ struct _GstVpViterbi {
   gboolean       warned_bad_input;
   guint32       *state_buf;
   gfloat        *post_buf;
+  gfloat        *guide_buf;
 };
 
 GST_ELEMENT_REGISTER_DECLARE (vpviterbi);

@@ -108,6 +108,10 @@ vp_states_info_from_caps (VpStatesInfo *info, const GstCaps *caps)
   if (gst_structure_has_field (s, "posteriors")
       && !gst_structure_get_boolean (s, "posteriors", &info->posteriors))
     return FALSE;
+  if (gst_structure_has_field (s, "guide")
+      && (!gst_structure_get_int (s, "guide", &info->guide) || info->guide < 0
+          || info->guide > 4096))
+    return FALSE;
   return get_framerate (s, &info->fps_n, &info->fps_d);
 }
 
@@ -118,6 +122,7 @@ vp_states_info_to_caps (const VpStatesInfo *info)
       "n-states", G_TYPE_INT, info->n_states,
       "n-parts", G_TYPE_INT, info->n_parts,
       "posteriors", G_TYPE_BOOLEAN, info->posteriors,
+      "guide", G_TYPE_INT, info->guide,
       "framerate", GST_TYPE_FRACTION, info->fps_n, info->fps_d, NULL);
 }
 
@@ -125,7 +130,8 @@ gsize
 vp_states_info_frame_size (const VpStatesInfo *info)
 {
   return (gsize) info->n_parts * sizeof (guint32)
-      + (info->posteriors ? (gsize) info->n_states * sizeof (gfloat) : 0);
+      + (info->posteriors ? (gsize) info->n_states * sizeof (gfloat) : 0)
+      + (gsize) info->guide * sizeof (gfloat);
 }
 
 /* ---- face --------------------------------------------------------------- */

@@ -35,11 +35,13 @@ gboolean vp_features_info_from_caps (VpFeaturesInfo *info, const GstCaps *caps);
 GstCaps *vp_features_info_to_caps (const VpFeaturesInfo *info);
 #define VP_FEATURES_INFO_FRAME_SIZE(info) ((gsize) (info)->n_dims * sizeof (gfloat))
 
-/* ---- application/x-vp-states: u32 state per part [+ f32 posteriors] ----- */
+/* ---- application/x-vp-states: u32 state per part [+ f32 posteriors] [+ f32 guide] */
 typedef struct {
   gint     n_states;     /* total states (over all parts) */
   gint     n_parts;      /* state indices per frame; field "n-parts", default 1 */
   gboolean posteriors;   /* payload also carries n_states f32 posteriors */
+  gint     guide;        /* then this many f32 guide targets (the puppet's voice network's
+                            prediction of the face coefficients); field "guide", default 0 */
   gint     fps_n, fps_d;
 } VpStatesInfo;
 
