@@ -48,11 +48,11 @@ struct _VpAnalyzer {
    * is the ring (z-scored like the context front end's) spliced at noff;
    * a batch of frames is run at once and the guide targets queue in order
    * until their states are popped. */
-  VpMlp *net;
+  VpMlpF32 *net;                  /* single precision: synthesis speed */
   guint n_noff, G;
   gint *noff;
   double *out_mean, *out_scale;   /* G */
-  double *nx, *nh, *ny;           /* batch × n_noff·in_dims, × hidden, × G */
+  float *nx, *nh, *ny;            /* batch × n_noff·in_dims, × hidden, × G */
   GArray *guide;                  /* float, G per frame */
   guint guide_head;               /* frames of guide already popped */
   gboolean ring_on;               /* ring in use: context front end or network */
@@ -173,14 +173,7 @@ network_init (VpAnalyzer *an, GVariant *vc)
   if (!all_finite (w1, nw1) || !all_finite (b1, nb1) || !all_finite (w2, nw2)
       || !all_finite (b2, nb2) || !all_finite (om, nom) || !all_finite (os, nos))
     return;
-  an->net = g_new0 (VpMlp, 1);
-  an->net->n_in = Din;
-  an->net->n_hidden = H;
-  an->net->n_out = G;
-  an->net->w1 = g_memdup2 (w1, sizeof (double) * nw1);
-  an->net->b1 = g_memdup2 (b1, sizeof (double) * nb1);
-  an->net->w2 = g_memdup2 (w2, sizeof (double) * nw2);
-  an->net->b2 = g_memdup2 (b2, sizeof (double) * nb2);
+  an->net = vp_mlp_f32_new (Din, H, G, w1, b1, w2, b2);
   an->out_mean = g_memdup2 (om, sizeof (double) * G);
   an->out_scale = g_memdup2 (os, sizeof (double) * G);
   an->G = G;
@@ -216,9 +209,9 @@ ring_init (VpAnalyzer *an)
   an->span = (guint) (an->max_off - an->min_off + 1);
   an->ring = g_new0 (double, (gsize) an->span * an->in_dims);
   if (an->net != NULL) {
-    an->nx = g_new (double, (gsize) nb * an->net->n_in);
-    an->nh = g_new (double, (gsize) nb * an->net->n_hidden);
-    an->ny = g_new (double, (gsize) nb * an->G);
+    an->nx = g_new (float, (gsize) nb * an->net->n_in);
+    an->nh = g_new (float, (gsize) nb * an->net->n_hidden);
+    an->ny = g_new (float, (gsize) nb * an->G);
   }
 }
 
@@ -342,7 +335,7 @@ vp_analyzer_free (VpAnalyzer *an)
   g_free (an->proj);
   g_free (an->ring);
   g_free (an->spliced);
-  vp_mlp_free (an->net);
+  vp_mlp_f32_free (an->net);
   g_free (an->noff);
   g_free (an->out_mean);
   g_free (an->out_scale);
@@ -398,7 +391,7 @@ flush_batch (VpAnalyzer *an)
   if (an->net != NULL) {
     guint G = an->G;
 
-    vp_mlp_forward (an->net, an->nx, nb, an->ny, an->nh);
+    vp_mlp_f32_forward (an->net, an->nx, nb, an->ny, an->nh);
     for (guint f = 0; f < nb; f++)
       for (guint a = 0; a < G; a++) {
         float v = (float) (an->out_mean[a] + an->out_scale[a] * an->ny[(gsize) f * G + a]);
@@ -446,14 +439,16 @@ emit (VpAnalyzer *an)
 {
   if (an->net != NULL) {   /* the network's splice of frame n_out (ring mode only) */
     guint V = an->in_dims;
-    double *row = an->nx + (gsize) an->nb * an->net->n_in;
+    float *row = an->nx + (gsize) an->nb * an->net->n_in;
     guint64 last = an->n_in - 1;
 
     for (guint k = 0; k < an->n_noff; k++) {
       gint64 t = (gint64) an->n_out + an->noff[k];
       guint64 tt = t < 0 ? 0 : (guint64) t > last ? last : (guint64) t;
+      const double *src = an->ring + (gsize) (tt % an->span) * V;
 
-      memcpy (row + (gsize) k * V, an->ring + (gsize) (tt % an->span) * V, sizeof (double) * V);
+      for (guint i = 0; i < V; i++)
+        row[(gsize) k * V + i] = (float) src[i];
     }
   }
   memcpy (an->zb + (gsize) an->nb * an->dims, an->z, sizeof (double) * an->dims);

@@ -209,3 +209,58 @@ vp_mlp_train (const VpMlpConfig *cfg, guint n_in, guint n_out, guint64 n_rows,
   }
   return g_steal_pointer (&m);
 }
+
+static float *
+to_f32 (const double *x, gsize n)
+{
+  float *y = g_new (float, n);
+
+  for (gsize i = 0; i < n; i++)
+    y[i] = (float) x[i];
+  return y;
+}
+
+VpMlpF32 *
+vp_mlp_f32_new (guint n_in, guint n_hidden, guint n_out, const double *w1, const double *b1,
+                const double *w2, const double *b2)
+{
+  VpMlpF32 *m = g_new0 (VpMlpF32, 1);
+
+  m->n_in = n_in;
+  m->n_hidden = n_hidden;
+  m->n_out = n_out;
+  m->w1 = to_f32 (w1, (gsize) n_hidden * n_in);
+  m->b1 = to_f32 (b1, n_hidden);
+  m->w2 = to_f32 (w2, (gsize) n_out * n_hidden);
+  m->b2 = to_f32 (b2, n_out);
+  return m;
+}
+
+void
+vp_mlp_f32_free (VpMlpF32 *m)
+{
+  if (m == NULL)
+    return;
+  g_free (m->w1);
+  g_free (m->b1);
+  g_free (m->w2);
+  g_free (m->b2);
+  g_free (m);
+}
+
+void
+vp_mlp_f32_forward (const VpMlpF32 *m, const float *x, guint n, float *y, float *h)
+{
+  guint H = m->n_hidden, O = m->n_out;
+
+  for (guint r = 0; r < n; r++) {
+    memcpy (h + (gsize) r * H, m->b1, sizeof (float) * H);
+    memcpy (y + (gsize) r * O, m->b2, sizeof (float) * O);
+  }
+  cblas_sgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) n, (int) H, (int) m->n_in, 1.0f, x,
+      (int) m->n_in, m->w1, (int) m->n_in, 1.0f, h, (int) H);
+  for (gsize i = 0; i < (gsize) n * H; i++)
+    h[i] = h[i] > 0 ? h[i] : 0;
+  cblas_sgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) n, (int) O, (int) H, 1.0f, h,
+      (int) H, m->w2, (int) H, 1.0f, y, (int) O);
+}

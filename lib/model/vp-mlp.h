@@ -55,4 +55,17 @@ void vp_mlp_forward (const VpMlp *mlp, const double *x, guint n, double *y, doub
 void vp_mlp_free (VpMlp *mlp);
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpMlp, vp_mlp_free)
 
+/* The same network in single precision, for synthesis (sgemm: half the
+ * time of the double forward pass; outputs agree to float rounding). */
+typedef struct {
+  guint  n_in, n_hidden, n_out;
+  float *w1, *b1, *w2, *b2;
+} VpMlpF32;
+
+VpMlpF32 *vp_mlp_f32_new (guint n_in, guint n_hidden, guint n_out, const double *w1,
+                          const double *b1, const double *w2, const double *b2);
+void vp_mlp_f32_forward (const VpMlpF32 *mlp, const float *x, guint n, float *y, float *hidden);
+void vp_mlp_f32_free (VpMlpF32 *mlp);
+G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpMlpF32, vp_mlp_f32_free)
+
 G_END_DECLS

@@ -7,9 +7,10 @@
  *
  *  - features:     vpfeatures' analyser on the audio (vp_features_*);
  *  - analysis:     the puppet's analyzer, z-scoring, emissions and
- *                  whole-utterance Viterbi (vp_analyzer_*);
+ *                  whole-utterance Viterbi (vp_analyzer_*), and the puppet's
+ *                  voice network when it has one (--no-guide: without);
  *  - synthesis:    the geodesic (vp_synthesizer_*) to face points at the
- *                  puppet's frame rate;
+ *                  puppet's frame rate, guided by the network's prediction;
  *  - trajectories: the three together (target ≥ 1000× real time);
  *  - 720p video:   trajectories, then every frame drawn by facewarp's mesh
  *                  warp on the astronaut portrait at 1280×720 BGRx, still
@@ -58,7 +59,7 @@ static double opt_seconds = 60.0;
 static gboolean opt_no_video = FALSE;
 static gint opt_runs = 5;
 static gchar *opt_dump = NULL;
-static gboolean opt_stats = FALSE;
+static gboolean opt_stats = FALSE, opt_no_guide = FALSE;
 
 static GOptionEntry entries[] = {
   { "puppet", 0, 0, G_OPTION_ARG_FILENAME, &opt_puppet, "puppet file (default: built-in)", "FILE" },
@@ -66,6 +67,8 @@ static GOptionEntry entries[] = {
   { "seconds", 0, 0, G_OPTION_ARG_DOUBLE, &opt_seconds, "seconds of audio (default 60)", "S" },
   { "no-video", 0, 0, G_OPTION_ARG_NONE, &opt_no_video, "skip the 720p video rows", NULL },
   { "runs", 0, 0, G_OPTION_ARG_INT, &opt_runs, "runs, the median is reported (default 5)", "N" },
+  { "no-guide", 0, 0, G_OPTION_ARG_NONE, &opt_no_guide,
+    "leave out the puppet's voice network and its guide (vpviterbi guide=false)", NULL },
   { "stats", 0, 0, G_OPTION_ARG_NONE, &opt_stats,
     "also compute the utterance statistics, as vpviterbi does for its bus message", NULL },
   { "dump", 0, 0, G_OPTION_ARG_FILENAME, &opt_dump,
@@ -196,13 +199,17 @@ features (const float *pcm, guint n, guint rate, guint *T, guint *V)
   return (float *) g_array_free (out, FALSE);
 }
 
-/* Voice frames (T × dims, the puppet's) → states (T × n_parts). */
+/* Voice frames (T × dims, the puppet's) → states (T × n_parts) and, with
+ * the puppet's voice network, *guide (T × *G; else NULL, *G = 0). */
 static guint32 *
-analyse (const VpPuppet *pp, const float *voice, guint T, guint stride)
+analyse (const VpPuppet *pp, const float *voice, guint T, guint stride, float **guide, guint *G)
 {
-  VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, FALSE, 0);
+  VpAnalyzer *an = vp_analyzer_new_full (pp, VP_DECODER_WHOLE, FALSE, 0, !opt_no_guide);
   guint32 *st = g_new (guint32, (gsize) T * pp->n_parts);
   guint n = 0;
+
+  *G = vp_analyzer_guide_dims (an);
+  *guide = *G > 0 ? g_new (float, (gsize) T * *G) : NULL;
 
   for (guint t = 0; t < T; t++)
     vp_analyzer_push (an, voice + (gsize) t * stride);
@@ -213,7 +220,8 @@ analyse (const VpPuppet *pp, const float *voice, guint T, guint stride)
 
     vp_analyzer_get_stats (an, &nf, &fs);
   }
-  while (n < T && vp_analyzer_pop (an, st + (gsize) n * pp->n_parts, NULL))
+  while (n < T && vp_analyzer_pop_guided (an, st + (gsize) n * pp->n_parts, NULL,
+          *guide != NULL ? *guide + (gsize) n * *G : NULL))
     n++;
   g_assert (n == T);
   vp_analyzer_free (an);
@@ -221,7 +229,8 @@ analyse (const VpPuppet *pp, const float *voice, guint T, guint stride)
 }
 
 static float *
-synthesise (const VpPuppet *pp, const guint32 *st, guint T, float *pose)
+synthesise (const VpPuppet *pp, const guint32 *st, const float *guide, guint G, guint T,
+    float *pose)
 {
   VpSynthesizerConfig cfg = { pp->fps_n, pp->fps_d, pp->fps_n, pp->fps_d, VP_DECODER_WHOLE,
     FALSE, 1.0 };
@@ -231,8 +240,15 @@ synthesise (const VpPuppet *pp, const guint32 *st, guint T, float *pose)
   guint n = 0;
 
   g_assert (sy != NULL);
+  if (guide != NULL) {
+    g_autofree double *prec = g_new (double, G);
+
+    g_assert (vp_synthesizer_guide_dims (sy) == G && vp_puppet_guide_precision (pp, -1, prec));
+    vp_synthesizer_set_guide (sy, prec);
+  }
   for (guint t = 0; t < T; t++)
-    vp_synthesizer_push (sy, st + (gsize) t * pp->n_parts, NULL, NULL);
+    vp_synthesizer_push_guided (sy, st + (gsize) t * pp->n_parts, NULL,
+        guide != NULL ? guide + (gsize) t * G : NULL, NULL);
   vp_synthesizer_finish (sy, NULL);
   while (n < T && vp_synthesizer_pop (sy, &fr, out + (gsize) n * 2 * pp->n_points)) {
     memcpy (pose + 4 * n, fr.pose, sizeof (fr.pose));
@@ -257,6 +273,7 @@ main (int argc, char **argv)
       "astronaut.points", NULL);
   g_autoptr (VpRgbaImage) src = NULL;
   double pts[2 * N68];
+  gboolean guided = FALSE;
 
   g_option_context_add_main_entries (ctx, entries, NULL);
   if (!g_option_context_parse (ctx, &argc, &argv, &error)) {
@@ -296,6 +313,8 @@ main (int argc, char **argv)
     double c0 = cpu_seconds (), c1, c2, c3;
     g_autofree float *voice = features (pcm, n, rate, &T, &V);
     g_autofree guint32 *st = NULL;
+    g_autofree float *guide = NULL;
+    guint G = 0;
     g_autofree float *faces = NULL, *pose = g_new (float, 4 * (gsize) T);
 
     c1 = cpu_seconds ();
@@ -304,9 +323,11 @@ main (int argc, char **argv)
       return 1;
     }
     stride = V;   /* the built-in puppet reads the first voice_dims features */
-    st = analyse (pp, voice, T, stride);
+    st = analyse (pp, voice, T, stride, &guide, &G);
     c2 = cpu_seconds ();
-    faces = synthesise (pp, st, T, pose);
+    faces = synthesise (pp, st, guide, G, T, pose);
+    if (r == 0)
+      guided = G > 0;
     c3 = cpu_seconds ();
     t_feat[r] = c1 - c0;
     t_an[r] = c2 - c1;
@@ -371,10 +392,10 @@ main (int argc, char **argv)
   qsort (t_video, opt_runs, sizeof (double), cmp_double);
 
   printf ("bench-synth: %.1f s of audio (%s), %u frames at %.3f fps, puppet %s "
-      "(%u part(s), %u states, %u voice dims), one core, median of %d\n\n", secs,
+      "(%u part(s), %u states, %u voice dims, %s), one core, median of %d\n\n", secs,
       opt_wav ? opt_wav : "synthetic", T, (double) pp->fps_n / pp->fps_d,
       opt_puppet ? opt_puppet : "built-in", pp->n_parts, vp_puppet_total_states (pp),
-      pp->voice_dims, opt_runs);
+      pp->voice_dims, guided ? "guided by its voice network" : "states only", opt_runs);
   printf ("| stage | CPU s | × real time |\n|---|---|---|\n");
   printf ("| features (vpfeatures) | %.3f | %.0f |\n", t_feat[opt_runs / 2], secs / t_feat[opt_runs / 2]);
   printf ("| analysis (z-score, emissions, Viterbi) | %.3f | %.0f |\n", t_an[opt_runs / 2], secs / t_an[opt_runs / 2]);

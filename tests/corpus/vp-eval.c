@@ -484,6 +484,7 @@ static gboolean train_anneal = FALSE;
 /* --context experiment: u->voice holds the features projected here */
 static gboolean voice_projected = FALSE;
 static gboolean no_guide = FALSE;
+static gint net_hidden = 0, net_n_off = -1, net_off[VP_TRAIN_MAX_NETWORK_CONTEXT];
 static double guide_weight = -1.0;   /* < 0: the puppet's */
 
 static VpPuppet *
@@ -513,6 +514,12 @@ train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint it
   cfg.anneal = cfg.anneal || train_anneal;
   cfg.prior = prior;
   cfg.seed = seed;
+  if (net_hidden > 0)
+    cfg.network_hidden = (guint) net_hidden;
+  if (net_n_off > 0) {
+    cfg.n_network = (guint) net_n_off;
+    memcpy (cfg.network_offsets, net_off, sizeof (gint) * (gsize) net_n_off);
+  }
   if (prior == VP_TRAIN_PRIOR_ML || no_guide)
     cfg.network_hidden = 0;   /* the conventional row is the paper's model */
   cfg.max_iterations = iters;
@@ -1099,7 +1106,7 @@ main (int argc, char **argv)
   gboolean markdown = FALSE, diag = FALSE;
   gint deltas = 0, lda_dims = 0;
   gchar *context = NULL, *kinds_opt = NULL, *train_context = NULL, *train_landmarks = NULL;
-  gchar *dump = NULL;
+  gchar *dump = NULL, *net_offsets = NULL;
   gboolean network = FALSE;
   Net net = { NULL, 0 };
   TrackErr terr[3];
@@ -1128,6 +1135,8 @@ main (int argc, char **argv)
     { "emission-scale", 0, 0, G_OPTION_ARG_DOUBLE, &emission_scale, "Emission weight κ of the analyzer (default: the puppet's)", "K" },
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
     { "no-guide", 0, 0, G_OPTION_ARG_NONE, &no_guide, "Train the entropic puppet without its voice network (no guided row)", NULL },
+    { "network-hidden", 0, 0, G_OPTION_ARG_INT, &net_hidden, "Hidden units of the trainer's voice network (default: its default)", "N" },
+    { "network-offsets", 0, 0, G_OPTION_ARG_STRING, &net_offsets, "Frame offsets of the trainer's voice network (default: its default, -8..8)", "LIST" },
     { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "Weight of the voice network's guide (default: the puppet's)", "W" },
     { "network", 0, 0, G_OPTION_ARG_NONE, &network, "Also score a nonlinear regression (voice network, ±8 frames, 128 units) from the voice straight to the landmarks", NULL },
     { "dump", 0, 0, G_OPTION_ARG_FILENAME, &dump, "Experiment: write raw features, oracle and voice-decoded states and posteriors of the entropic puppet per utterance to DIR", "DIR" },
@@ -1172,6 +1181,14 @@ main (int argc, char **argv)
     }
     train_ctx_n = (gint) tc.n_context;
     memcpy (train_ctx_off, tc.context_offsets, sizeof (gint) * tc.n_context);
+  }
+  if (net_offsets != NULL) {
+    gchar **f = g_strsplit (net_offsets, ",", -1);
+
+    net_n_off = 0;
+    for (guint k = 0; f[k] != NULL && net_n_off < VP_TRAIN_MAX_NETWORK_CONTEXT; k++)
+      net_off[net_n_off++] = atoi (f[k]);
+    g_strfreev (f);
   }
   if (context != NULL) {
     train_ctx_n = 0;   /* the experiment replaces the trainer's front end */
