@@ -43,7 +43,7 @@ struct _VpAnalyzer {
   guint span;               /* ring of the last span z-scored input frames */
   double *ring;             /* span × in_dims */
   guint64 n_in, n_out;      /* frames pushed / emitted in this utterance */
-  double *spliced;          /* n_off · in_dims */
+  double *spliced;          /* batch × n_off · in_dims: spliced frames, projected at flush */
   /* the voice network (voice config "network-*"), else net = NULL. Its input
    * is the ring (z-scored like the context front end's) spliced at noff;
    * a batch of frames is run at once and the guide targets queue in order
@@ -99,7 +99,6 @@ context_init (VpAnalyzer *an, GVariant *vc)
   an->in_mean = g_memdup2 (m, sizeof (double) * nm);
   an->in_std = g_memdup2 (sd, sizeof (double) * nm);
   an->proj = g_memdup2 (pr, sizeof (double) * np);
-  an->spliced = g_new0 (double, no * nm);
 }
 
 static const double *
@@ -208,6 +207,8 @@ ring_init (VpAnalyzer *an)
   }
   an->span = (guint) (an->max_off - an->min_off + 1);
   an->ring = g_new0 (double, (gsize) an->span * an->in_dims);
+  if (an->n_off > 0)
+    an->spliced = g_new0 (double, (gsize) nb * an->n_off * an->in_dims);
   if (an->net != NULL) {
     an->nx = g_new (float, (gsize) nb * an->net->n_in);
     an->nh = g_new (float, (gsize) nb * an->net->n_hidden);
@@ -388,6 +389,15 @@ flush_batch (VpAnalyzer *an)
   if (nb == 0)
     return;
   an->nb = 0;
+  if (an->n_off > 0) {   /* context front end: Z = S · projᵀ, z-scored */
+    guint D = an->n_off * an->in_dims;
+
+    cblas_dgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) nb, (int) V, (int) D, 1.0,
+        an->spliced, (int) D, an->proj, (int) D, 0.0, an->zb, (int) V);
+    for (guint f = 0; f < nb; f++)
+      for (guint r = 0; r < V; r++)
+        an->zb[(gsize) f * V + r] = (an->zb[(gsize) f * V + r] - pp->voice_mean[r]) / pp->voice_std[r];
+  }
   if (an->net != NULL) {
     guint G = an->G;
 
@@ -432,8 +442,9 @@ flush_batch (VpAnalyzer *an)
   }
 }
 
-/* Emissions of one frame of the model's features (an->z, z-scored) into the
- * decoders: at once when decoding with a lag, else batched. */
+/* Emissions of one frame of the model's features into the decoders: at once
+ * when decoding with a lag, else batched. The frame is an->z (z-scored), or
+ * with the context front end its splice, already in an->spliced's row nb. */
 static void
 emit (VpAnalyzer *an)
 {
@@ -451,19 +462,21 @@ emit (VpAnalyzer *an)
         row[(gsize) k * V + i] = (float) src[i];
     }
   }
-  memcpy (an->zb + (gsize) an->nb * an->dims, an->z, sizeof (double) * an->dims);
+  if (an->n_off == 0)
+    memcpy (an->zb + (gsize) an->nb * an->dims, an->z, sizeof (double) * an->dims);
   an->nb++;
   if (!an->batch || an->nb == VP_ANALYZER_BATCH)
     flush_batch (an);
 }
 
-/* Context front end: frame n_out from the ring, neighbours clamped to the
- * utterance's frames [0, last], spliced, projected, z-scored, emitted. */
+/* Ring mode: frame n_out from the ring, neighbours clamped to the
+ * utterance's frames [0, last], spliced (projected and z-scored at the
+ * batch's flush), emitted. */
 static void
 emit_context (VpAnalyzer *an, guint64 last)
 {
-  const VpPuppet *pp = an->puppet;
   guint V = an->in_dims, D = an->n_off * V;
+  double *row = an->spliced + (gsize) an->nb * D;
 
   if (an->n_off == 0) {   /* plain features, ring kept for the network */
     memcpy (an->z, an->ring + (gsize) (an->n_out % an->span) * V, sizeof (double) * V);
@@ -475,15 +488,7 @@ emit_context (VpAnalyzer *an, guint64 last)
     gint64 t = (gint64) an->n_out + an->off[k];
     guint64 tt = t < 0 ? 0 : (guint64) t > last ? last : (guint64) t;
 
-    memcpy (an->spliced + (gsize) k * V, an->ring + (gsize) (tt % an->span) * V, sizeof (double) * V);
-  }
-  for (guint r = 0; r < an->dims; r++) {
-    const double *row = an->proj + (gsize) r * D;
-    double acc = 0;
-
-    for (guint d = 0; d < D; d++)
-      acc += row[d] * an->spliced[d];
-    an->z[r] = (acc - pp->voice_mean[r]) / pp->voice_std[r];
+    memcpy (row + (gsize) k * V, an->ring + (gsize) (tt % an->span) * V, sizeof (double) * V);
   }
   emit (an);
   an->n_out++;

@@ -1089,11 +1089,12 @@ use_tracked (GPtrArray *utts, const char *dir, TrackErr err[3])
 
 /* ---- main ----------------------------------------------------------------- */
 
-enum { M_MEAN, M_ORACLE, M_RIDGE, M_ML, M_ENT, M_ENT_POST, M_GUIDED, M_NET, N_METHODS };
+enum { M_MEAN, M_ORACLE, M_RIDGE, M_ML, M_ENT, M_ENT_POST, M_GUIDED_VIT, M_GUIDED, M_NET, N_METHODS };
 static const char *const method_names[N_METHODS] = {
   "mean face", "state sequence (oracle, from the true face)", "ridge regression, ±5 frames of audio",
   "conventional HMM (maximum likelihood), Viterbi", "entropic puppet, Viterbi",
   "entropic puppet, posterior-weighted",
+  "entropic puppet, Viterbi, guided by its voice network",
   "entropic puppet, posterior-weighted, guided by its voice network (the product)",
   "voice network, ±8 frames of audio straight to the landmarks (reference, not the product)",
 };
@@ -1327,6 +1328,9 @@ main (int argc, char **argv)
         g_free (y);
         y = synthesise_guided (ent, st, post, u->T, guide, guide_weight);
         score_add (&sc[M_GUIDED], u->points, y, u->T, ent->mean_face);
+        g_free (y);
+        y = synthesise_guided (ent, st, NULL, u->T, guide, guide_weight);
+        score_add (&sc[M_GUIDED_VIT], u->points, y, u->T, ent->mean_face);
       }
     }
     for (int m = 0; m < N_METHODS; m++)
@@ -1362,7 +1366,7 @@ main (int argc, char **argv)
   printf ("\n| model | held-out sentences: Err | RMSE | lip r | held-out voices: Err | RMSE | lip r |\n");
   printf ("|---|---|---|---|---|---|---|\n");
   for (int m = 0; m < (net.mlp != NULL ? N_METHODS : M_NET); m++)
-    if (m != M_GUIDED || G > 0)
+    if ((m != M_GUIDED && m != M_GUIDED_VIT) || G > 0)
       printf ("| %s | %.3f | %.4f | %.2f | %.3f | %.4f | %.2f |\n", method_names[m],
         res[0][m].err, res[0][m].rmse, res[0][m].r, res[1][m].err, res[1][m].rmse, res[1][m].r);
 
@@ -1415,7 +1419,8 @@ main (int argc, char **argv)
       ps[1][1].frames ? ps[1][1].path_entropy / ps[1][1].frames : 0,
       ps[1][0].frames ? ps[1][0].path_entropy / ps[1][0].frames : 0);
   if (G > 0)
-    printf ("summary_guided err=%.5f err_voice=%.5f\n", res[0][M_GUIDED].err, res[1][M_GUIDED].err);
+    printf ("summary_guided err=%.5f err_voice=%.5f err_viterbi=%.5f err_viterbi_voice=%.5f\n",
+        res[0][M_GUIDED].err, res[1][M_GUIDED].err, res[0][M_GUIDED_VIT].err, res[1][M_GUIDED_VIT].err);
   if (net.mlp != NULL) {
     printf ("summary_network err=%.5f err_voice=%.5f\n", res[0][M_NET].err, res[1][M_NET].err);
     vp_mlp_free (net.mlp);

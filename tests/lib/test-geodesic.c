@@ -855,6 +855,103 @@ test_posterior_mixed (void)
                   worst);
 }
 
+/* 5c. the guide (vp_synth_guided): the expected objective plus
+ * ½ Σ_a w_a (y_t,a − g_t,a)² per frame, against the dense solve; a zero
+ * guide gives exactly the unguided trajectory; bad guides are errors. */
+static void
+test_guided (void)
+{
+  g_autoptr (GRand) rng = g_rand_new_with_seed (21);
+  double worst = 0.0;
+
+  for (guint c = 0; c < 16; c++) {
+    const guint K = 4, D = 1 + c % 5, T = 25;
+    const gboolean diag = c % 2, with_prev = (c / 2) % 2, weighted = (c / 4) % 2;
+    const double alpha = c % 3 == 0 ? 1.0 : 29.97 / 60.0;
+    RandStates s;
+    Objective o;
+    g_autofree guint *states = g_new (guint, T);
+    g_autofree double *gamma = g_new0 (double, T * K), *target = g_new (double, T * D);
+    g_autofree double *prec = g_new (double, D), *Q = g_new0 (double, D * D);
+    g_autofree double *zero = g_new0 (double, D);
+    g_autofree double *y = g_new (double, T * D), *yref = g_new (double, T * D);
+    g_autofree double *y0 = g_new (double, T * D), *yu = g_new (double, T * D);
+    g_autoptr (VpSynth) synth = NULL;
+    g_autoptr (GError) error = NULL;
+    VpSynthGuide g = { target, prec }, g0 = { target, zero };
+    double yp[6], err;
+
+    rand_states (rng, K, D, diag, &s);
+    rand_path (rng, T, K, states);
+    for (guint i = 0; i < D; i++) {
+      yp[i] = randn (rng);
+      /* one coefficient unguided when D > 1, the others of different strength */
+      prec[i] = D > 1 && i == D - 1 ? 0.0 : g_rand_double_range (rng, 0.1, 20.0);
+      Q[i * D + i] = prec[i];
+    }
+    for (guint t = 0; t < T * D; t++)
+      target[t] = 2.0 * randn (rng);
+    for (guint t = 0; t < T; t++) {
+      if (!weighted || t % 5 == 2) {
+        gamma[t * K + states[t]] = 1.0;
+        continue;
+      }
+      for (guint j = 0; j < K; j++)
+        gamma[t * K + j] = 0.1 + g_rand_double (rng);
+    }
+    synth = vp_synth_new (K, D, s.means, s.covs, &error);
+    g_assert_no_error (error);
+    g_assert_true (vp_synth_guided (synth, states, weighted ? gamma : NULL, &g, T, alpha,
+        with_prev ? yp : NULL, y, &error));
+    g_assert_no_error (error);
+    objective_expected (&o, &s, gamma, T, alpha, with_prev ? yp : NULL);
+    for (guint t = 0; t < T; t++)
+      objective_add (&o, t, FALSE, 1.0, Q, target + t * D);
+    objective_dense_solve (&o, yref);
+    err = max_abs_diff (y, yref, T * D) / MAX (1.0, max_abs (yref, T * D));
+    worst = MAX (worst, err);
+    g_assert_cmpfloat (err, <=, 1e-9);
+    /* the guide moves the trajectory towards the target */
+    if (weighted)
+      g_assert_true (vp_synth_posterior (synth, gamma, T, alpha, with_prev ? yp : NULL, yu, &error));
+    else
+      g_assert_true (vp_synth_path (synth, states, T, alpha, with_prev ? yp : NULL, yu, &error));
+    g_assert_no_error (error);
+    {
+      double dg = 0, du = 0;
+
+      for (guint t = 0; t < T; t++)
+        for (guint i = 0; i < D; i++)
+          if (prec[i] > 0) {
+            dg += (y[t * D + i] - target[t * D + i]) * (y[t * D + i] - target[t * D + i]);
+            du += (yu[t * D + i] - target[t * D + i]) * (yu[t * D + i] - target[t * D + i]);
+          }
+      g_assert_cmpfloat (dg, <, du);
+    }
+    /* a zero guide is no guide, to the bit */
+    g_assert_true (vp_synth_guided (synth, states, weighted ? gamma : NULL, &g0, T, alpha,
+        with_prev ? yp : NULL, y0, &error));
+    g_assert_cmpfloat (max_abs_diff (y0, yu, T * D), ==, 0.0);
+    /* and NULL is the unguided call */
+    g_assert_true (vp_synth_guided (synth, states, weighted ? gamma : NULL, NULL, T, alpha,
+        with_prev ? yp : NULL, y0, &error));
+    g_assert_cmpfloat (max_abs_diff (y0, yu, T * D), ==, 0.0);
+    /* bad guides */
+    prec[0] = -1.0;
+    g_assert_false (vp_synth_guided (synth, states, NULL, &g, T, alpha, NULL, y0, &error));
+    g_assert_error (error, VP_ERROR, VP_ERROR_INVALID_ARG);
+    g_clear_error (&error);
+    prec[0] = 1.0;
+    target[3] = NAN;
+    g_assert_false (vp_synth_guided (synth, states, NULL, &g, T, alpha, NULL, y0, &error));
+    g_assert_error (error, VP_ERROR, VP_ERROR_NUMERIC);
+    g_clear_error (&error);
+    objective_clear (&o);
+    rand_states_clear (&s);
+  }
+  g_test_message ("guided vs dense objective: worst relative error %.3g", worst);
+}
+
 /* ------------------------------------------------------------------ */
 /* long sequences (the solver's large-workspace path)                  */
 
@@ -1159,6 +1256,7 @@ main (int argc, char **argv)
   g_test_add_func ("/geodesic/synth-path-dense", test_synth_path_dense);
   g_test_add_func ("/geodesic/posterior-onehot", test_posterior_onehot);
   g_test_add_func ("/geodesic/posterior-mixed", test_posterior_mixed);
+  g_test_add_func ("/geodesic/guided", test_guided);
   g_test_add_func ("/geodesic/long", test_long);
   g_test_add_func ("/geodesic/edges", test_edges);
   g_test_add_func ("/geodesic/errors", test_errors);

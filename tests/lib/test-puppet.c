@@ -7,7 +7,9 @@
 
 #include "core/vp-error.h"
 #include "face/vp-layout.h"
+#include "model/vp-analyzer.h"
 #include "model/vp-puppet.h"
+#include "model/vp-synthesizer.h"
 
 /* ---- helpers ----------------------------------------------------------- */
 
@@ -1229,6 +1231,323 @@ test_struct (void)
   vp_puppet_free (NULL);
 }
 
+/* ---- the voice network (voice config "network-*") ---- */
+
+static double
+net_randn (GRand *r)
+{
+  double u = g_rand_double (r), v = g_rand_double (r);
+
+  return sqrt (-2.0 * log (1.0 - u)) * cos (2.0 * G_PI * v);
+}
+
+typedef struct {
+  guint  V, H, G, n_off;
+  gint32 off[8];
+  double *w1, *b1, *w2, *b2, *om, *os, *res;
+} Net;
+
+static void
+net_free (Net *n)
+{
+  g_free (n->w1);
+  g_free (n->b1);
+  g_free (n->w2);
+  g_free (n->b2);
+  g_free (n->om);
+  g_free (n->os);
+  g_free (n->res);
+}
+
+/* A random network of H units over offsets off[] into pp's voice config
+ * (its input z-score: the puppet's plain voice_mean/std). */
+static void
+net_attach (VpPuppet *pp, Net *n, GRand *r, guint H, const gint32 *off, guint n_off)
+{
+  GVariantDict d;
+  guint Din;
+
+  n->V = pp->voice_dims;
+  n->H = H;
+  n->G = 0;
+  for (guint p = 0; p < pp->n_parts; p++)
+    n->G += vp_puppet_part_dim (&pp->parts[p]);
+  n->n_off = n_off;
+  memcpy (n->off, off, sizeof (gint32) * n_off);
+  Din = n_off * n->V;
+  n->w1 = g_new (double, (gsize) H * Din);
+  n->b1 = g_new (double, H);
+  n->w2 = g_new (double, (gsize) n->G * H);
+  n->b2 = g_new (double, n->G);
+  n->om = g_new (double, n->G);
+  n->os = g_new (double, n->G);
+  n->res = g_new (double, n->G);
+  for (gsize i = 0; i < (gsize) H * Din; i++)
+    n->w1[i] = net_randn (r) / sqrt (Din);
+  for (guint i = 0; i < H; i++)
+    n->b1[i] = 0.1 * net_randn (r);
+  for (gsize i = 0; i < (gsize) n->G * H; i++)
+    n->w2[i] = net_randn (r) / sqrt (H);
+  for (guint a = 0; a < n->G; a++) {
+    n->b2[a] = 0.1 * net_randn (r);
+    n->om[a] = 0.01 * net_randn (r);
+    n->os[a] = 0.05 + g_rand_double (r) * 0.1;
+    n->res[a] = 0.001 + 0.01 * g_rand_double (r);
+  }
+  g_variant_dict_init (&d, pp->voice_config);
+#define AD(key, ptr, cnt) g_variant_dict_insert_value (&d, key, \
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, cnt, sizeof (double)))
+  g_variant_dict_insert_value (&d, "network-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, n->off, n_off, sizeof (gint32)));
+  AD ("network-mean", pp->voice_mean, n->V);
+  AD ("network-std", pp->voice_std, n->V);
+  AD ("network-w1", n->w1, (gsize) H * Din);
+  AD ("network-b1", n->b1, H);
+  AD ("network-w2", n->w2, (gsize) n->G * H);
+  AD ("network-b2", n->b2, n->G);
+  AD ("network-out-mean", n->om, n->G);
+  AD ("network-out-scale", n->os, n->G);
+  AD ("network-residual", n->res, n->G);
+#undef AD
+  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
+  g_variant_unref (pp->voice_config);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+}
+
+/* The network's output for frame t of an utterance f (T × V), in double. */
+static void
+net_reference (const VpPuppet *pp, const Net *n, const float *f, guint T, guint t, double *out)
+{
+  guint V = n->V, Din = n->n_off * V;
+  g_autofree double *x = g_new (double, Din), *h = g_new (double, n->H);
+
+  for (guint k = 0; k < n->n_off; k++) {
+    gint64 tt = CLAMP ((gint64) t + n->off[k], 0, (gint64) T - 1);
+
+    for (guint i = 0; i < V; i++)
+      x[k * V + i] = (f[tt * V + i] - pp->voice_mean[i]) / pp->voice_std[i];
+  }
+  for (guint j = 0; j < n->H; j++) {
+    double a = n->b1[j];
+
+    for (guint i = 0; i < Din; i++)
+      a += n->w1[(gsize) j * Din + i] * x[i];
+    h[j] = a > 0 ? a : 0;
+  }
+  for (guint a = 0; a < n->G; a++) {
+    double y = n->b2[a];
+
+    for (guint j = 0; j < n->H; j++)
+      y += n->w2[(gsize) a * n->H + j] * h[j];
+    out[a] = n->om[a] + n->os[a] * y;
+  }
+}
+
+/* Runs an analyzer over utterances (lengths lens[], frames back to back in
+ * f), returns the states (T × n_parts) and guides (T × G). */
+static void
+net_run (const VpPuppet *pp, guint lag, gboolean network, const float *f, const guint *lens,
+         guint n_utt, guint32 *states, float *guide)
+{
+  VpAnalyzer *an = vp_analyzer_new_full (pp, lag, FALSE, 0, network);
+  guint V = vp_analyzer_input_dims (an), G = vp_analyzer_guide_dims (an), n = 0, off = 0;
+
+  for (guint u = 0; u < n_utt; u++) {
+    for (guint t = 0; t < lens[u]; t++) {
+      vp_analyzer_push (an, f + (gsize) (off + t) * V);
+      while (vp_analyzer_pop_guided (an, states + (gsize) n * pp->n_parts,
+              NULL, guide != NULL ? guide + (gsize) n * G : NULL))
+        n++;
+    }
+    vp_analyzer_finish (an);
+    while (vp_analyzer_pop_guided (an, states + (gsize) n * pp->n_parts, NULL,
+            guide != NULL ? guide + (gsize) n * G : NULL))
+      n++;
+    off += lens[u];
+  }
+  g_assert_cmpuint (n, ==, off);
+  vp_analyzer_free (an);
+}
+
+static void
+test_network_analyzer (void)
+{
+  static const gint32 offs[5] = { -3, -1, 0, 2, 4 };
+  g_autoptr (GRand) r = g_rand_new_with_seed (77);
+
+  for (guint parts = 1; parts <= 2; parts++) {
+    g_autoptr (VpPuppet) pp = vp_puppet_new_builtin (parts);
+    const guint lens[3] = { 37, 3, 90 }, T = 130;
+    guint V = pp->voice_dims, G;
+    Net n;
+    g_autofree float *f = g_new (float, (gsize) T * V);
+    g_autofree guint32 *s0 = g_new (guint32, (gsize) T * parts), *s1 = g_new (guint32, (gsize) T * parts);
+    g_autofree guint32 *s2 = g_new (guint32, (gsize) T * parts);
+    g_autofree float *g1 = NULL, *g2 = NULL;
+    g_autofree double *ref = NULL, *prec = NULL;
+    double worst = 0;
+
+    for (gsize i = 0; i < (gsize) T * V; i++)
+      f[i] = (float) (pp->voice_mean[i % V] + pp->voice_std[i % V] * net_randn (r));
+    net_run (pp, VP_DECODER_WHOLE, TRUE, f, lens, 3, s0, NULL);   /* no network yet */
+    net_attach (pp, &n, r, 7, offs, 5);
+    g_assert_true (vp_puppet_validate (pp, NULL));
+    {
+      VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, FALSE, 0);
+
+      G = vp_analyzer_guide_dims (an);
+      g_assert_cmpuint (G, ==, n.G);
+      g_assert_cmpuint (vp_analyzer_context_lookahead (an), ==, 4);
+      vp_analyzer_free (an);
+    }
+    g1 = g_new (float, (gsize) T * G);
+    g2 = g_new (float, (gsize) T * G);
+    ref = g_new (double, G);
+    net_run (pp, VP_DECODER_WHOLE, TRUE, f, lens, 3, s1, g1);
+    net_run (pp, 5, TRUE, f, lens, 3, s2, g2);
+    /* the network delays the decisions, it does not change them */
+    g_assert_cmpmem (s0, T * parts * sizeof (guint32), s1, T * parts * sizeof (guint32));
+    for (guint u = 0, base = 0; u < 3; base += lens[u], u++)
+      for (guint t = 0; t < lens[u]; t++) {
+        net_reference (pp, &n, f + (gsize) base * V, lens[u], t, ref);
+        for (guint a = 0; a < G; a++) {
+          double e1 = fabs (g1[(gsize) (base + t) * G + a] - ref[a]) / (1 + fabs (ref[a]));
+          double e2 = fabs (g2[(gsize) (base + t) * G + a] - ref[a]) / (1 + fabs (ref[a]));
+
+          worst = MAX (worst, MAX (e1, e2));
+        }
+      }
+    g_test_message ("%u part(s): analyzer guide vs the network in double: worst %.3g", parts, worst);
+    g_assert_cmpfloat (worst, <, 1e-5);
+    /* the guide's precision: weight / residual */
+    prec = g_new (double, G);
+    g_assert_cmpfloat (vp_puppet_guide_weight (pp), ==, 8.0);
+    g_assert_true (vp_puppet_guide_precision (pp, -1, prec));
+    for (guint a = 0; a < G; a++)
+      g_assert_cmpfloat_with_epsilon (prec[a], 8.0 / n.res[a], 1e-9 * prec[a]);
+    g_assert_true (vp_puppet_guide_precision (pp, 2.0, prec));
+    g_assert_cmpfloat_with_epsilon (prec[0], 2.0 / n.res[0], 1e-9 * prec[0]);
+    /* network = FALSE: no guide, no extra look-ahead */
+    {
+      VpAnalyzer *an = vp_analyzer_new_full (pp, VP_DECODER_WHOLE, FALSE, 0, FALSE);
+
+      g_assert_cmpuint (vp_analyzer_guide_dims (an), ==, 0);
+      g_assert_cmpuint (vp_analyzer_context_lookahead (an), ==, 0);
+      vp_analyzer_free (an);
+    }
+    /* it survives the file */
+    {
+      g_autoptr (GBytes) b = vp_puppet_serialize (pp);
+      g_autoptr (VpPuppet) back = vp_puppet_load_bytes (b, NULL);
+      g_autofree float *g3 = g_new (float, (gsize) T * G);
+
+      g_assert_nonnull (back);
+      net_run (back, VP_DECODER_WHOLE, TRUE, f, lens, 3, s2, g3);
+      g_assert_cmpmem (g1, T * G * sizeof (float), g3, T * G * sizeof (float));
+    }
+    net_free (&n);
+    /* inconsistent keys leave the puppet without a network (never a crash) */
+    for (guint bad = 0; bad < 3; bad++) {
+      g_autoptr (VpPuppet) q = vp_puppet_new_builtin (parts);
+      GVariantDict d;
+      VpAnalyzer *an;
+      double wrong[3] = { 1, 2, 3 };
+
+      net_attach (q, &n, r, 7, offs, 5);
+      g_variant_dict_init (&d, q->voice_config);
+      if (bad == 0)   /* w1 of the wrong size */
+        g_variant_dict_insert_value (&d, "network-w1",
+            g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, wrong, 3, sizeof (double)));
+      else if (bad == 1)   /* an input z-score that is not the voice's */
+        g_variant_dict_insert_value (&d, "network-mean",
+            g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, wrong, 1, sizeof (double)));
+      else   /* outputs that are not the face's coefficients */
+        g_variant_dict_insert_value (&d, "network-b2",
+            g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, wrong, 3, sizeof (double)));
+      g_variant_unref (q->voice_config);
+      q->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+      an = vp_analyzer_new (q, VP_DECODER_WHOLE, FALSE, 0);
+      g_assert_cmpuint (vp_analyzer_guide_dims (an), ==, 0);
+      vp_analyzer_free (an);
+      net_free (&n);
+    }
+  }
+}
+
+/* The synthesizer follows the guide: with weight → ∞ its output is the
+ * guide's face, with no guide it is the states' own; frames pushed without a
+ * target while the guide is on are an error. */
+static void
+test_network_synthesizer (void)
+{
+  g_autoptr (VpPuppet) pp = vp_puppet_new_builtin (1);
+  VpSynthesizerConfig cfg = { 30000, 1001, 30000, 1001, VP_DECODER_WHOLE, FALSE, 1.0 };
+  const guint T = 40;
+  guint G, K = vp_puppet_total_states (pp);
+  g_autoptr (GError) error = NULL;
+  g_autofree float *out_s = NULL, *out_g = NULL, *tg = NULL, *pts_t = NULL;
+  g_autofree double *prec = NULL;
+  VpSynthFrame fr;
+  VpSynthesizer *sy;
+  double d_states = 0, d_guided = 0;
+
+  out_s = g_new (float, (gsize) T * 2 * pp->n_points);
+  out_g = g_new (float, (gsize) T * 2 * pp->n_points);
+  pts_t = g_new (float, (gsize) T * 2 * pp->n_points);
+  for (guint pass = 0; pass < 2; pass++) {
+    guint n = 0;
+
+    sy = vp_synthesizer_new (pp, &cfg, &error);
+    g_assert_no_error (error);
+    G = vp_synthesizer_guide_dims (sy);
+    g_assert_cmpuint (G, ==, vp_puppet_part_dim (&pp->parts[0]));
+    if (tg == NULL) {
+      tg = g_new (float, (gsize) T * G);
+      for (guint t = 0; t < T; t++)
+        for (guint a = 0; a < G; a++)
+          tg[t * G + a] = (float) (pp->parts[0].basis_sd[MIN (a, pp->parts[0].n_pc - 1)]
+              * sin (0.3 * t + a));
+    }
+    prec = g_renew (double, prec, G);
+    for (guint a = 0; a < G; a++)
+      prec[a] = pass == 1 ? 1e12 : 0.0;
+    vp_synthesizer_set_guide (sy, prec);
+    g_assert_cmpint (vp_synthesizer_has_guide (sy), ==, pass == 1);
+    for (guint t = 0; t < T; t++) {
+      guint32 st = t * K / T;
+
+      g_assert_true (vp_synthesizer_push_guided (sy, &st, NULL, tg + t * G, &error));
+    }
+    if (pass == 1) {   /* a frame without its target */
+      guint32 st = 0;
+
+      g_assert_false (vp_synthesizer_push_guided (sy, &st, NULL, NULL, &error));
+      g_assert_error (error, VP_ERROR, VP_ERROR_INVALID_ARG);
+      g_clear_error (&error);
+    }
+    g_assert_true (vp_synthesizer_finish (sy, &error));
+    while (vp_synthesizer_pop (sy, &fr, (pass ? out_g : out_s) + (gsize) n * 2 * pp->n_points))
+      n++;
+    g_assert_cmpuint (n, ==, T);
+    vp_synthesizer_free (sy);
+  }
+  for (guint t = 0; t < T; t++) {
+    double c[64];
+    const double *cc[1] = { c };
+
+    for (guint a = 0; a < G; a++)
+      c[a] = tg[t * G + a];
+    vp_puppet_points (pp, cc, 1.0, pts_t + (gsize) t * 2 * pp->n_points);
+  }
+  for (gsize i = 0; i < (gsize) T * 2 * pp->n_points; i++) {
+    d_states = MAX (d_states, fabs (out_s[i] - pts_t[i]));
+    d_guided = MAX (d_guided, fabs (out_g[i] - pts_t[i]));
+  }
+  g_test_message ("guide at 1e12: %.3g from the target (states alone: %.3g)", d_guided, d_states);
+  g_assert_cmpfloat (d_guided, <, 1e-5);
+  g_assert_cmpfloat (d_states, >, 100 * d_guided);
+}
+
 int
 main (int argc, char **argv)
 {
@@ -1254,5 +1573,7 @@ main (int argc, char **argv)
   g_test_add_func ("/puppet/invalid/gaussians", test_invalid_gaussians);
   g_test_add_func ("/puppet/invalid/dimensions", test_invalid_dimensions);
   g_test_add_func ("/puppet/invalid/sizes", test_invalid_sizes);
+  g_test_add_func ("/puppet/network/analyzer", test_network_analyzer);
+  g_test_add_func ("/puppet/network/synthesizer", test_network_synthesizer);
   return g_test_run ();
 }
