@@ -23,6 +23,9 @@ cat "$dir/r1"
 grep -q "the trainer's context front end (20 dims)" "$dir/r1" \
   || { echo "FAILED: the trainer did not build its context front end"; exit 1; }
 s1=$(grep '^summary ' "$dir/r1"); s2=$(grep '^summary ' "$dir/r2"); s0=$(grep '^summary ' "$dir/r0")
+g1=$(grep '^summary_guided ' "$dir/r1") || { echo "FAILED: no guided row (the trainer's voice network)"; exit 1; }
+g2=$(grep '^summary_guided ' "$dir/r2")
+[ "$g1" = "$g2" ] || { echo "same seed gave different guided numbers:"; echo "$g1"; echo "$g2"; exit 1; }
 [ "$s1" = "$s2" ] || { echo "same seed gave different numbers (or the default is not the context front end):"; echo "$s1"; echo "$s2"; exit 1; }
 echo "plain front end: $s0"
 
@@ -65,6 +68,18 @@ awk -v e="$(echo "$net" | tr ' ' '\n' | sed -n 's/^err=//p')" \
     -v ev="$(echo "$net" | tr ' ' '\n' | sed -n 's/^err_voice=//p')" 'BEGIN { exit !(e < 0.6 && ev < 0.7) }' \
   || { echo "FAILED: voice network ($net)"; exit 1; }
 echo "ok: the voice network reference row ($net)"
+# the product: the posterior-weighted states guided by the puppet's own voice
+# network (vptrain's default) — below the states alone, the ridge regression
+# and the reference network, on both test sets (docs/results.md, table 5)
+gv() { echo "$g1" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
+nv() { echo "$net" | tr ' ' '\n' | sed -n "s/^$1=//p"; }
+awk -v g="$(gv err)" -v gvo="$(gv err_voice)" -v gvit="$(gv err_viterbi)" \
+    -v post="$(get err_post)" -v postv="$(get err_post_voice)" -v ridge="$(get err_ridge)" \
+    -v ridgev="$(get err_ridge_voice)" -v n="$(nv err)" -v nvo="$(nv err_voice)" \
+    'BEGIN { exit !(g < 0.9 * post && gvo < 0.9 * postv && g < ridge && gvo < ridgev \
+      && g < n && gvo < nvo && gvit < 0.9 * post) }' \
+  || { echo "FAILED: the guided puppet is not ahead ($g1; $s1; $net)"; exit 1; }
+echo "ok: the guided puppet beats the states alone (by 10 %), ridge and the network ($g1)"
 
 # the analyzer's spliced-context front end (voice config "context-*") decodes
 # exactly what the plain analyzer decodes on the features projected by vp-eval
@@ -82,6 +97,21 @@ gst-launch-1.0 -q filesrc location="$wav" ! wavparse ! audioconvert ! audioresam
   ! vpviterbi puppet="$dir/p.puppet" ! vpgeodesic puppet="$dir/p.puppet" ! filesink location="$dir/face.f32"
 [ -s "$dir/face.f32" ] || { echo "no face trajectory"; exit 1; }
 echo "ok: the puppet drives the synthesis pipeline ($(wc -c < "$dir/face.f32") bytes of faces)"
+# the guide rides in the state stream: vpgeodesic guide-weight=0 ignores it,
+# which is exactly vpviterbi guide=false (same states, no network), and
+# differs from the guided default
+run_chain() {  # run_chain 'vpviterbi props' 'vpgeodesic props' out
+  gst-launch-1.0 -q filesrc location="$wav" ! wavparse ! audioconvert ! audioresample ! vpfeatures \
+    ! vpviterbi puppet="$dir/p.puppet" $1 ! vpgeodesic puppet="$dir/p.puppet" $2 ! filesink location="$3"
+}
+run_chain "" "guide-weight=0" "$dir/face-w0.f32"
+run_chain "guide=false" "" "$dir/face-off.f32"
+cmp -s "$dir/face-w0.f32" "$dir/face-off.f32" \
+  || { echo "FAILED: guide-weight=0 is not the same as guide=false"; exit 1; }
+if cmp -s "$dir/face.f32" "$dir/face-off.f32"; then
+  echo "FAILED: the guide does not change the trajectory"; exit 1
+fi
+echo "ok: vpviterbi's guide steers vpgeodesic (guide-weight=0 = guide=false, the default differs)"
 
 # through facetrack on rendered video (docs/results.md): two utterances of
 # the portrait deformed by the true face, tracked by the project's tracker
