@@ -25,7 +25,10 @@
  * they follow vpfeatures' layout, for vpviterbi's silence cuts. By default
  * the voice model reads a spliced context of voice frames
  * (#GstVpTrain:context, reduced by LDA to #GstVpTrain:context-dims), which
- * vpviterbi applies to the same raw features at run time. See
+ * vpviterbi applies to the same raw features at run time. It also trains a
+ * voice network (#GstVpTrain:network hidden units; 0 = none), a regression
+ * from voice frames t−8…t+8 to the face, whose prediction vpgeodesic follows
+ * together with the states (the "guide"; docs/design-notes.md). See
  * docs/training.md.
  *
  * ## Example launch line
@@ -59,6 +62,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_train_debug);
 #define DEFAULT_ANNEAL          FALSE
 #define DEFAULT_CONTEXT         "-4,-2,0,2,4"
 #define DEFAULT_CONTEXT_DIMS    20
+#define DEFAULT_NETWORK         128
 
 enum {
   PROP_0,
@@ -74,6 +78,7 @@ enum {
   PROP_ANNEAL,
   PROP_CONTEXT,
   PROP_CONTEXT_DIMS,
+  PROP_NETWORK,
 };
 
 static GstStaticPadTemplate face_template = GST_STATIC_PAD_TEMPLATE ("face",
@@ -186,6 +191,12 @@ gst_vp_train_class_init (GstVpTrainClass *klass)
           "Features the spliced voice context is reduced to (at most the offsets times the voice "
           "features)", 1, 1024, DEFAULT_CONTEXT_DIMS,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_NETWORK,
+      g_param_spec_uint ("network", "Voice network",
+          "Hidden units of the voice network trained with the puppet: a regression from voice "
+          "frames t-8..t+8 to the face that guides the synthesis (vpviterbi guide, vpgeodesic "
+          "guide-weight; 0 = no network, the puppet of the paper)", 0, 4096, DEFAULT_NETWORK,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
 
   gst_element_class_add_static_pad_template (element_class, &face_template);
   gst_element_class_add_static_pad_template (element_class, &voice_template);
@@ -265,6 +276,7 @@ gst_vp_train_init (GstVpTrain *self)
   self->anneal = DEFAULT_ANNEAL;
   self->context = g_strdup (DEFAULT_CONTEXT);
   self->context_dims = DEFAULT_CONTEXT_DIMS;
+  self->network = DEFAULT_NETWORK;
   vp_face_info_init (&self->face_info);
   vp_features_info_init (&self->voice_info);
   stream_init (&self->face, TRUE);
@@ -333,6 +345,9 @@ gst_vp_train_set_property (GObject *object, guint prop_id, const GValue *value,
     case PROP_CONTEXT_DIMS:
       self->context_dims = g_value_get_uint (value);
       break;
+    case PROP_NETWORK:
+      self->network = g_value_get_uint (value);
+      break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
       break;
@@ -382,6 +397,9 @@ gst_vp_train_get_property (GObject *object, guint prop_id, GValue *value, GParam
       break;
     case PROP_CONTEXT_DIMS:
       g_value_set_uint (value, self->context_dims);
+      break;
+    case PROP_NETWORK:
+      g_value_set_uint (value, self->network);
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -750,6 +768,7 @@ gst_vp_train_train (GstVpTrain *self)
   cfg.anneal = self->anneal;
   context = g_strdup (self->context);
   cfg.context_dims = self->context_dims;
+  cfg.network_hidden = self->network;
   P = (guint) self->face_info.n_points;
   V = (guint) self->voice_info.n_dims;
   fps_n = self->face_info.fps_n;

@@ -52,6 +52,7 @@ struct _GstVpTrain {
   gboolean        anneal;
   gchar          *context;
   guint           context_dims;
+  guint           network;
 
   /* negotiated formats and the EOS bookkeeping, under the object lock */
   VpFaceInfo      face_info;

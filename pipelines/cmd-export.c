@@ -304,7 +304,7 @@ cmd_export (int argc, char **argv)
   g_autofree gchar *format = NULL, *states_out = NULL, *from_states = NULL, *rate = NULL;
   g_autofree gchar *expression = NULL, *coords = NULL, *image_size = NULL, *cue_map = NULL;
   g_autofree gchar *shapes = NULL;
-  gdouble exaggeration = 1.0, expr_weight = 1.0, min_cue = 0.05;
+  gdouble exaggeration = 1.0, expr_weight = 1.0, min_cue = 0.05, guide_weight = -1;
   gint latency = 0;
   gboolean weighted = FALSE, no_project = FALSE;
   VpCliCommon common = { 0 };
@@ -320,6 +320,7 @@ cmd_export (int argc, char **argv)
     { "no-project", 0, 0, G_OPTION_ARG_NONE, &no_project, "Add a frame's expression as it is, not projected onto the puppet's face space", NULL },
     { "latency", 0, 0, G_OPTION_ARG_INT, &latency, "Fixed-lag decoding and synthesis in ms (default 0: whole utterances)", "MS" },
     { "weighted", 0, 0, G_OPTION_ARG_NONE, &weighted, "Posterior-weighted synthesis instead of the single best state path", NULL },
+    { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "How closely the face follows the puppet's voice network next to its states (default: the puppet's, 8; 0: the states alone; a state track from --from-states has no guide)", "W" },
     { "coords", 0, 0, G_OPTION_ARG_STRING, &coords, "normalised (default) or image (pixels, head pose applied)", "C" },
     { "image-size", 0, 0, G_OPTION_ARG_STRING, &image_size, "With --coords image: frame size for faces without a head pose (default 640x480)", "WxH" },
     { "min-cue", 0, 0, G_OPTION_ARG_DOUBLE, &min_cue, "Shortest mouth cue in seconds; shorter ones merge (default 0.05)", "S" },
@@ -378,6 +379,8 @@ cmd_export (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--framerate '%s' is not a frame rate like 60/1", rate);
   if (!(exaggeration >= 0 && exaggeration <= 10))
     return vp_cli_usage_error (cmd, "--exaggeration must be between 0 and 10");
+  if (guide_weight != -1 && !(guide_weight >= 0 && guide_weight <= 1e6))
+    return vp_cli_usage_error (cmd, "--guide-weight must be between 0 and 1000000");
   if (!isfinite (expr_weight))
     return vp_cli_usage_error (cmd, "--expression-weight must be a number");
   if (latency < 0 || latency > 60000)
@@ -428,6 +431,7 @@ cmd_export (int argc, char **argv)
     syn.exaggeration = exaggeration;
     syn.latency_ms = (guint) latency;
     syn.weighted = weighted;
+    syn.guide_weight = guide_weight;
     syn.fps_n = fps_n;
     syn.fps_d = fps_d;
     if (from_states != NULL) {

@@ -98,6 +98,21 @@ summary (const VpPuppet *puppet, const char *location, const VpMouthShape *shape
       g_string_append_printf (s, "; energy in dimension %d, silence below %.3g z", energy,
           isfinite (thr) ? thr : -1.0);
     g_string_append (s, "\n");
+    {
+      VpAnalyzer *an = vp_analyzer_new (puppet, VP_DECODER_WHOLE, FALSE, 0);
+      guint G = vp_analyzer_guide_dims (an);
+      g_autoptr (GVariant) b1 = G > 0 ? g_variant_lookup_value (puppet->voice_config,
+          "network-b1", G_VARIANT_TYPE ("ad")) : NULL;
+
+      if (G > 0)
+        g_string_append_printf (s, "  voice network: %" G_GSIZE_FORMAT " hidden units, %u face "
+            "coefficients, %u frames of look-ahead, guide weight %g\n",
+            b1 ? g_variant_n_children (b1) : 0, G, vp_analyzer_context_lookahead (an),
+            vp_puppet_guide_weight (puppet));
+      else
+        g_string_append (s, "  voice network: none (the states alone drive the face)\n");
+      vp_analyzer_free (an);
+    }
   }
 
   for (guint p = 0; p < puppet->n_parts; p++) {

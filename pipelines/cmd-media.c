@@ -185,20 +185,24 @@ quoted_uri (const char *cmd, const char *input)
 /* The synthesis chain of a voice for animate and dub: "vpfeatures … ! vpgeodesic … ! face caps". */
 static gchar *
 synthesis_chain (const char *cmd, const VpPuppet *puppet, const char *puppet_loc,
-                 double exaggeration, guint latency, gboolean weighted, const char *rate)
+                 double exaggeration, guint latency, gboolean weighted, double guide_weight,
+                 const char *rate)
 {
   g_autoptr (GError) error = NULL;
   g_autofree gchar *props = NULL, *pq = vp_cli_quote (puppet_loc);
+  /* guide weight 0: vpviterbi does not run the network at all */
+  g_autofree gchar *gw = guide_weight == 0 ? g_strdup (" guide-weight=0")
+      : guide_weight > 0 ? g_strdup_printf (" guide-weight=%g", guide_weight) : g_strdup ("");
 
   if (!vp_cli_features_props (puppet, &props, &error)) {
     vp_cli_fail (cmd, "%s", error->message);
     return NULL;
   }
-  return g_strdup_printf ("vpfeatures name=features %s ! vpviterbi puppet=%s latency=%u%s ! "
-      "vpgeodesic puppet=%s exaggeration=%g latency=%u%s ! %s%s%s", props, pq, latency,
-      weighted ? " posteriors=true" : "", pq, exaggeration, latency,
-      weighted ? " weighted=true" : "", VP_FACE_MEDIA_TYPE, rate ? ",framerate=" : "",
-      rate ? rate : "");
+  return g_strdup_printf ("vpfeatures name=features %s ! vpviterbi puppet=%s latency=%u%s%s ! "
+      "vpgeodesic puppet=%s exaggeration=%g latency=%u%s%s ! %s%s%s", props, pq, latency,
+      weighted ? " posteriors=true" : "", guide_weight == 0 ? " guide=false" : "", pq,
+      exaggeration, latency, weighted ? " weighted=true" : "", gw, VP_FACE_MEDIA_TYPE,
+      rate ? ",framerate=" : "", rate ? rate : "");
 }
 
 static int
@@ -278,8 +282,9 @@ cmd_train (int argc, char **argv)
   g_autofree gchar *output = NULL, *prior = NULL, *kinds = NULL, *rate = NULL;
   g_autofree gchar *landmarks = NULL, *layout = NULL, *context = NULL;
   gint states = -1, seed = -1, max_it = -1, pca = -1, lpc_order = 0, context_dims = -1;
+  gint network = -1;
   gdouble pca_var = -1;
-  gboolean split = FALSE, pose = FALSE, anneal = FALSE, no_context = FALSE;
+  gboolean split = FALSE, pose = FALSE, anneal = FALSE, no_context = FALSE, no_network = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
     { "output", 'o', 0, G_OPTION_ARG_FILENAME, &output, "Puppet file to write", "FILE" },
@@ -295,6 +300,8 @@ cmd_train (int argc, char **argv)
     { "context", 0, 0, G_OPTION_ARG_STRING, &context, "Voice frames the voice model reads around each frame, as offsets (vptrain default -4,-2,0,2,4)", "LIST" },
     { "context-dims", 0, 0, G_OPTION_ARG_INT, &context_dims, "Features the voice context is reduced to by LDA (vptrain default 20)", "N" },
     { "no-context", 0, 0, G_OPTION_ARG_NONE, &no_context, "Plain per-frame voice features (better with very little training speech)", NULL },
+    { "network", 0, 0, G_OPTION_ARG_INT, &network, "Hidden units of the voice network that guides the synthesis (vptrain default 128)", "N" },
+    { "no-network", 0, 0, G_OPTION_ARG_NONE, &no_network, "No voice network: the states alone drive the face, as in the paper (smaller puppet, faster synthesis, higher error)", NULL },
     { "framerate", 'r', 0, G_OPTION_ARG_STRING, &rate, "Training frame rate (default 30000/1001; videos are resampled to it)", "N/D" },
     { "kinds", 'k', 0, G_OPTION_ARG_STRING, &kinds, "Voice feature groups (default: vpfeatures' default)", "LIST" },
     { "lpc-order", 0, 0, G_OPTION_ARG_INT, &lpc_order, "LPC order of the voice features (default 18)", "N" },
@@ -343,6 +350,10 @@ cmd_train (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--no-context cannot be combined with --context or --context-dims");
   if (context_dims == 0 || context_dims < -1)
     return vp_cli_usage_error (cmd, "--context-dims must be positive");
+  if (no_network && network != -1)
+    return vp_cli_usage_error (cmd, "--no-network cannot be combined with --network");
+  if (network == 0 || network < -1 || network > 4096)
+    return vp_cli_usage_error (cmd, "--network must be 1 to 4096 hidden units (--no-network for none)");
   if (context != NULL) {
     g_auto (GStrv) offs = g_strsplit (context, ",", -1);
 
@@ -386,6 +397,8 @@ cmd_train (int argc, char **argv)
   TRAIN_PROP (context != NULL, "context", "%s", context, "--context");
   TRAIN_PROP (no_context, "context", "%s", "", "--no-context");
   TRAIN_PROP (context_dims > 0, "context-dims", "%d", context_dims, "--context-dims");
+  TRAIN_PROP (network > 0, "network", "%d", network, "--network");
+  TRAIN_PROP (no_network, "network", "%d", 0, "--no-network");
 #undef TRAIN_PROP
 
   desc = g_string_new (NULL);
@@ -480,7 +493,7 @@ cmd_animate (int argc, char **argv)
 {
   const char *cmd = "animate";
   g_autofree gchar *output = NULL, *image = NULL, *points = NULL, *rate = NULL, *regions = NULL;
-  gdouble exaggeration = 1.0;
+  gdouble exaggeration = 1.0, guide_weight = -1;
   gint latency = 0;
   gboolean mesh = FALSE, no_teeth = FALSE, weighted = FALSE;
   VpCliCommon common = { 0 };
@@ -493,6 +506,7 @@ cmd_animate (int argc, char **argv)
     { "regions", 0, 0, G_OPTION_ARG_STRING, &regions, "What follows the puppet: mouth, lower, face (default face)", "R" },
     { "latency", 0, 0, G_OPTION_ARG_INT, &latency, "Fixed-lag decoding in ms (default 0: whole utterances)", "MS" },
     { "weighted", 0, 0, G_OPTION_ARG_NONE, &weighted, "Posterior-weighted synthesis: blend the states by their probability instead of following the single best path (smoother, closer to the truth in docs/results.md)", NULL },
+    { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "How closely the face follows the puppet's voice network next to its states (default: the puppet's, 8; 0: the states alone)", "W" },
     { "show-mesh", 0, 0, G_OPTION_ARG_NONE, &mesh, "Draw the warp mesh", NULL },
     { "no-teeth", 0, 0, G_OPTION_ARG_NONE, &no_teeth, "No teeth in the mouth interior", NULL },
     { NULL }
@@ -524,6 +538,8 @@ cmd_animate (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--framerate '%s' is not a frame rate like 25/1", rate);
   if (!(exaggeration >= 0 && exaggeration <= 10))
     return vp_cli_usage_error (cmd, "--exaggeration must be between 0 and 10");
+  if (guide_weight != -1 && !(guide_weight >= 0 && guide_weight <= 1e6))
+    return vp_cli_usage_error (cmd, "--guide-weight must be between 0 and 1000000");
   if (latency < 0 || latency > 60000)
     return vp_cli_usage_error (cmd, "--latency must be between 0 and 60000 ms");
   if (!video_output_known (cmd, output))
@@ -538,7 +554,8 @@ cmd_animate (int argc, char **argv)
   puppet = vp_cli_load_puppet (cmd, argv[1]);
   if (puppet == NULL)
     return VP_EXIT_FAILURE;
-  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, weighted, rate);
+  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, weighted,
+      guide_weight, rate);
   if (chain == NULL)
     return VP_EXIT_FAILURE;
   uri = vp_cli_input_uri (argv[2], &error);
@@ -584,7 +601,7 @@ cmd_dub (int argc, char **argv)
 {
   const char *cmd = "dub";
   g_autofree gchar *output = NULL, *regions = NULL;
-  gdouble exaggeration = 1.0;
+  gdouble exaggeration = 1.0, guide_weight = -1;
   gint latency = 0;
   gboolean head = FALSE, weighted = FALSE;
   VpCliCommon common = { 0 };
@@ -594,6 +611,7 @@ cmd_dub (int argc, char **argv)
     { "exaggeration", 'x', 0, G_OPTION_ARG_DOUBLE, &exaggeration, "Scale the motion (default 1)", "X" },
     { "latency", 0, 0, G_OPTION_ARG_INT, &latency, "Fixed-lag decoding in ms (default 0: whole utterances)", "MS" },
     { "weighted", 0, 0, G_OPTION_ARG_NONE, &weighted, "Posterior-weighted synthesis: blend the states by their probability instead of following the single best path (smoother, closer to the truth in docs/results.md)", NULL },
+    { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "How closely the face follows the puppet's voice network next to its states (default: the puppet's, 8; 0: the states alone)", "W" },
     { "head-motion", 0, 0, G_OPTION_ARG_NONE, &head, "Also move the head with the puppet's predicted pose", NULL },
     { NULL }
   };
@@ -620,6 +638,8 @@ cmd_dub (int argc, char **argv)
     return vp_cli_usage_error (cmd, "give the video to write with -o FILE");
   if (!(exaggeration >= 0 && exaggeration <= 10))
     return vp_cli_usage_error (cmd, "--exaggeration must be between 0 and 10");
+  if (guide_weight != -1 && !(guide_weight >= 0 && guide_weight <= 1e6))
+    return vp_cli_usage_error (cmd, "--guide-weight must be between 0 and 1000000");
   if (latency < 0 || latency > 60000)
     return vp_cli_usage_error (cmd, "--latency must be between 0 and 60000 ms");
   if (!video_output_known (cmd, output))
@@ -632,7 +652,8 @@ cmd_dub (int argc, char **argv)
   puppet = vp_cli_load_puppet (cmd, argv[1]);
   if (puppet == NULL)
     return VP_EXIT_FAILURE;
-  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, weighted, NULL);
+  chain = synthesis_chain (cmd, puppet, argv[1], exaggeration, (guint) latency, weighted,
+      guide_weight, NULL);
   if (chain == NULL)
     return VP_EXIT_FAILURE;
   film = quoted_uri (cmd, argv[2]);

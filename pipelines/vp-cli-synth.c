@@ -18,6 +18,7 @@ vp_cli_synth_init (VpCliSynth *s)
   memset (s, 0, sizeof *s);
   s->exaggeration = 1.0;
   s->silence_ms = G_MAXUINT;
+  s->guide_weight = -1;
 }
 
 void
@@ -219,9 +220,12 @@ geodesic_desc (const VpCliSynth *s, const char *puppet_q)
   g_autofree gchar *rate = s->fps_n > 0
       ? g_strdup_printf (",framerate=%d/%d", s->fps_n, s->fps_d) : g_strdup ("");
 
-  return g_strdup_printf ("vpgeodesic name=geodesic puppet=%s exaggeration=%g latency=%u%s "
+  g_autofree gchar *gw = s->guide_weight >= 0
+      ? g_strdup_printf (" guide-weight=%g", s->guide_weight) : g_strdup ("");
+
+  return g_strdup_printf ("vpgeodesic name=geodesic puppet=%s exaggeration=%g latency=%u%s%s "
       "! %s%s ! appsink name=face sync=false", puppet_q, s->exaggeration, s->latency_ms,
-      s->weighted ? " weighted=true" : "", VP_FACE_MEDIA_TYPE, rate);
+      s->weighted ? " weighted=true" : "", gw, VP_FACE_MEDIA_TYPE, rate);
 }
 
 int
@@ -250,7 +254,8 @@ vp_cli_synth_from_audio (VpCliSynth *s, const char *input)
   silence = s->silence_ms != G_MAXUINT ? g_strdup_printf (" silence=%u", s->silence_ms)
       : g_strdup ("");
   desc = g_strdup_printf ("%s ! vpfeatures name=features %s ! vpviterbi name=viterbi puppet=%s "
-      "latency=%u posteriors=true%s ! %s", src, props, puppet_q, s->latency_ms, silence, geo);
+      "latency=%u posteriors=true%s%s ! %s", src, props, puppet_q, s->latency_ms, silence,
+      s->guide_weight == 0 ? " guide=false" : "", geo);
   pipeline = vp_cli_launch (s->cmd, s->common, desc);
   if (pipeline == NULL)
     return VP_EXIT_FAILURE;

@@ -17,6 +17,7 @@ typedef struct {
   double       exaggeration;      /* vpgeodesic exaggeration */
   guint        latency_ms;        /* 0: whole utterances */
   gboolean     weighted;          /* posterior-weighted synthesis */
+  double       guide_weight;      /* vpgeodesic guide-weight (< 0: the puppet's; 0: off) */
   gint         fps_n, fps_d;      /* output face rate (0: the puppet's) */
   guint        silence_ms;        /* vpviterbi silence split (G_MAXUINT: element default) */
   /* out */
