@@ -139,8 +139,8 @@ vp_synthesizer_set_guide (VpSynthesizer *sy, const double *prec)
     for (guint i = 0; i < sy->guide_dims; i++)
       sy->guide_prec[i] = isfinite (prec[i]) && prec[i] > 0.0 ? prec[i] : 0.0;
   }
-  /* frames pushed before keep no guide: the current utterance restarts its
-   * guide column from here (missing targets are the frames' own states) */
+  /* switched on during an utterance, it takes effect from the next one: the
+   * frames already pushed have no targets (see vp_synthesizer_push_guided) */
 }
 
 gboolean
@@ -240,9 +240,9 @@ solve_range (VpSynthesizer *sy, guint64 end, guint64 emit_upto, GError **error)
       }
     }
     if (target != NULL) {
-      /* frames pushed while the guide was off have no target: they get
-       * precision 0 through a target equal to nothing, so use the whole
-       * guide only when every frame of the range carries one */
+      /* the guide column holds a target for every pending frame, or for
+       * none (the guide was switched on during this utterance): then the
+       * utterance is solved without it */
       guint d = sy->dim[p];
       guint64 have = sy->in_guide->len / sy->guide_dims;
       VpSynthGuide g = { target, prec };
@@ -361,12 +361,12 @@ vp_synthesizer_push_guided (VpSynthesizer *sy, const guint32 *states, const floa
   if (sy->cfg.use_posteriors)
     g_array_append_vals (sy->in_post, posteriors, sy->n_states);
   if (sy->guide_prec != NULL) {
-    /* keep the guide column aligned with the state frames */
+    /* the guide column stays aligned with the state frames, or empty for
+     * the rest of an utterance that started without it */
     guint64 want = (sy->n_in - sy->in_base) * sy->guide_dims;
 
-    if (sy->in_guide->len < want) {
-      g_array_set_size (sy->in_guide, 0);   /* frames without a target: none of them guided */
-    }
+    if (sy->in_guide->len < want)
+      g_array_set_size (sy->in_guide, 0);
     if (sy->in_guide->len == want)
       for (guint i = 0; i < sy->guide_dims; i++) {
         double v = isfinite (guide[i]) ? guide[i] : 0.0;
