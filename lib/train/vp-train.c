@@ -72,13 +72,15 @@ vp_train_config_init (VpTrainConfig *cfg)
     .n_context = 5,
     .context_dims = 20,
     .context_reg = 1e-3,
-    .n_network = 17,
+    /* dense near the frame, every other frame further out: as good as all
+     * of −8…8 on the corpora measured, for 13/17 of the cost (docs/results.md,
+     * log item 19) */
+    .network_offsets = { -8, -6, -4, -3, -2, -1, 0, 1, 2, 3, 4, 6, 8 },
+    .n_network = 13,
     .network_hidden = 128,
     .network_epochs = 30,
     .network_weight = 8.0,
   };
-  for (gint k = 0; k < 17; k++)
-    cfg->network_offsets[k] = k - 8;
 }
 
 gboolean

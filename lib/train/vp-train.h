@@ -76,7 +76,8 @@ typedef struct {
    * with its residual variance on the training frames and the default guide
    * weight network_weight. At synthesis it pulls the state trajectory
    * towards its prediction (vp_synth_guided). network_hidden = 0 turns it
-   * off. Default offsets −8…8, 128 units, 30 epochs, weight 8. */
+   * off. Default offsets −8, −6, −4, −3 … 3, 4, 6, 8 (13 frames), 128 units,
+   * 30 epochs, weight 8. */
   gint         network_offsets[VP_TRAIN_MAX_NETWORK_CONTEXT];   /* each in [−100, 100] */
   guint        n_network;
   guint        network_hidden;
