@@ -2,6 +2,8 @@
 #include "vp-test-util.h"
 
 #include <math.h>
+#include <unistd.h>
+#include <glib/gstdio.h>
 
 #include "model/vp-geodesic.h"
 
@@ -262,6 +264,162 @@ GST_START_TEST (test_weighted_needs_posteriors)
 }
 GST_END_TEST;
 
+/* A copy of the built-in puppet with a (constant) voice network, saved to a
+ * temporary file: vpgeodesic only reads its residual and weight, the
+ * targets come with the states. *G: the guide dims. */
+static gchar *
+guided_puppet_file (guint *G)
+{
+  g_autoptr (VpPuppet) pp = builtin ();
+  g_autoptr (GError) error = NULL;
+  guint V = pp->voice_dims, g = vp_puppet_part_dim (&pp->parts[0]);
+  gint32 off = 0;
+  double one = 1.0;
+  g_autofree double *w1 = g_new0 (double, V), *w2 = g_new0 (double, g);
+  g_autofree double *zero = g_new0 (double, g), *ones = g_new (double, g);
+  GVariantDict d;
+  gchar *path = NULL;
+  gint fd = g_file_open_tmp ("vp-guided-XXXXXX.puppet", &path, &error);
+
+  fail_unless (fd >= 0);
+  close (fd);
+  for (guint a = 0; a < g; a++)
+    ones[a] = 1e-4;   /* residual variance */
+  g_variant_dict_init (&d, pp->voice_config);
+#define AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
+  g_variant_dict_insert_value (&d, "network-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, &off, 1, sizeof (gint32)));
+  AD ("network-mean", pp->voice_mean, V);
+  AD ("network-std", pp->voice_std, V);
+  AD ("network-w1", w1, V);
+  AD ("network-b1", &one, 1);
+  AD ("network-w2", w2, g);
+  AD ("network-b2", zero, g);
+  AD ("network-out-mean", zero, g);
+  AD ("network-out-scale", ones, g);
+  AD ("network-residual", ones, g);
+#undef AD
+  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
+  g_variant_unref (pp->voice_config);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  fail_unless (vp_puppet_save (pp, path, &error), "%s", error ? error->message : "");
+  *G = g;
+  return path;
+}
+
+/* Runs vpgeodesic on a state path with a guide target per frame. */
+static GPtrArray *
+run_guided (const gchar *puppet, const gchar *props, const guint *path, const float *guide,
+            guint G, guint T)
+{
+  g_autofree gchar *desc = g_strdup_printf ("vpgeodesic puppet=%s %s", puppet, props);
+  g_autofree gchar *caps = g_strdup_printf ("%s,guide=%u", STATE_CAPS, G);
+  GstHarness *h = gst_harness_new_parse (desc);
+  GPtrArray *out;
+
+  gst_harness_set_src_caps_str (h, caps);
+  for (guint t = 0; t < T; t++) {
+    guint32 s = path[t];
+    GstBuffer *buf = gst_buffer_new_allocate (NULL, 4 + 4 * (gsize) G, NULL);
+
+    gst_buffer_fill (buf, 0, &s, 4);
+    gst_buffer_fill (buf, 4, guide + (gsize) t * G, 4 * (gsize) G);
+    GST_BUFFER_PTS (buf) = vp_frame_to_time (t, FPS_N, FPS_D);
+    GST_BUFFER_DURATION (buf) = vp_frame_duration (t, FPS_N, FPS_D);
+    fail_unless_equals_int (gst_harness_push (h, buf), GST_FLOW_OK);
+  }
+  fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+  out = vp_test_pull_all (h);
+  gst_harness_teardown (h);
+  return out;
+}
+
+GST_START_TEST (test_guide_follows_the_stream)
+{
+  g_autoptr (VpPuppet) pp = builtin ();
+  const guint T = 120, P = pp->n_points;
+  guint G = 0;
+  g_autofree gchar *file = guided_puppet_file (&G);
+  g_autofree guint *path = sample_path (pp, T, 5);
+  g_autofree float *ref = reference_points (pp, path, T, 1.0, 1.0);
+  g_autofree float *guide = g_new (float, (gsize) T * G), *target = g_new (float, (gsize) T * 2 * P);
+  g_autofree float *pts = g_new (float, 2 * P);
+  g_autofree double *c = g_new (double, G);
+  GPtrArray *off, *strong, *dflt, *plain;
+  double d_off = 0, d_strong = 0, d_dflt_ref = 0, d_dflt_tg = 0, d_plain = 0;
+
+  for (guint t = 0; t < T; t++) {
+    const double *cc[1] = { c };
+
+    for (guint a = 0; a < G; a++)
+      c[a] = guide[t * G + a] = (float) (pp->parts[0].basis_sd[MIN (a, pp->parts[0].n_pc - 1)]
+          * sin (0.1 * t + a));
+    vp_puppet_points (pp, cc, 1.0, target + (gsize) t * 2 * P);
+  }
+  off = run_guided (file, "guide-weight=0", path, guide, G, T);
+  strong = run_guided (file, "guide-weight=1000000", path, guide, G, T);
+  dflt = run_guided (file, "", path, guide, G, T);
+  plain = run_guided ("builtin", "", path, guide, G, T);   /* no network: the guide is ignored */
+  fail_unless_equals_int (off->len, T);
+  fail_unless_equals_int (strong->len, T);
+  fail_unless_equals_int (dflt->len, T);
+  fail_unless_equals_int (plain->len, T);
+  for (guint t = 0; t < T; t++) {
+    VpFaceHeader hdr;
+
+    buffer_points (g_ptr_array_index (off, t), P, pts, &hdr);
+    d_off = MAX (d_off, max_abs_diff (pts, ref + (gsize) t * 2 * P, 2 * P));
+    buffer_points (g_ptr_array_index (plain, t), P, pts, &hdr);
+    d_plain = MAX (d_plain, max_abs_diff (pts, ref + (gsize) t * 2 * P, 2 * P));
+    buffer_points (g_ptr_array_index (strong, t), P, pts, &hdr);
+    d_strong = MAX (d_strong, max_abs_diff (pts, target + (gsize) t * 2 * P, 2 * P));
+    buffer_points (g_ptr_array_index (dflt, t), P, pts, &hdr);
+    d_dflt_ref = MAX (d_dflt_ref, max_abs_diff (pts, ref + (gsize) t * 2 * P, 2 * P));
+    d_dflt_tg = MAX (d_dflt_tg, max_abs_diff (pts, target + (gsize) t * 2 * P, 2 * P));
+  }
+  /* weight 0 and a puppet without a network: the states' own trajectory */
+  fail_unless (d_off < 1e-5, "guide-weight=0 differs from the states by %g", d_off);
+  fail_unless (d_plain < 1e-5, "a puppet without a network followed the guide (%g)", d_plain);
+  /* a huge weight pins the face to the targets; the default lies between */
+  fail_unless (d_strong < 1e-4, "guide-weight=1e6 is %g from the targets", d_strong);
+  fail_unless (d_dflt_ref > 10 * d_strong && d_dflt_tg > 10 * d_strong,
+      "the default guide (%g from the states, %g from the targets)", d_dflt_ref, d_dflt_tg);
+  g_ptr_array_unref (off);
+  g_ptr_array_unref (strong);
+  g_ptr_array_unref (dflt);
+  g_ptr_array_unref (plain);
+  g_unlink (file);
+}
+GST_END_TEST;
+
+GST_START_TEST (test_guide_of_another_puppet_fails)
+{
+  GstElement *e = gst_element_factory_make ("vpgeodesic", NULL);
+  GstHarness *h;
+  GstBus *bus;
+  GError *err;
+  GstCaps *caps;
+
+  g_object_set (e, "puppet", "builtin", NULL);
+  h = gst_harness_new_with_element (e, "sink", "src");
+  bus = vp_test_attach_bus (e);
+  gst_harness_play (h);
+  gst_harness_push_event (h, gst_event_new_stream_start ("test"));
+  caps = gst_caps_from_string (STATE_CAPS ",guide=97");
+  gst_harness_push_event (h, gst_event_new_caps (caps));
+  gst_caps_unref (caps);
+  err = vp_test_pop_error (bus);
+  fail_unless (err != NULL && g_error_matches (err, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION));
+  fail_unless (strstr (err->message, "guide values") != NULL, "%s", err->message);
+  g_error_free (err);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
 GST_START_TEST (test_wrong_state_count_fails)
 {
   GstElement *e = gst_element_factory_make ("vpgeodesic", NULL);
@@ -394,6 +552,8 @@ vpgeodesic_suite (void)
   tcase_add_test (tc, test_window_mode_matches_whole);
   tcase_add_test (tc, test_weighted_needs_posteriors);
   tcase_add_test (tc, test_wrong_state_count_fails);
+  tcase_add_test (tc, test_guide_follows_the_stream);
+  tcase_add_test (tc, test_guide_of_another_puppet_fails);
   tcase_add_test (tc, test_bad_state_index_is_an_error);
   tcase_add_test (tc, test_eos_without_data);
   tcase_add_test (tc, test_utterance_end_keeps_face_continuous);
