@@ -177,6 +177,19 @@ vp_synth_path_frame (guint t, gpointer data, const double **prec, const double *
   *info = c->synth->info + (gsize) s * n;
 }
 
+static gboolean
+vp_synth_check_states (const VpSynth *synth, const guint *states, guint T, GError **error)
+{
+  for (guint t = 0; t < T; t++)
+    if (states[t] >= synth->n_states) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+                   "synth: state %u at frame %u is out of range (the model has %u states)",
+                   states[t], t, synth->n_states);
+      return FALSE;
+    }
+  return TRUE;
+}
+
 gboolean
 vp_synth_path (const VpSynth *synth, const guint *states, guint T, double alpha,
                const double *y_prev, double *y, GError **error)
@@ -187,13 +200,8 @@ vp_synth_path (const VpSynth *synth, const guint *states, guint T, double alpha,
   g_return_val_if_fail (synth != NULL, FALSE);
   g_return_val_if_fail (T == 0 || (states != NULL && y != NULL), FALSE);
 
-  for (guint t = 0; t < T; t++)
-    if (states[t] >= synth->n_states) {
-      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-                   "synth: state %u at frame %u is out of range (the model has %u states)",
-                   states[t], t, synth->n_states);
-      return FALSE;
-    }
+  if (!vp_synth_check_states (synth, states, T, error))
+    return FALSE;
   params.dim = synth->dim;
   params.alpha = alpha;
   params.diagonal = synth->diagonal;
@@ -398,14 +406,8 @@ vp_synth_guided (const VpSynth *synth, const guint *states, const double *gamma,
   if (gamma != NULL) {
     if (!vp_synth_check_gamma (synth, gamma, T, error))
       return FALSE;
-  } else {
-    for (guint t = 0; t < T; t++)
-      if (states[t] >= synth->n_states) {
-        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-                     "synth: state %u at frame %u is out of range (the model has %u states)",
-                     states[t], t, synth->n_states);
-        return FALSE;
-      }
+  } else if (!vp_synth_check_states (synth, states, T, error)) {
+    return FALSE;
   }
   params.dim = synth->dim;
   params.alpha = alpha;
