@@ -32,7 +32,7 @@
 #define VP_REL_UNDER_VALGRIND() 0
 #endif
 
-static gchar *tmpdir, *puppet_path;
+static gchar *tmpdir, *puppet_path, *net_puppet_path;
 
 static double
 minutes (void)
@@ -93,6 +93,17 @@ GST_START_TEST (test_memory_fixed_lag)
 }
 GST_END_TEST;
 
+GST_START_TEST (test_memory_network)
+{
+  g_autofree gchar *seg = vp_rel_soak_chain (net_puppet_path, "", "");
+  g_autofree gchar *lag = vp_rel_soak_chain (net_puppet_path, "latency=300", "latency=300");
+
+  /* the voice network's guide queued with the states, in both modes */
+  soak_case ("voice network, segment mode, pauses", seg, TRUE, TRUE);
+  soak_case ("voice network, fixed lag 300 ms, no pauses", lag, FALSE, TRUE);
+}
+GST_END_TEST;
+
 GST_START_TEST (test_memory_all_features)
 {
   /* every analyser of the front end (LPC, cepstra, RASTA-PLP, PLP, formants, bands) */
@@ -109,6 +120,12 @@ setup (void)
   tmpdir = vp_rel_tmpdir ();
   puppet_path = g_build_filename (tmpdir, "bands.puppet", NULL);
   vp_rel_save (pp, puppet_path);
+  {
+    g_autoptr (VpPuppet) net = vp_rel_networked_puppet (1);
+
+    net_puppet_path = g_build_filename (tmpdir, "network.puppet", NULL);
+    vp_rel_save (net, net_puppet_path);
+  }
 }
 
 static void
@@ -117,6 +134,7 @@ teardown (void)
   vp_rel_rmtree (tmpdir);
   g_clear_pointer (&tmpdir, g_free);
   g_clear_pointer (&puppet_path, g_free);
+  g_clear_pointer (&net_puppet_path, g_free);
 }
 
 static Suite *
@@ -130,6 +148,7 @@ memory_suite (void)
   suite_add_tcase (s, tc);
   tcase_add_test (tc, test_memory_segment_mode);
   tcase_add_test (tc, test_memory_fixed_lag);
+  tcase_add_test (tc, test_memory_network);
   tcase_add_test (tc, test_memory_all_features);
   return s;
 }

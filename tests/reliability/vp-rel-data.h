@@ -143,6 +143,70 @@ vp_rel_bands_puppet (guint parts)
   return pp;
 }
 
+/* The same puppet with a voice network (random weights; what matters here is
+ * that vpviterbi runs it and vpgeodesic follows it): offsets -8, -4, 0, 4, 8,
+ * 16 hidden units, as the "network-*" keys of docs/model-format.md. */
+static inline VpPuppet *
+vp_rel_networked_puppet (guint parts)
+{
+  VpPuppet *pp = vp_rel_bands_puppet (parts);
+  GRand *r = g_rand_new_with_seed (11);
+  const gint32 off[5] = { -8, -4, 0, 4, 8 };
+  guint V = pp->voice_dims, H = 16, G = 0, Din = 5 * V;
+  double *w1, *b1, *w2, *b2, *om, *os, *res;
+  GVariantDict d;
+  GError *err = NULL;
+
+  for (guint p = 0; p < pp->n_parts; p++)
+    G += vp_puppet_part_dim (&pp->parts[p]);
+  w1 = g_new (double, (gsize) H * Din);
+  b1 = g_new (double, H);
+  w2 = g_new (double, (gsize) G * H);
+  b2 = g_new0 (double, G);
+  om = g_new0 (double, G);
+  os = g_new (double, G);
+  res = g_new (double, G);
+  for (gsize i = 0; i < (gsize) H * Din; i++)
+    w1[i] = g_rand_double_range (r, -1, 1) / sqrt (Din);
+  for (guint i = 0; i < H; i++)
+    b1[i] = g_rand_double_range (r, -0.1, 0.1);
+  for (gsize i = 0; i < (gsize) G * H; i++)
+    w2[i] = g_rand_double_range (r, -1, 1) / sqrt (H);
+  for (guint a = 0; a < G; a++) {
+    os[a] = 0.05;
+    res[a] = 0.01;
+  }
+  g_variant_dict_init (&d, pp->voice_config);
+#define VP_REL_AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
+  g_variant_dict_insert_value (&d, "network-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, off, 5, sizeof (gint32)));
+  VP_REL_AD ("network-mean", pp->voice_mean, V);
+  VP_REL_AD ("network-std", pp->voice_std, V);
+  VP_REL_AD ("network-w1", w1, (gsize) H * Din);
+  VP_REL_AD ("network-b1", b1, H);
+  VP_REL_AD ("network-w2", w2, (gsize) G * H);
+  VP_REL_AD ("network-b2", b2, G);
+  VP_REL_AD ("network-out-mean", om, G);
+  VP_REL_AD ("network-out-scale", os, G);
+  VP_REL_AD ("network-residual", res, G);
+#undef VP_REL_AD
+  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
+  g_clear_pointer (&pp->voice_config, g_variant_unref);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  g_free (w1);
+  g_free (b1);
+  g_free (w2);
+  g_free (b2);
+  g_free (om);
+  g_free (os);
+  g_free (res);
+  g_rand_free (r);
+  if (!vp_puppet_validate (pp, &err))
+    g_error ("vp_rel_networked_puppet: %s", err->message);
+  return pp;
+}
+
 /* ---- memory ------------------------------------------------------------------ */
 
 /* Resident set size of this process, in KiB (/proc/self/statm). */
