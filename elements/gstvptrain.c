@@ -27,7 +27,7 @@
  * (#GstVpTrain:context, reduced by LDA to #GstVpTrain:context-dims), which
  * vpviterbi applies to the same raw features at run time. It also trains a
  * voice network (#GstVpTrain:network hidden units; 0 = none), a regression
- * from voice frames t−8…t+8 to the face, whose prediction vpgeodesic follows
+ * from 13 voice frames between t−8 and t+8 to the face, whose prediction vpgeodesic follows
  * together with the states (the "guide"; docs/design-notes.md). See
  * docs/training.md.
  *
@@ -193,8 +193,8 @@ gst_vp_train_class_init (GstVpTrainClass *klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_NETWORK,
       g_param_spec_uint ("network", "Voice network",
-          "Hidden units of the voice network trained with the puppet: a regression from voice "
-          "frames t-8..t+8 to the face that guides the synthesis (vpviterbi guide, vpgeodesic "
+          "Hidden units of the voice network trained with the puppet: a regression from 13 voice "
+          "frames between t-8 and t+8 to the face that guides the synthesis (vpviterbi guide, vpgeodesic "
           "guide-weight; 0 = no network, the puppet of the paper)", 0, 4096, DEFAULT_NETWORK,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
 

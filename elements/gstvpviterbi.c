@@ -133,8 +133,9 @@ gst_vp_viterbi_class_init (GstVpViterbiClass *klass)
   g_object_class_install_property (gobject_class, PROP_GUIDE,
       g_param_spec_boolean ("guide", "Guide",
           "Run the puppet's voice network and send its prediction of the face with each frame "
-          "(caps field guide), which vpgeodesic follows together with the states; adds the "
-          "network's look-ahead (8 frames) to the latency. No effect for puppets without one",
+          "(caps field guide), which vpgeodesic follows together with the states; the latency "
+          "then includes the network's look-ahead (8 frames for vptrain's, against the context "
+          "front end's 4). No effect for puppets without one",
           DEFAULT_GUIDE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
 
@@ -428,6 +429,16 @@ gst_vp_viterbi_set_caps (GstVpViterbi *self, GstCaps *caps)
       latency_ms == 0 ? (guint) gst_util_uint64_scale_ceil (silence_ms, self->in_info.fps_n,
           (guint64) self->in_info.fps_d * 1000) : 0, guide);
   self->puppet_emission_scale = vp_analyzer_get_emission_scale (self->analyzer);
+  {
+    /* the look-ahead of the analyzer that runs (guide may have changed in READY) */
+    guint la = vp_analyzer_context_lookahead (self->analyzer);
+
+    if (la != self->lookahead) {
+      self->lookahead = la;
+      gst_element_post_message (GST_ELEMENT (self),
+          gst_message_new_latency (GST_OBJECT (self)));
+    }
+  }
   GST_OBJECT_LOCK (self);
   self->emission_scale_changed = self->emission_scale > 0;   /* applied before the first frame */
   GST_OBJECT_UNLOCK (self);

@@ -106,7 +106,7 @@ summary (const VpPuppet *puppet, const char *location, const VpMouthShape *shape
 
       if (G > 0)
         g_string_append_printf (s, "  voice network: %" G_GSIZE_FORMAT " hidden units, %u face "
-            "coefficients, %u frames of look-ahead, guide weight %g\n",
+            "coefficients, %u frames of look-ahead (with the context front end), guide weight %g\n",
             b1 ? g_variant_n_children (b1) : 0, G, vp_analyzer_context_lookahead (an),
             vp_puppet_guide_weight (puppet));
       else

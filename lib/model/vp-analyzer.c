@@ -130,9 +130,10 @@ network_init (VpAnalyzer *an, GVariant *vc)
 {
   g_autoptr (GVariant) vo = g_variant_lookup_value (vc, "network-offsets", G_VARIANT_TYPE ("ai"));
   g_autoptr (GVariant) hm = NULL, hs = NULL, hw1 = NULL, hb1 = NULL, hw2 = NULL, hb2 = NULL;
-  g_autoptr (GVariant) hom = NULL, hos = NULL;
-  gsize no, nm, ns, nw1, nb1, nw2, nb2, nom, nos;
-  const double *m, *sd, *w1, *b1, *w2, *b2, *om, *os;
+  g_autoptr (GVariant) hom = NULL, hos = NULL, hres = NULL;
+  gsize no, nm, ns, nw1, nb1, nw2, nb2, nom, nos, nres;
+  const double *m, *sd, *w1, *b1, *w2, *b2, *om, *os, *res;
+  double weight;
   const double *ring_mean = an->n_off > 0 ? an->in_mean : an->puppet->voice_mean;
   const double *ring_std = an->n_off > 0 ? an->in_std : an->puppet->voice_std;
   const gint32 *o;
@@ -149,12 +150,23 @@ network_init (VpAnalyzer *an, GVariant *vc)
   b2 = lookup_ad (vc, "network-b2", &nb2, &hb2);
   om = lookup_ad (vc, "network-out-mean", &nom, &hom);
   os = lookup_ad (vc, "network-out-scale", &nos, &hos);
+  res = lookup_ad (vc, "network-residual", &nres, &hres);
+  /* sizes in gsize first: a file cannot make them wrap (H and G are bounded
+   * by the arrays' lengths, Din by 64 offsets of the V input features) */
+  if (no == 0 || no > 64 || nm != V || ns != V || nb1 == 0 || nb1 > (1u << 20) || nb2 == 0
+      || nb2 > 4096 || nw1 != nb1 * no * V || nw2 != nb2 * nb1 || nom != nb2 || nos != nb2
+      || nres != nb2)
+    return;
   H = (guint) nb1;
   G = (guint) nb2;
   Din = (guint) (no * V);
-  if (no == 0 || no > 64 || nm != V || ns != V || H == 0 || G == 0 || nw1 != (gsize) H * Din
-      || nw2 != (gsize) G * H || nom != G || nos != G)
+  /* the guide's precision (weight / residual) must be usable too, or the
+   * network would run for a guide nobody can follow (vp_puppet_guide_precision) */
+  if (!g_variant_lookup (vc, "network-weight", "d", &weight) || !isfinite (weight) || weight < 0)
     return;
+  for (guint a = 0; a < G; a++)
+    if (!(res[a] > 0) || !isfinite (res[a]) || !isfinite (weight / res[a]))
+      return;
   {   /* G = Σ part dims */
     guint sum = 0;
 
@@ -476,7 +488,7 @@ static void
 emit_context (VpAnalyzer *an, guint64 last)
 {
   guint V = an->in_dims, D = an->n_off * V;
-  double *row = an->spliced + (gsize) an->nb * D;
+  double *row;
 
   if (an->n_off == 0) {   /* plain features, ring kept for the network */
     memcpy (an->z, an->ring + (gsize) (an->n_out % an->span) * V, sizeof (double) * V);
@@ -484,6 +496,7 @@ emit_context (VpAnalyzer *an, guint64 last)
     an->n_out++;
     return;
   }
+  row = an->spliced + (gsize) an->nb * D;
   for (guint k = 0; k < an->n_off; k++) {
     gint64 t = (gint64) an->n_out + an->off[k];
     guint64 tt = t < 0 ? 0 : (guint64) t > last ? last : (guint64) t;

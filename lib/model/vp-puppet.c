@@ -407,7 +407,7 @@ vp_puppet_guide_precision (const VpPuppet *puppet, double weight, double *prec)
   if (!isfinite (weight))
     return FALSE;
   for (guint a = 0; a < G; a++)
-    if (!(res[a] > 0.0) || !isfinite (res[a]))
+    if (!(res[a] > 0.0) || !isfinite (res[a]) || !isfinite (weight / res[a]))
       return FALSE;
   for (guint a = 0; a < G; a++)
     prec[a] = weight / res[a];

@@ -132,7 +132,7 @@ vp_synthesizer_set_guide (VpSynthesizer *sy, const double *prec)
   gboolean on = FALSE;
 
   for (guint i = 0; prec != NULL && i < sy->guide_dims; i++)
-    on |= prec[i] > 0.0;
+    on |= isfinite (prec[i]) && prec[i] > 0.0;
   g_clear_pointer (&sy->guide_prec, g_free);
   if (on) {
     sy->guide_prec = g_new (double, sy->guide_dims);

@@ -556,9 +556,11 @@ train_part (VpTrain *tr, Part *p, guint index, ProgressFwd *fwd, GError **error)
     }
   }
 
-  p->pos = g_new (double, (gsize) U * Cq);
-  for (guint t = 0; t < U; t++)
-    memcpy (p->pos + (gsize) t * Cq, obs + (gsize) t * p->D, sizeof (double) * Cq);
+  if (cfg->network_hidden > 0) {   /* the voice network's targets (network_stage) */
+    p->pos = g_new (double, (gsize) U * Cq);
+    for (guint t = 0; t < U; t++)
+      memcpy (p->pos + (gsize) t * Cq, obs + (gsize) t * p->D, sizeof (double) * Cq);
+  }
 
   /* block scaling: one factor per group, pose positions centred */
   var = g_new0 (double, p->D);
@@ -996,6 +998,26 @@ network_stage (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
   }
   for (guint a = 0; a < G; a++)
     resid[a] = MAX (resid[a], 1e-12 * ysd[a] * ysd[a]);
+  {
+    gboolean finite = TRUE;
+    gsize nw1 = (gsize) mlp->n_hidden * Din, nw2 = (gsize) G * mlp->n_hidden;
+
+    for (gsize i = 0; finite && i < nw1; i++)
+      finite = isfinite (mlp->w1[i]);
+    for (gsize i = 0; finite && i < nw2; i++)
+      finite = isfinite (mlp->w2[i]);
+    for (guint i = 0; finite && i < mlp->n_hidden; i++)
+      finite = isfinite (mlp->b1[i]);
+    for (guint a = 0; finite && a < G; a++)
+      finite = isfinite (mlp->b2[a]) && isfinite (resid[a]) && isfinite (ymean[a])
+          && isfinite (ysd[a]) && ysd[a] > 0;
+    if (!finite) {
+      g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC,
+          "the voice network did not converge (weights or residual not finite); "
+          "train without it (network=0)");
+      return FALSE;
+    }
+  }
 
   for (guint k = 0; k < cfg->n_network; k++)
     o[k] = cfg->network_offsets[k];

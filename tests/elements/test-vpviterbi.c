@@ -5,6 +5,7 @@
 #include <string.h>
 #include <glib/gstdio.h>
 
+#include "model/vp-analyzer.h"
 #include "vp-common.h"
 
 #define FPS_N 30000
@@ -372,6 +373,160 @@ GST_START_TEST (test_context_puppet)
 }
 GST_END_TEST;
 
+/* The context puppet with a voice network added (offsets −1, 0, 5: a
+ * look-ahead of 5 frames, more than the context's 3; 6 hidden units). */
+static gchar *
+network_puppet_file (const gchar *dir, guint *G)
+{
+  g_autofree gchar *src = NULL, *path = g_build_filename (dir, "network.puppet", NULL);
+  g_autoptr (VpPuppet) pp = NULL;
+  g_autoptr (GRand) r = g_rand_new_with_seed (4);
+  const gint32 off[3] = { -1, 0, 5 };
+  const guint V = 16, H = 6, Din = 3 * V;
+  double mean[16] = { 0 }, sd[16], w1[6 * 48], b1[6], w2[6 * 16], b2[16], om[16], os[16], res[16];
+  GVariantDict d;
+  gchar *tdir = NULL;
+
+  src = context_puppet_file (&tdir);
+  pp = vp_puppet_load (src, NULL);
+  fail_unless (pp != NULL);
+  g_remove (src);
+  g_rmdir (tdir);
+  g_free (tdir);
+  *G = vp_puppet_part_dim (&pp->parts[0]);
+  fail_unless (*G <= 16);
+  for (guint i = 0; i < V; i++)
+    sd[i] = 1.0;
+  for (guint i = 0; i < H * Din; i++)
+    w1[i] = g_rand_double_range (r, -0.3, 0.3);
+  for (guint i = 0; i < H; i++)
+    b1[i] = g_rand_double_range (r, -0.1, 0.1);
+  for (guint i = 0; i < *G * H; i++)
+    w2[i] = g_rand_double_range (r, -0.5, 0.5);
+  for (guint a = 0; a < *G; a++) {
+    b2[a] = 0.0;
+    om[a] = 0.0;
+    os[a] = 0.1;
+    res[a] = 0.01;
+  }
+  g_variant_dict_init (&d, pp->voice_config);
+#define AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
+  g_variant_dict_insert_value (&d, "network-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, off, 3, sizeof (gint32)));
+  AD ("network-mean", mean, V);
+  AD ("network-std", sd, V);
+  AD ("network-w1", w1, H * Din);
+  AD ("network-b1", b1, H);
+  AD ("network-w2", w2, *G * H);
+  AD ("network-b2", b2, *G);
+  AD ("network-out-mean", om, *G);
+  AD ("network-out-scale", os, *G);
+  AD ("network-residual", res, *G);
+#undef AD
+  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
+  g_clear_pointer (&pp->voice_config, g_variant_unref);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  fail_unless (vp_puppet_save (pp, path, NULL));
+  return g_steal_pointer (&path);
+}
+
+static GstClockTime
+harness_latency (GstHarness *h)
+{
+  GstQuery *q = gst_query_new_latency ();
+  GstClockTime min, max;
+  gboolean live;
+
+  fail_unless (gst_pad_peer_query (h->sinkpad, q));
+  gst_query_parse_latency (q, &live, &min, &max);
+  gst_query_unref (q);
+  return min;
+}
+
+/* vpviterbi with a networked puppet: the guide rides after the posteriors
+ * (caps field guide), exactly the library analyzer's; its look-ahead is in
+ * the latency (also when guide is switched in READY); guide=false sends
+ * none and waits only for the context. */
+GST_START_TEST (test_network_puppet)
+{
+  g_autofree gchar *dir = g_dir_make_tmp ("vp-vpviterbi-net-XXXXXX", NULL);
+  guint G = 0;
+  g_autofree gchar *path = network_puppet_file (dir, &G);
+  g_autoptr (VpPuppet) pp = vp_puppet_load (path, NULL);
+  const guint T = 200, K = vp_puppet_total_states (pp);
+  guint lag = (guint) ceil (0.5 * FPS_N / FPS_D);   /* 15 frames */
+  g_autofree float *wide = g_new (float, T * 16), *ref = g_new (float, (gsize) T * G);
+  g_autoptr (GRand) r = g_rand_new_with_seed (10);
+
+  fail_unless (pp != NULL);
+  for (guint i = 0; i < T * 16; i++)
+    wide[i] = (float) g_rand_double_range (r, -2, 2);
+  {   /* the library's guide, fixed lag as the element runs it */
+    VpAnalyzer *an = vp_analyzer_new (pp, lag, TRUE, 0);
+    g_autofree guint32 *st = g_new (guint32, 1);
+    g_autofree float *post = g_new (float, K);
+    guint n = 0;
+
+    fail_unless_equals_int (vp_analyzer_guide_dims (an), G);
+    for (guint t = 0; t < T; t++) {
+      vp_analyzer_push (an, wide + t * 16);
+      while (vp_analyzer_pop_guided (an, st, post, ref + (gsize) n * G))
+        n++;
+    }
+    vp_analyzer_finish (an);
+    while (vp_analyzer_pop_guided (an, st, post, ref + (gsize) n * G))
+      n++;
+    fail_unless_equals_int (n, T);
+    vp_analyzer_free (an);
+  }
+  for (guint mode = 0; mode < 3; mode++) {
+    /* 0: guide on; 1: guide=false; 2: guide=false at READY, then on */
+    GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
+    GstHarness *h;
+    GPtrArray *out;
+    GstCaps *caps;
+    VpStatesInfo info;
+    guint want_guide = mode == 1 ? 0 : G;
+
+    g_object_set (e, "puppet", path, "latency", 500, "posteriors", TRUE, "guide", mode == 0, NULL);
+    if (mode == 2) {
+      fail_unless (gst_element_set_state (e, GST_STATE_READY) == GST_STATE_CHANGE_SUCCESS);
+      g_object_set (e, "guide", TRUE, NULL);
+    }
+    h = gst_harness_new_with_element (e, "sink", "src");
+    gst_harness_set_src_caps_str (h, CONTEXT_CAPS);
+    fail_unless_equals_int (vp_test_push_frames (h, wide, T, 16, FPS_N, FPS_D), GST_FLOW_OK);
+    caps = gst_pad_get_current_caps (h->sinkpad);
+    fail_unless (caps != NULL && vp_states_info_from_caps (&info, caps));
+    gst_caps_unref (caps);
+    fail_unless_equals_int (info.guide, want_guide);
+    fail_unless (info.posteriors);
+    /* the look-ahead: the network's 5 frames, or the context's 3 */
+    fail_unless_equals_uint64 (harness_latency (h),
+        vp_frame_to_time (lag + (want_guide ? 5 : 3), FPS_N, FPS_D));
+    fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+    out = vp_test_pull_all (h);
+    fail_unless_equals_int (out->len, T);
+    for (guint t = 0; t < T; t++) {
+      GstBuffer *b = g_ptr_array_index (out, t);
+      float g[16];
+
+      fail_unless_equals_int (gst_buffer_get_size (b), 4 + 4 * K + 4 * want_guide);
+      if (want_guide == 0)
+        continue;
+      gst_buffer_extract (b, 4 + 4 * K, g, 4 * G);
+      fail_unless (memcmp (g, ref + (gsize) t * G, 4 * G) == 0, "frame %u: guide differs", t);
+    }
+    g_ptr_array_unref (out);
+    gst_harness_teardown (h);
+    gst_object_unref (e);
+  }
+  g_remove (path);
+  g_rmdir (dir);
+}
+GST_END_TEST;
+
 GST_START_TEST (test_wrong_dims_fails_negotiation)
 {
   GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
@@ -707,6 +862,7 @@ vpviterbi_suite (void)
   tcase_add_test (tc, test_emission_scale);
   tcase_add_test (tc, test_fixed_lag_matches_segment);
   tcase_add_test (tc, test_fixed_lag_streams_and_reports_latency);
+  tcase_add_test (tc, test_network_puppet);
   tcase_add_test (tc, test_context_puppet);
   tcase_add_test (tc, test_wrong_dims_fails_negotiation);
   tcase_add_test (tc, test_wrong_framerate_fails_negotiation);

@@ -1447,7 +1447,7 @@ test_network_analyzer (void)
     }
     net_free (&n);
     /* inconsistent keys leave the puppet without a network (never a crash) */
-    for (guint bad = 0; bad < 3; bad++) {
+    for (guint bad = 0; bad < 6; bad++) {
       g_autoptr (VpPuppet) q = vp_puppet_new_builtin (parts);
       GVariantDict d;
       VpAnalyzer *an;
@@ -1461,13 +1461,36 @@ test_network_analyzer (void)
       else if (bad == 1)   /* an input z-score that is not the voice's */
         g_variant_dict_insert_value (&d, "network-mean",
             g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, wrong, 1, sizeof (double)));
-      else   /* outputs that are not the face's coefficients */
+      else if (bad == 2)   /* outputs that are not the face's coefficients */
         g_variant_dict_insert_value (&d, "network-b2",
             g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, wrong, 3, sizeof (double)));
+      else if (bad == 3)   /* no residual: no precision for the guide */
+        g_variant_dict_remove (&d, "network-residual");
+      else if (bad == 4) {   /* a residual so small that weight / residual overflows */
+        g_autofree double *tiny = g_new (double, n.G);
+
+        for (guint a = 0; a < n.G; a++)
+          tiny[a] = 1e-320;
+        g_variant_dict_insert_value (&d, "network-residual",
+            g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, tiny, n.G, sizeof (double)));
+      } else   /* a negative weight */
+        g_variant_dict_insert (&d, "network-weight", "d", -1.0);
       g_variant_unref (q->voice_config);
       q->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
       an = vp_analyzer_new (q, VP_DECODER_WHOLE, FALSE, 0);
       g_assert_cmpuint (vp_analyzer_guide_dims (an), ==, 0);
+      if (bad == 3 || bad == 4) {   /* and no guide precision either */
+        g_autofree double *pr = g_new (double, n.G);
+
+        g_assert_false (vp_puppet_guide_precision (q, -1, pr));
+      } else if (bad == 5) {   /* a negative weight reads as 0: a guide that is off */
+        g_autofree double *pr = g_new (double, n.G);
+
+        g_assert_cmpfloat (vp_puppet_guide_weight (q), ==, 0.0);
+        if (vp_puppet_guide_precision (q, -1, pr))
+          for (guint a = 0; a < n.G; a++)
+            g_assert_cmpfloat (pr[a], ==, 0.0);
+      }
       vp_analyzer_free (an);
       net_free (&n);
     }
