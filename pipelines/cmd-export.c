@@ -303,7 +303,7 @@ cmd_export (int argc, char **argv)
   g_auto (GStrv) outputs = NULL;
   g_autofree gchar *format = NULL, *states_out = NULL, *from_states = NULL, *rate = NULL;
   g_autofree gchar *expression = NULL, *coords = NULL, *image_size = NULL, *cue_map = NULL;
-  g_autofree gchar *shapes = NULL;
+  g_autofree gchar *shapes = NULL, *cues_from = NULL;
   gdouble exaggeration = 1.0, expr_weight = 1.0, min_cue = 0.05, guide_weight = -1;
   gint latency = 0;
   gboolean weighted = FALSE, no_project = FALSE;
@@ -325,7 +325,8 @@ cmd_export (int argc, char **argv)
     { "image-size", 0, 0, G_OPTION_ARG_STRING, &image_size, "With --coords image: frame size for faces without a head pose (default 640x480)", "WxH" },
     { "min-cue", 0, 0, G_OPTION_ARG_DOUBLE, &min_cue, "Shortest mouth cue in seconds; shorter ones merge (default 0.05)", "S" },
     { "extended-shapes", 0, 0, G_OPTION_ARG_STRING, &shapes, "Extended mouth shapes to use, as Rhubarb's option (default GHX)", "SHAPES" },
-    { "cue-map", 0, 0, G_OPTION_ARG_STRING, &cue_map, "Override state shapes, e.g. 3=C,closed=A", "MAP" },
+    { "cue-map", 0, 0, G_OPTION_ARG_STRING, &cue_map, "Override state shapes, e.g. 3=C,closed=A (implies --cues-from states)", "MAP" },
+    { "cues-from", 0, 0, G_OPTION_ARG_STRING, &cues_from, "Mouth cues from the exported face (face, the default: they follow the guide, exaggeration and expressions) or from the decoded states' shapes (states)", "SRC" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("PUPPET [AUDIO] - synthesise face motion and mouth cues from a voice");
@@ -399,6 +400,10 @@ cmd_export (int argc, char **argv)
   wopts.place_x = iw / 2.0;
   wopts.place_y = ih / 2.0;
   wopts.place_scale = MIN (iw, ih) / 5.0;
+  if (cues_from != NULL && !g_str_equal (cues_from, "face") && !g_str_equal (cues_from, "states"))
+    return vp_cli_usage_error (cmd, "--cues-from must be face or states");
+  if (cue_map != NULL && cues_from != NULL && g_str_equal (cues_from, "face"))
+    return vp_cli_usage_error (cmd, "--cue-map sets the states' shapes: use it with --cues-from states");
   vp_cue_rules_init (&rules);
   if (shapes != NULL) {
     if (strspn (shapes, "GHX") != strlen (shapes))
@@ -458,7 +463,11 @@ cmd_export (int argc, char **argv)
   vp_face_track_set_states (syn.face, (const guint32 *) syn.states->states->data,
       syn.states->n_parts, vp_state_track_n_frames (syn.states), syn.states->fps_n,
       syn.states->fps_d);
-  cues = vp_mouth_cues_from_states (syn.states, puppet, state_shapes, min_cue);
+  /* from the face unless the states' shapes are asked for (or overridden) */
+  if (cue_map == NULL && (cues_from == NULL || g_str_equal (cues_from, "face")))
+    cues = vp_mouth_cues_from_faces (syn.face, syn.states, puppet, &rules, min_cue);
+  if (cues == NULL)   /* states asked for, or a face the cues cannot measure */
+    cues = vp_mouth_cues_from_states (syn.states, puppet, state_shapes, min_cue);
 
   rc = VP_EXIT_OK;
   for (guint i = 0; i < n_out + (states_out ? 1 : 0) && rc == VP_EXIT_OK; i++) {

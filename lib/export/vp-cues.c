@@ -324,6 +324,43 @@ vp_mouth_cues_from_states (const VpStateTrack *track, const VpPuppet *puppet,
   return vp_mouth_cues_from_shapes (shapes, n, track->fps_n, track->fps_d, min_duration);
 }
 
+GArray *
+vp_mouth_cues_from_faces (const VpFaceTrack *faces, const VpStateTrack *states,
+                          const VpPuppet *puppet, const VpCueRules *rules, double min_duration)
+{
+  guint n = vp_face_track_n_frames (faces), ns = states ? vp_state_track_n_frames (states) : 0;
+  g_autofree VpMouthShape *shapes = g_new (VpMouthShape, MAX (n, 1));
+  double rest = vp_puppet_mouth_rest_opening (puppet);
+  VpCueRules def;
+
+  if (rules == NULL) {
+    vp_cue_rules_init (&def);
+    rules = &def;
+  }
+  if (faces->n_points != puppet->n_points)   /* measured against the puppet's mean face */
+    return NULL;
+  for (guint i = 0; i < n; i++) {
+    VpMouthMeasure m;
+
+    if (!vp_mouth_measure (puppet->point_ids, puppet->n_points, vp_face_track_points (faces, i),
+            puppet->mean_face, &m))
+      return NULL;
+    m.opening -= rest;
+    shapes[i] = vp_mouth_shape_classify (&m, rules);
+    if (ns > 0) {
+      /* the state frame under this face frame's time, as vp_face_track_set_states:
+       * floor(i · f_states / f_faces) */
+      guint64 num = (guint64) i * states->fps_n * faces->fps_d;
+      guint64 den = (guint64) states->fps_d * faces->fps_n;
+      guint64 j = MIN (num / den, (guint64) ns - 1);
+
+      if (g_array_index (states->silent, guint8, j) == 1)
+        shapes[i] = 'X';   /* as vp_mouth_cues_from_states */
+    }
+  }
+  return vp_mouth_cues_from_shapes (shapes, n, faces->fps_n, faces->fps_d, min_duration);
+}
+
 static gboolean
 check_write (FILE *out, GError **error)
 {

@@ -81,6 +81,16 @@ typedef struct {
  * seconds merged into the previous cue (the first into the next). */
 GArray *vp_mouth_cues_from_states (const VpStateTrack *track, const VpPuppet *puppet,
                                    const VpMouthShape *state_shapes, double min_duration);
+/* Cues from the face itself: per frame of the face track, the shape of its
+ * mouth (measured against the puppet's mean face, the opening counted from
+ * vp_puppet_mouth_rest_opening, as the states' shapes are), X where the
+ * state track (may be NULL) marks the voice silent at that time (the state
+ * frame under the face frame's time, as vp_face_track_set_states maps them). So the cues follow what the trajectory does: the voice
+ * network's guide, exaggeration, added expressions. NULL when the layout
+ * has no mouth or the track is not in the puppet's layout. */
+GArray *vp_mouth_cues_from_faces (const VpFaceTrack *faces, const VpStateTrack *states,
+                                  const VpPuppet *puppet, const VpCueRules *rules,
+                                  double min_duration);
 /* Cues from per-frame shapes at fps. */
 GArray *vp_mouth_cues_from_shapes (const VpMouthShape *shapes, guint n_frames, gint fps_n,
                                    gint fps_d, double min_duration);

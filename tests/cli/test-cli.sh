@@ -171,7 +171,11 @@ echo "# editing the state track: every voiced frame 'open'"
 awk -F'\t' 'BEGIN { OFS = "\t" } /^#/ { print; next } $1 == "frame" { print; next }
   { if ($5 == "0") { $3 = "open"; } print }' st.tsv > edited.tsv
 expect_status 2 "$vp" export talk.puppet --from-states edited.tsv -o e1.csv -o e2.csv --format csv
-"$vp" export talk.puppet --from-states edited.tsv -o edited.csv -o edited-cues.tsv -q
+"$vp" export talk.puppet --from-states edited.tsv -o edited.csv -o edited-cues.tsv -q \
+  --cues-from states
+"$vp" export talk.puppet --from-states edited.tsv -o edited-face-cues.tsv -q
+expect_status 2 "$vp" export talk.puppet --from-states edited.tsv -o x.tsv --cues-from face --cue-map 1=A
+expect_status 2 "$vp" export talk.puppet --from-states edited.tsv -o x.tsv --cues-from lips
 $PY - "$dir" <<'EOF'
 import csv, sys
 d = sys.argv[1]
@@ -185,6 +189,14 @@ assert len(a) == len(b)
 assert sum(b) / len(b) > sum(a) / len(a) + 0.005, (sum(a) / len(a), sum(b) / len(b))
 shapes = {l.split("\t")[1].strip() for l in open(d + "/edited-cues.tsv")}
 assert shapes <= {"C", "X"}, shapes
+# from the face (the default) the cues follow the mouth as it moves: mostly C
+# while voiced, with the in-between shapes where the face opens and closes
+rows = [l.rstrip("\n").split("\t") for l in open(d + "/edited-face-cues.tsv")]
+dur = {}
+for (t0, s0), (t1, _) in zip(rows, rows[1:]):
+    dur[s0] = dur.get(s0, 0) + float(t1) - float(t0)
+voiced = sum(v for k, v in dur.items() if k != "X")
+assert dur.get("C", 0) > 0.7 * voiced, dur
 EOF
 # a run table works too, by label
 printf 'start\tend\tstate\n0\t0.5\tclosed\n0.5\t1\topen\n' > runs.tsv

@@ -194,6 +194,71 @@ test_cues_from_states (void)
   g_assert_cmpint (g_array_index (cues, VpMouthCue, 2).shape, ==, 'X');
 }
 
+/* Cues from the face: a face track holding each state's mean face gives the
+ * states' own shapes (the same measure); silence comes from the state track
+ * at the same time, also at another frame rate; another layout is refused. */
+static void
+test_cues_from_faces (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (1);
+  const VpPuppetPart *part = &p->parts[0];
+  guint P = p->n_points, D = vp_puppet_part_dim (part);
+  VpMouthShape s[8];
+
+  vp_puppet_state_shapes (p, NULL, NULL, s);
+  for (guint rate = 1; rate <= 2; rate++) {   /* faces at 1× and 2× the states' rate */
+    g_autoptr (VpStateTrack) t = vp_state_track_new (30000, 1001, 1, 8, FALSE);
+    g_autoptr (VpFaceTrack) f = vp_face_track_new (30000 * rate, 1001, "ibug68", P, p->point_ids);
+    g_autoptr (GArray) cues = NULL;
+    g_autofree float *pts = g_new (float, 2 * P);
+
+    for (guint i = 0; i < 40; i++) {
+      guint32 st = (i / 5) % 8;
+
+      vp_state_track_append (t, &st, NULL, i >= 35 ? 1 : 0);   /* the last 5 silent */
+    }
+    for (guint i = 0; i < 40 * rate; i++) {
+      guint32 st = (i / rate / 5) % 8;
+      const double *cc[1] = { part->face[st].mean };
+      VpFaceTrackFrame fr = { i, i * 1.001 / (30.0 * rate), 5, 1.0f, { 0, 0, 1, 0 } };
+
+      g_assert_cmpuint (D, <=, part->face[st].dim);
+      vp_puppet_points (p, cc, 1.0, pts);
+      vp_face_track_append (f, &fr, pts);
+    }
+    cues = vp_mouth_cues_from_faces (f, t, p, NULL, 0);
+    g_assert_nonnull (cues);
+    /* run by run: the state shapes of states 0…6 (merged where equal), then X */
+    {
+      GString *want = g_string_new (NULL), *got = g_string_new (NULL);
+
+      for (guint i = 0; i < 35; i += 5) {
+        VpMouthShape sh = s[(i / 5) % 8];
+
+        if (want->len == 0 || want->str[want->len - 1] != sh)
+          g_string_append_c (want, sh);
+      }
+      g_string_append_c (want, 'X');
+      for (guint i = 0; i < cues->len; i++)
+        g_string_append_c (got, g_array_index (cues, VpMouthCue, i).shape);
+      g_assert_cmpstr (got->str, ==, want->str);
+      g_string_free (want, TRUE);
+      g_string_free (got, TRUE);
+    }
+    /* the silence starts at the state track's time: frame 35 of 30 fps */
+    g_assert_cmpfloat_with_epsilon (g_array_index (cues, VpMouthCue, cues->len - 1).start,
+        35 * 1001.0 / 30000.0, 0.5 * 1001.0 / (30000.0 * rate) + 1e-9);
+  }
+  {   /* a track of another layout cannot be measured against this puppet */
+    g_autoptr (VpFaceTrack) f = vp_face_track_new (30000, 1001, "custom", 5, NULL);
+    float pts[10] = { 0 };
+    VpFaceTrackFrame fr = { 0, 0, 5, 1.0f, { 0, 0, 1, 0 } };
+
+    vp_face_track_append (f, &fr, pts);
+    g_assert_null (vp_mouth_cues_from_faces (f, NULL, p, NULL, 0));
+  }
+}
+
 /* ---- state tracks -------------------------------------------------------- */
 
 static void
@@ -516,6 +581,7 @@ main (int argc, char **argv)
   g_test_add_func ("/export/cues/map", test_cue_map);
   g_test_add_func ("/export/cues/runs", test_cues);
   g_test_add_func ("/export/cues/states", test_cues_from_states);
+  g_test_add_func ("/export/cues/faces", test_cues_from_faces);
   g_test_add_func ("/export/states/roundtrip", test_state_tsv_roundtrip);
   g_test_add_func ("/export/states/edits", test_state_tsv_edits);
   g_test_add_func ("/export/trajectory/csv", test_csv_roundtrip);

@@ -59,6 +59,7 @@
 #include "train/vp-train.h"
 #include "train/vp-remap.h"
 #include "model/vp-mlp.h"
+#include "export/vp-cues.h"
 
 #define FPS_N 30000
 #define FPS_D 1001
@@ -593,6 +594,32 @@ synthesise (const VpPuppet *pp, const guint32 *states, const float *post, guint 
   vp_synthesizer_free (sy);
   return out;
 }
+
+/* Mouth shapes (Rhubarb's A–H, docs/exports.md) of T frames of points,
+ * measured as vp_mouth_cues_from_faces does. */
+static void
+frame_shapes (const VpPuppet *pp, const float *pts, guint T, VpMouthShape *out)
+{
+  VpCueRules r;
+  double rest = vp_puppet_mouth_rest_opening (pp);
+
+  vp_cue_rules_init (&r);
+  for (guint t = 0; t < T; t++) {
+    VpMouthMeasure m;
+
+    if (!vp_mouth_measure (pp->point_ids, pp->n_points, pts + (gsize) t * 2 * NP, pp->mean_face, &m)) {
+      out[t] = '?';
+      continue;
+    }
+    m.opening -= rest;
+    out[t] = vp_mouth_shape_classify (&m, &r);
+  }
+}
+
+/* --cues: how often the mouth shape of each frame agrees with the true
+ * face's: [split][0 states' shapes along Viterbi, 1 guided face, 2 frames] */
+static gboolean opt_cues = FALSE;
+static guint64 cue_hits[2][3];
 
 /* Posterior-weighted synthesis guided by the puppet's voice network
  * (guide: T × guide dims from the analyzer; weight < 0: the puppet's). */
@@ -1135,6 +1162,7 @@ main (int argc, char **argv)
     { "lda-reg", 0, 0, G_OPTION_ARG_DOUBLE, &lda_reg, "LDA within-class loading (default 1e-3)", "R" },
     { "emission-scale", 0, 0, G_OPTION_ARG_DOUBLE, &emission_scale, "Emission weight κ of the analyzer (default: the puppet's)", "K" },
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
+    { "cues", 0, 0, G_OPTION_ARG_NONE, &opt_cues, "Also measure how often the mouth shape (Rhubarb cue) agrees with the true face's: from the states and from the guided face", NULL },
     { "no-guide", 0, 0, G_OPTION_ARG_NONE, &no_guide, "Train the entropic puppet without its voice network (no guided row)", NULL },
     { "network-hidden", 0, 0, G_OPTION_ARG_INT, &net_hidden, "Hidden units of the trainer's voice network (default: its default)", "N" },
     { "network-offsets", 0, 0, G_OPTION_ARG_STRING, &net_offsets, "Frame offsets of the trainer's voice network (default: its default, -8..8)", "LIST" },
@@ -1328,6 +1356,22 @@ main (int argc, char **argv)
         g_free (y);
         y = synthesise_guided (ent, st, post, u->T, guide, guide_weight);
         score_add (&sc[M_GUIDED], u->points, y, u->T, ent->mean_face);
+        if (opt_cues) {
+          g_autofree VpMouthShape *truth = g_new (VpMouthShape, u->T), *face = g_new (VpMouthShape, u->T);
+          g_autofree VpMouthShape *ss = g_new0 (VpMouthShape, vp_puppet_total_states (ent));
+          VpCueRules r;
+          gint mp = vp_puppet_mouth_part (ent);
+
+          vp_cue_rules_init (&r);
+          vp_puppet_state_shapes (ent, &r, NULL, ss);
+          frame_shapes (ent, u->points, u->T, truth);
+          frame_shapes (ent, y, u->T, face);
+          for (guint t = 0; t < u->T; t++) {
+            cue_hits[sp][0] += mp >= 0 && ss[st[(gsize) t * ent->n_parts + mp]] == truth[t];
+            cue_hits[sp][1] += face[t] == truth[t];
+          }
+          cue_hits[sp][2] += u->T;
+        }
         g_free (y);
         y = synthesise_guided (ent, st, NULL, u->T, guide, guide_weight);
         score_add (&sc[M_GUIDED_VIT], u->points, y, u->T, ent->mean_face);
@@ -1418,6 +1462,10 @@ main (int argc, char **argv)
       res[1][M_MEAN].err, res[1][M_ORACLE].err,
       ps[1][1].frames ? ps[1][1].path_entropy / ps[1][1].frames : 0,
       ps[1][0].frames ? ps[1][0].path_entropy / ps[1][0].frames : 0);
+  if (opt_cues && G > 0)
+    printf ("summary_cues states=%.4f face=%.4f states_voice=%.4f face_voice=%.4f\n",
+        (double) cue_hits[0][0] / MAX (cue_hits[0][2], 1), (double) cue_hits[0][1] / MAX (cue_hits[0][2], 1),
+        (double) cue_hits[1][0] / MAX (cue_hits[1][2], 1), (double) cue_hits[1][1] / MAX (cue_hits[1][2], 1));
   if (G > 0)
     printf ("summary_guided err=%.5f err_voice=%.5f err_viterbi=%.5f err_viterbi_voice=%.5f\n",
         res[0][M_GUIDED].err, res[1][M_GUIDED].err, res[0][M_GUIDED_VIT].err, res[1][M_GUIDED_VIT].err);
