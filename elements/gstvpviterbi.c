@@ -219,6 +219,8 @@ gst_vp_viterbi_set_property (GObject *object, guint prop_id, const GValue *value
       break;
     case PROP_GUIDE:
       self->guide = g_value_get_boolean (value);
+      if (!self->negotiated)   /* READY: what the next caps will give (0 before a puppet) */
+        self->lookahead = self->guide ? self->lookahead_net : self->lookahead_plain;
       break;
     default:
       G_OBJECT_WARN_INVALID_PROPERTY_ID (object, prop_id, pspec);
@@ -278,19 +280,20 @@ gst_vp_viterbi_open (GstVpViterbi *self)
   if (self->puppet == NULL) {
     vp_element_post_puppet_error (GST_ELEMENT (self), location, error);
   } else {
-    /* what its analyzer reads: the context front end and the voice network
-     * (when guide is on) change them */
-    gboolean guide;
-    VpAnalyzer *an;
-
-    GST_OBJECT_LOCK (self);
-    guide = self->guide;
-    GST_OBJECT_UNLOCK (self);
-    an = vp_analyzer_new_full (self->puppet, VP_DECODER_WHOLE, FALSE, 0, guide);
+    /* what its analyzer reads (the context front end changes it) and waits
+     * for (the voice network too, when guide is on: known for both values,
+     * since guide may still change in READY) */
+    VpAnalyzer *an = vp_analyzer_new_full (self->puppet, VP_DECODER_WHOLE, FALSE, 0, TRUE);
+    VpAnalyzer *plain = vp_analyzer_new_full (self->puppet, VP_DECODER_WHOLE, FALSE, 0, FALSE);
 
     self->input_dims = vp_analyzer_input_dims (an);
-    self->lookahead = vp_analyzer_context_lookahead (an);
+    GST_OBJECT_LOCK (self);
+    self->lookahead_net = vp_analyzer_context_lookahead (an);
+    self->lookahead_plain = vp_analyzer_context_lookahead (plain);
+    self->lookahead = self->guide ? self->lookahead_net : self->lookahead_plain;
+    GST_OBJECT_UNLOCK (self);
     vp_analyzer_free (an);
+    vp_analyzer_free (plain);
   }
   g_free (location);
   return self->puppet != NULL;
@@ -421,9 +424,15 @@ gst_vp_viterbi_set_caps (GstVpViterbi *self, GstCaps *caps)
   guide = self->guide;
   GST_OBJECT_UNLOCK (self);
 
-  self->lag = latency_ms == 0 ? VP_DECODER_WHOLE
-      : (guint) gst_util_uint64_scale_ceil (latency_ms, self->in_info.fps_n,
-          (guint64) self->in_info.fps_d * 1000);
+  {
+    guint lag = latency_ms == 0 ? VP_DECODER_WHOLE
+        : (guint) gst_util_uint64_scale_ceil (latency_ms, self->in_info.fps_n,
+            (guint64) self->in_info.fps_d * 1000);
+
+    GST_OBJECT_LOCK (self);
+    self->lag = lag;
+    GST_OBJECT_UNLOCK (self);
+  }
   g_clear_pointer (&self->analyzer, vp_analyzer_free);
   self->analyzer = vp_analyzer_new_full (pp, self->lag, posteriors,
       latency_ms == 0 ? (guint) gst_util_uint64_scale_ceil (silence_ms, self->in_info.fps_n,
@@ -432,12 +441,15 @@ gst_vp_viterbi_set_caps (GstVpViterbi *self, GstCaps *caps)
   {
     /* the look-ahead of the analyzer that runs (guide may have changed in READY) */
     guint la = vp_analyzer_context_lookahead (self->analyzer);
+    gboolean changed;
 
-    if (la != self->lookahead) {
-      self->lookahead = la;
+    GST_OBJECT_LOCK (self);
+    changed = la != self->lookahead;
+    self->lookahead = la;
+    GST_OBJECT_UNLOCK (self);
+    if (changed)
       gst_element_post_message (GST_ELEMENT (self),
           gst_message_new_latency (GST_OBJECT (self)));
-    }
   }
   GST_OBJECT_LOCK (self);
   self->emission_scale_changed = self->emission_scale > 0;   /* applied before the first frame */
@@ -732,22 +744,24 @@ gst_vp_viterbi_src_query (GstPad *pad, GstObject *parent, GstQuery *query)
     case GST_QUERY_LATENCY:{
       gboolean live;
       GstClockTime min, max, ours = 0;
-      guint latency_ms;
+      guint latency_ms, lag, lookahead;
 
       if (!gst_pad_peer_query (self->sinkpad, query))
         return FALSE;
       gst_query_parse_latency (query, &live, &min, &max);
       GST_OBJECT_LOCK (self);
       latency_ms = self->latency_ms;
+      lag = self->lag;
+      lookahead = self->lookahead;
       GST_OBJECT_UNLOCK (self);
       if (latency_ms > 0) {
         /* the decoder decides in whole frames, after the context front
          * end's look-ahead (frames at the puppet's rate) */
-        if (self->negotiated && self->lag != VP_DECODER_WHOLE)
-          ours = gst_util_uint64_scale (self->lag + self->lookahead,
+        if (self->negotiated && lag != VP_DECODER_WHOLE)
+          ours = gst_util_uint64_scale (lag + lookahead,
               (guint64) self->in_info.fps_d * GST_SECOND, self->in_info.fps_n);
         else if (self->puppet != NULL)
-          ours = (GstClockTime) latency_ms * GST_MSECOND + gst_util_uint64_scale (self->lookahead,
+          ours = (GstClockTime) latency_ms * GST_MSECOND + gst_util_uint64_scale (lookahead,
               (guint64) self->puppet->fps_d * GST_SECOND, self->puppet->fps_n);
         else
           ours = (GstClockTime) latency_ms * GST_MSECOND;

@@ -31,7 +31,10 @@ struct _GstVpViterbi {
   VpPuppet      *puppet;
   VpAnalyzer    *analyzer;
   guint          input_dims;     /* features per frame the puppet's analyzer reads */
-  guint          lookahead;      /* frames of its context front end's look-ahead */
+  /* frames of look-ahead of its front end, with and without the voice
+   * network (known from READY), and of the analyzer that runs (from caps);
+   * written and read under the object lock (the latency query) */
+  guint          lookahead_net, lookahead_plain, lookahead;
   VpFeaturesInfo in_info;
   VpStatesInfo   out_info;
   gboolean       negotiated;

@@ -466,6 +466,10 @@ cmd_export (int argc, char **argv)
   /* from the face unless the states' shapes are asked for (or overridden) */
   if (cue_map == NULL && (cues_from == NULL || g_str_equal (cues_from, "face")))
     cues = vp_mouth_cues_from_faces (syn.face, syn.states, puppet, &rules, min_cue);
+  if (cues == NULL && cue_map == NULL && (cues_from == NULL || g_str_equal (cues_from, "face"))
+      && !common.quiet)
+    fprintf (stderr, "voicepuppet export: the face has no measurable mouth; mouth cues from "
+        "the states\n");
   if (cues == NULL)   /* states asked for, or a face the cues cannot measure */
     cues = vp_mouth_cues_from_states (syn.states, puppet, state_shapes, min_cue);
 

@@ -337,8 +337,13 @@ vp_mouth_cues_from_faces (const VpFaceTrack *faces, const VpStateTrack *states,
     vp_cue_rules_init (&def);
     rules = &def;
   }
-  if (faces->n_points != puppet->n_points)   /* measured against the puppet's mean face */
+  /* measured against the puppet's mean face: the same points, in the same order */
+  if (faces->n_points != puppet->n_points || faces->fps_n <= 0 || faces->fps_d <= 0
+      || (states != NULL && (states->fps_n <= 0 || states->fps_d <= 0)))
     return NULL;
+  for (guint k = 0; k < faces->n_points; k++)
+    if (faces->point_ids[k] != puppet->point_ids[k])
+      return NULL;
   for (guint i = 0; i < n; i++) {
     VpMouthMeasure m;
 
@@ -346,14 +351,16 @@ vp_mouth_cues_from_faces (const VpFaceTrack *faces, const VpStateTrack *states,
             puppet->mean_face, &m))
       return NULL;
     m.opening -= rest;
-    shapes[i] = vp_mouth_shape_classify (&m, rules);
+    if (isfinite (m.opening) && isfinite (m.width) && isfinite (m.rounding) && isfinite (m.jaw))
+      shapes[i] = vp_mouth_shape_classify (&m, rules);
+    else   /* a lost frame: the shape before it, or rest */
+      shapes[i] = i > 0 ? shapes[i - 1] : 'X';
     if (ns > 0) {
-      /* the state frame under this face frame's time, as vp_face_track_set_states:
-       * floor(i · f_states / f_faces) */
-      guint64 num = (guint64) i * states->fps_n * faces->fps_d;
-      guint64 den = (guint64) states->fps_d * faces->fps_n;
-      guint64 j = MIN (num / den, (guint64) ns - 1);
+      /* the state frame covering this face frame's time, as vp_face_track_set_states */
+      gint64 j = (gint64) floor (vp_face_track_frame (faces, i)->time * states->fps_n
+          / states->fps_d + 1e-6);
 
+      j = CLAMP (j, 0, (gint64) ns - 1);
       if (g_array_index (states->silent, guint8, j) == 1)
         shapes[i] = 'X';   /* as vp_mouth_cues_from_states */
     }

@@ -85,9 +85,12 @@ GArray *vp_mouth_cues_from_states (const VpStateTrack *track, const VpPuppet *pu
  * mouth (measured against the puppet's mean face, the opening counted from
  * vp_puppet_mouth_rest_opening, as the states' shapes are), X where the
  * state track (may be NULL) marks the voice silent at that time (the state
- * frame under the face frame's time, as vp_face_track_set_states maps them). So the cues follow what the trajectory does: the voice
+ * frame covering the face frame's time, as vp_face_track_set_states maps
+ * them; both tracks start at time 0, as the cue times do). A frame whose
+ * points are not finite keeps the shape before it. So the cues follow what the trajectory does: the voice
  * network's guide, exaggeration, added expressions. NULL when the layout
- * has no mouth or the track is not in the puppet's layout. */
+ * has no mouth, the track's points are not the puppet's (ids and order),
+ * or a frame rate is not positive. */
 GArray *vp_mouth_cues_from_faces (const VpFaceTrack *faces, const VpStateTrack *states,
                                   const VpPuppet *puppet, const VpCueRules *rules,
                                   double min_duration);

@@ -153,7 +153,7 @@ network_init (VpAnalyzer *an, GVariant *vc)
   res = lookup_ad (vc, "network-residual", &nres, &hres);
   /* sizes in gsize first: a file cannot make them wrap (H and G are bounded
    * by the arrays' lengths, Din by 64 offsets of the V input features) */
-  if (no == 0 || no > 64 || nm != V || ns != V || nb1 == 0 || nb1 > (1u << 20) || nb2 == 0
+  if (no == 0 || no > 64 || nm != V || ns != V || nb1 == 0 || nb1 > 65536 || nb2 == 0
       || nb2 > 4096 || nw1 != nb1 * no * V || nw2 != nb2 * nb1 || nom != nb2 || nos != nb2
       || nres != nb2)
     return;

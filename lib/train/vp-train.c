@@ -1010,7 +1010,7 @@ network_stage (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
       finite = isfinite (mlp->b1[i]);
     for (guint a = 0; finite && a < G; a++)
       finite = isfinite (mlp->b2[a]) && isfinite (resid[a]) && isfinite (ymean[a])
-          && isfinite (ysd[a]) && ysd[a] > 0;
+          && isfinite (ysd[a]) && ysd[a] > 0 && isfinite (cfg->network_weight / resid[a]);
     if (!finite) {
       g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC,
           "the voice network did not converge (weights or residual not finite); "

@@ -197,6 +197,8 @@ for (t0, s0), (t1, _) in zip(rows, rows[1:]):
     dur[s0] = dur.get(s0, 0) + float(t1) - float(t0)
 voiced = sum(v for k, v in dur.items() if k != "X")
 assert dur.get("C", 0) > 0.7 * voiced, dur
+# ... and they are the face's: the openings and closings show other shapes
+assert set(dur) - {"C", "X"}, dur
 EOF
 # a run table works too, by label
 printf 'start\tend\tstate\n0\t0.5\tclosed\n0.5\t1\topen\n' > runs.tsv

@@ -257,6 +257,38 @@ test_cues_from_faces (void)
     vp_face_track_append (f, &fr, pts);
     g_assert_null (vp_mouth_cues_from_faces (f, NULL, p, NULL, 0));
   }
+  {   /* nor one with the same number of points in another order */
+    g_autofree guint *ids = g_memdup2 (p->point_ids, sizeof (guint) * P);
+    g_autoptr (VpFaceTrack) f = NULL;
+    g_autofree float *pts = g_new0 (float, 2 * P);
+    VpFaceTrackFrame fr = { 0, 0, 5, 1.0f, { 0, 0, 1, 0 } };
+    guint tmp = ids[48];
+
+    ids[48] = ids[54];
+    ids[54] = tmp;
+    f = vp_face_track_new (30000, 1001, "ibug68", P, ids);
+    vp_face_track_append (f, &fr, pts);
+    g_assert_null (vp_mouth_cues_from_faces (f, NULL, p, NULL, 0));
+  }
+  {   /* a lost frame (NaN points) keeps the shape before it */
+    g_autoptr (VpFaceTrack) f = vp_face_track_new (30000, 1001, "ibug68", P, p->point_ids);
+    g_autoptr (GArray) cues = NULL;
+    g_autofree float *pts = g_new (float, 2 * P), *lost = g_new (float, 2 * P);
+    const double *open[1] = { part->face[2].mean };
+
+    vp_puppet_points (p, open, 1.0, pts);
+    for (guint k = 0; k < 2 * P; k++)
+      lost[k] = NAN;
+    for (guint i = 0; i < 6; i++) {
+      VpFaceTrackFrame fr = { i, i / 30.0, 5, 1.0f, { 0, 0, 1, 0 } };
+
+      vp_face_track_append (f, &fr, i == 3 ? lost : pts);
+    }
+    cues = vp_mouth_cues_from_faces (f, NULL, p, NULL, 0);
+    g_assert_nonnull (cues);
+    g_assert_cmpuint (cues->len, ==, 1);
+    g_assert_cmpint (g_array_index (cues, VpMouthCue, 0).shape, ==, s[2]);
+  }
 }
 
 /* ---- state tracks -------------------------------------------------------- */

@@ -607,7 +607,8 @@ frame_shapes (const VpPuppet *pp, const float *pts, guint T, VpMouthShape *out)
   for (guint t = 0; t < T; t++) {
     VpMouthMeasure m;
 
-    if (!vp_mouth_measure (pp->point_ids, pp->n_points, pts + (gsize) t * 2 * NP, pp->mean_face, &m)) {
+    if (!vp_mouth_measure (pp->point_ids, pp->n_points, pts + (gsize) t * 2 * pp->n_points,
+            pp->mean_face, &m)) {
       out[t] = '?';
       continue;
     }
@@ -617,9 +618,11 @@ frame_shapes (const VpPuppet *pp, const float *pts, guint T, VpMouthShape *out)
 }
 
 /* --cues: how often the mouth shape of each frame agrees with the true
- * face's: [split][0 states' shapes along Viterbi, 1 guided face, 2 frames] */
+ * face's: [split][0 states' shapes along Viterbi, 1 guided posterior-weighted
+ * face, 2 guided Viterbi face (export's default), 3 frames with a true shape] */
 static gboolean opt_cues = FALSE;
-static guint64 cue_hits[2][3];
+static guint64 cue_hits[2][4];
+static VpMouthShape *cue_truth, *cue_face;   /* per utterance, while scoring */
 
 /* Posterior-weighted synthesis guided by the puppet's voice network
  * (guide: T × guide dims from the analyzer; weight < 0: the puppet's). */
@@ -1357,24 +1360,34 @@ main (int argc, char **argv)
         y = synthesise_guided (ent, st, post, u->T, guide, guide_weight);
         score_add (&sc[M_GUIDED], u->points, y, u->T, ent->mean_face);
         if (opt_cues) {
-          g_autofree VpMouthShape *truth = g_new (VpMouthShape, u->T), *face = g_new (VpMouthShape, u->T);
           g_autofree VpMouthShape *ss = g_new0 (VpMouthShape, vp_puppet_total_states (ent));
           VpCueRules r;
           gint mp = vp_puppet_mouth_part (ent);
 
+          cue_truth = g_new (VpMouthShape, u->T);
+          cue_face = g_new (VpMouthShape, u->T);
           vp_cue_rules_init (&r);
           vp_puppet_state_shapes (ent, &r, NULL, ss);
-          frame_shapes (ent, u->points, u->T, truth);
-          frame_shapes (ent, y, u->T, face);
+          frame_shapes (ent, u->points, u->T, cue_truth);
+          frame_shapes (ent, y, u->T, cue_face);
           for (guint t = 0; t < u->T; t++) {
-            cue_hits[sp][0] += mp >= 0 && ss[st[(gsize) t * ent->n_parts + mp]] == truth[t];
-            cue_hits[sp][1] += face[t] == truth[t];
+            if (cue_truth[t] == '?')
+              continue;
+            cue_hits[sp][0] += mp >= 0 && ss[st[(gsize) t * ent->n_parts + mp]] == cue_truth[t];
+            cue_hits[sp][1] += cue_face[t] == cue_truth[t];
+            cue_hits[sp][3]++;
           }
-          cue_hits[sp][2] += u->T;
         }
         g_free (y);
         y = synthesise_guided (ent, st, NULL, u->T, guide, guide_weight);
         score_add (&sc[M_GUIDED_VIT], u->points, y, u->T, ent->mean_face);
+        if (opt_cues) {
+          frame_shapes (ent, y, u->T, cue_face);
+          for (guint t = 0; t < u->T; t++)
+            cue_hits[sp][2] += cue_truth[t] != '?' && cue_face[t] == cue_truth[t];
+          g_clear_pointer (&cue_truth, g_free);
+          g_clear_pointer (&cue_face, g_free);
+        }
       }
     }
     for (int m = 0; m < N_METHODS; m++)
@@ -1463,9 +1476,11 @@ main (int argc, char **argv)
       ps[1][1].frames ? ps[1][1].path_entropy / ps[1][1].frames : 0,
       ps[1][0].frames ? ps[1][0].path_entropy / ps[1][0].frames : 0);
   if (opt_cues && G > 0)
-    printf ("summary_cues states=%.4f face=%.4f states_voice=%.4f face_voice=%.4f\n",
-        (double) cue_hits[0][0] / MAX (cue_hits[0][2], 1), (double) cue_hits[0][1] / MAX (cue_hits[0][2], 1),
-        (double) cue_hits[1][0] / MAX (cue_hits[1][2], 1), (double) cue_hits[1][1] / MAX (cue_hits[1][2], 1));
+    printf ("summary_cues states=%.4f face=%.4f face_viterbi=%.4f states_voice=%.4f "
+        "face_voice=%.4f face_viterbi_voice=%.4f\n",
+        (double) cue_hits[0][0] / MAX (cue_hits[0][3], 1), (double) cue_hits[0][1] / MAX (cue_hits[0][3], 1),
+        (double) cue_hits[0][2] / MAX (cue_hits[0][3], 1), (double) cue_hits[1][0] / MAX (cue_hits[1][3], 1),
+        (double) cue_hits[1][1] / MAX (cue_hits[1][3], 1), (double) cue_hits[1][2] / MAX (cue_hits[1][3], 1));
   if (G > 0)
     printf ("summary_guided err=%.5f err_voice=%.5f err_viterbi=%.5f err_viterbi_voice=%.5f\n",
         res[0][M_GUIDED].err, res[1][M_GUIDED].err, res[0][M_GUIDED_VIT].err, res[1][M_GUIDED_VIT].err);

@@ -495,6 +495,9 @@ GST_START_TEST (test_network_puppet)
       g_object_set (e, "guide", TRUE, NULL);
     }
     h = gst_harness_new_with_element (e, "sink", "src");
+    if (mode == 2)   /* before caps too, the latency is the one the switch will give */
+      fail_unless_equals_uint64 (harness_latency (h), 500 * GST_MSECOND
+          + gst_util_uint64_scale (5, (guint64) FPS_D * GST_SECOND, FPS_N));
     gst_harness_set_src_caps_str (h, CONTEXT_CAPS);
     fail_unless_equals_int (vp_test_push_frames (h, wide, T, 16, FPS_N, FPS_D), GST_FLOW_OK);
     caps = gst_pad_get_current_caps (h->sinkpad);
@@ -505,6 +508,7 @@ GST_START_TEST (test_network_puppet)
     /* the look-ahead: the network's 5 frames, or the context's 3 */
     fail_unless_equals_uint64 (harness_latency (h),
         vp_frame_to_time (lag + (want_guide ? 5 : 3), FPS_N, FPS_D));
+
     fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
     out = vp_test_pull_all (h);
     fail_unless_equals_int (out->len, T);

@@ -1487,9 +1487,9 @@ test_network_analyzer (void)
         g_autofree double *pr = g_new (double, n.G);
 
         g_assert_cmpfloat (vp_puppet_guide_weight (q), ==, 0.0);
-        if (vp_puppet_guide_precision (q, -1, pr))
-          for (guint a = 0; a < n.G; a++)
-            g_assert_cmpfloat (pr[a], ==, 0.0);
+        g_assert_true (vp_puppet_guide_precision (q, -1, pr));
+        for (guint a = 0; a < n.G; a++)
+          g_assert_cmpfloat (pr[a], ==, 0.0);
       }
       vp_analyzer_free (an);
       net_free (&n);

@@ -12,6 +12,7 @@
 #include <glib.h>
 
 #include "audio/vp-features.h"
+#include "model/vp-analyzer.h"
 #include "model/vp-puppet.h"
 
 #define VP_REL_FPS_N 30000
@@ -204,6 +205,14 @@ vp_rel_networked_puppet (guint parts)
   g_rand_free (r);
   if (!vp_puppet_validate (pp, &err))
     g_error ("vp_rel_networked_puppet: %s", err->message);
+  {   /* the analyzer must take it, or the soak would test nothing new */
+    VpAnalyzer *an = vp_analyzer_new (pp, 0, FALSE, 0);
+    guint gd = vp_analyzer_guide_dims (an);
+
+    vp_analyzer_free (an);
+    if (gd != G)
+      g_error ("vp_rel_networked_puppet: the analyzer does not run its network");
+  }
   return pp;
 }
 
