@@ -1,6 +1,6 @@
 /* Writes the seed corpora the fuzzers start from (tools/fuzz.sh), with the
  * project's own writers, so the fuzz build needs no command-line tool:
- *   fuzz-seeds DIR  →  DIR/puppet/{builtin,split,tiny}.{puppet,payload}
+ *   fuzz-seeds DIR  →  DIR/puppet/{builtin,split,tiny,tiny-network}.{puppet,payload}
  * (the .payload files are 'P' + payload, the target's payload mode). */
 #include <stdio.h>
 #include <stdlib.h>
@@ -63,6 +63,40 @@ tiny_puppet (void)
   return pp;
 }
 
+/* The tiny puppet with a voice network (offsets −1, 0, 1; 2 hidden units;
+ * its one coefficient as the guide), so mutations reach the analyzer's and
+ * the guide's checks of the "network-*" keys. */
+static VpPuppet *
+tiny_network_puppet (void)
+{
+  VpPuppet *pp = tiny_puppet ();
+  static const gint32 off[3] = { -1, 0, 1 };
+  static const double w1[2 * 6] = { 0.1, -0.2, 0.3, 0.0, 0.1, 0.2, -0.1, 0.2, 0.0, 0.1, -0.3, 0.1 };
+  static const double b1[2] = { 0.1, -0.1 }, w2[2] = { 0.5, -0.5 }, b2[1] = { 0.0 };
+  static const double om[1] = { 0.0 }, os[1] = { 0.1 }, res[1] = { 0.001 };
+  GVariantDict d;
+
+  g_variant_dict_init (&d, pp->voice_config);
+#define AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
+  g_variant_dict_insert_value (&d, "network-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, off, 3, sizeof (gint32)));
+  AD ("network-mean", pp->voice_mean, 2);
+  AD ("network-std", pp->voice_std, 2);
+  AD ("network-w1", w1, 12);
+  AD ("network-b1", b1, 2);
+  AD ("network-w2", w2, 2);
+  AD ("network-b2", b2, 1);
+  AD ("network-out-mean", om, 1);
+  AD ("network-out-scale", os, 1);
+  AD ("network-residual", res, 1);
+#undef AD
+  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
+  g_variant_unref (pp->voice_config);
+  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  return pp;
+}
+
 static void
 write_seed (const gchar *dir, const gchar *name, const VpPuppet *pp)
 {
@@ -109,6 +143,12 @@ main (int argc, char **argv)
     VpPuppet *pp = tiny_puppet ();
 
     write_seed (dir, "tiny", pp);
+    vp_puppet_free (pp);
+  }
+  {
+    VpPuppet *pp = tiny_network_puppet ();
+
+    write_seed (dir, "tiny-network", pp);
     vp_puppet_free (pp);
   }
   g_free (dir);
