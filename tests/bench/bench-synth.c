@@ -30,7 +30,7 @@
  * PREFIX.states (T × n_parts uint32), PREFIX.points (T × 2·n_points float32).
  *
  * Usage: bench-synth [--puppet FILE] [--wav FILE] [--seconds S] [--no-video]
- *                    [--runs N] [--dump PREFIX]
+ *                    [--runs N] [--dump PREFIX] [--stats] [--no-guide]
  * Run from the source root (tests/data/astronaut.points) or set VP_SOURCE_ROOT. */
 #define _GNU_SOURCE
 #include <math.h>
