@@ -135,9 +135,11 @@ states_from_buffer (GstPad *pad, GstBuffer *buf, Collect *c)
     return;
   }
   gst_caps_unref (caps);
-  if (c->track == NULL)
+  if (c->track == NULL) {
     c->track = vp_state_track_new (info.fps_n, info.fps_d, info.n_parts, info.n_states,
         info.posteriors);
+    vp_state_track_set_guide_dims (c->track, (guint) info.guide);   /* kept in the track */
+  }
   if (gst_buffer_map (buf, &map, GST_MAP_READ)) {
     gsize fsize = vp_states_info_frame_size (&info);
 
@@ -145,13 +147,21 @@ states_from_buffer (GstPad *pad, GstBuffer *buf, Collect *c)
       guint32 st[16];
       g_autofree float *post = NULL;
 
+      g_autofree float *guide = NULL;
+
       memcpy (st, map.data + off, sizeof (guint32) * MIN (info.n_parts, 16));
       if (info.posteriors) {
         post = g_new (float, info.n_states);
         memcpy (post, map.data + off + sizeof (guint32) * info.n_parts,
             sizeof (float) * info.n_states);
       }
-      vp_state_track_append (c->track, st, post, 2);
+      if (info.guide > 0 && (guint) info.guide == c->track->n_guide) {
+        guide = g_new (float, info.guide);
+        memcpy (guide, map.data + off + sizeof (guint32) * info.n_parts
+            + (info.posteriors ? sizeof (float) * info.n_states : 0),
+            sizeof (float) * info.guide);
+      }
+      vp_state_track_append_guided (c->track, st, post, guide, NULL, 2);
     }
     gst_buffer_unmap (buf, &map);
   }
@@ -323,6 +333,7 @@ vp_cli_synth_from_states (VpCliSynth *s, const VpStateTrack *track)
   si.n_states = (gint) track->n_states;
   si.n_parts = (gint) track->n_parts;
   si.posteriors = FALSE;
+  si.guide = (gint) track->n_guide;   /* the voice network's targets, NaN on edited frames */
   si.fps_n = track->fps_n;
   si.fps_d = track->fps_d;
   caps = vp_states_info_to_caps (&si);
@@ -331,8 +342,16 @@ vp_cli_synth_from_states (VpCliSynth *s, const VpStateTrack *track)
 
   gst_element_set_state (pipeline, GST_STATE_PAUSED);
   for (guint t = 0; t < n; t++) {
-    GstBuffer *buf = gst_buffer_new_memdup (vp_state_track_states (track, t),
-        sizeof (guint32) * track->n_parts);
+    gsize sb = sizeof (guint32) * track->n_parts, gb = sizeof (float) * track->n_guide;
+    GstBuffer *buf = gst_buffer_new_allocate (NULL, sb + gb, NULL);
+
+    gst_buffer_fill (buf, 0, vp_state_track_states (track, t), sb);
+    if (track->n_guide > 0) {
+      g_autofree float *g = g_new (float, track->n_guide);
+
+      vp_state_track_guide (track, t, g);
+      gst_buffer_fill (buf, sb, g, gb);
+    }
 
     GST_BUFFER_PTS (buf) = vp_frame_to_time (t, track->fps_n, track->fps_d);
     GST_BUFFER_DURATION (buf) = vp_frame_duration (t, track->fps_n, track->fps_d);
@@ -362,8 +381,11 @@ vp_cli_synth_from_states (VpCliSynth *s, const VpStateTrack *track)
     VpStateTrack *copy = vp_state_track_new (track->fps_n, track->fps_d, track->n_parts,
         track->n_states, FALSE);
 
+    vp_state_track_set_guide_dims (copy, track->n_guide);
     for (guint t = 0; t < n; t++)
-      vp_state_track_append (copy, vp_state_track_states (track, t), NULL,
+      vp_state_track_append_guided (copy, vp_state_track_states (track, t), NULL,
+          track->n_guide ? &g_array_index (track->guide, float, (gsize) t * track->n_guide) : NULL,
+          track->n_guide ? &g_array_index (track->decoded, guint32, (gsize) t * track->n_parts) : NULL,
           g_array_index (track->silent, guint8, t));
     s->face = g_steal_pointer (&fs.track);
     s->states = copy;

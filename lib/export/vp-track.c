@@ -488,7 +488,48 @@ vp_state_track_new (gint fps_n, gint fps_d, guint n_parts, guint n_states,
   t->states = g_array_new (FALSE, FALSE, sizeof (guint32));
   t->posteriors = g_array_new (FALSE, FALSE, sizeof (float));
   t->silent = g_array_new (FALSE, FALSE, sizeof (guint8));
+  t->guide = g_array_new (FALSE, FALSE, sizeof (float));
+  t->decoded = g_array_new (FALSE, FALSE, sizeof (guint32));
   return t;
+}
+
+void
+vp_state_track_set_guide_dims (VpStateTrack *t, guint n_guide)
+{
+  g_return_if_fail (vp_state_track_n_frames (t) == 0);
+  t->n_guide = n_guide;
+}
+
+void
+vp_state_track_append_guided (VpStateTrack *t, const guint32 *states, const float *posteriors,
+                              const float *guide, const guint32 *decoded, guint8 silent)
+{
+  if (t->n_guide > 0) {
+    for (guint a = 0; a < t->n_guide; a++) {
+      float v = guide != NULL ? guide[a] : NAN;
+
+      g_array_append_val (t->guide, v);
+    }
+    g_array_append_vals (t->decoded, decoded != NULL ? decoded : states, t->n_parts);
+  }
+  vp_state_track_append (t, states, posteriors, silent);
+}
+
+gboolean
+vp_state_track_guide (const VpStateTrack *t, guint i, float *out)
+{
+  const guint32 *s, *d;
+  gboolean edited = FALSE;
+
+  if (t->n_guide == 0 || i >= vp_state_track_n_frames (t))
+    return FALSE;
+  s = vp_state_track_states (t, i);
+  d = &g_array_index (t->decoded, guint32, (gsize) i * t->n_parts);
+  for (guint p = 0; p < t->n_parts; p++)
+    edited |= s[p] != d[p];
+  for (guint a = 0; a < t->n_guide; a++)
+    out[a] = edited ? NAN : g_array_index (t->guide, float, (gsize) i * t->n_guide + a);
+  return TRUE;
 }
 
 void
@@ -499,6 +540,8 @@ vp_state_track_free (VpStateTrack *t)
   g_array_unref (t->states);
   g_array_unref (t->posteriors);
   g_array_unref (t->silent);
+  g_array_unref (t->guide);
+  g_array_unref (t->decoded);
   g_free (t);
 }
 
@@ -605,6 +648,15 @@ vp_state_track_write_tsv (const VpStateTrack *t, const VpPuppet *puppet, FILE *o
   if (t->has_posteriors)
     for (guint k = 0; k < t->n_states; k++)
       fprintf (out, "\tp%u", k);
+  if (t->n_guide > 0) {
+    for (guint p = 0; p < t->n_parts; p++) {
+      g_autofree gchar *sfx = part_suffix (puppet, t->n_parts, p);
+
+      fprintf (out, "\tdecoded%s", sfx);
+    }
+    for (guint a = 0; a < t->n_guide; a++)
+      fprintf (out, "\tg%u", a);
+  }
   fputc ('\n', out);
   for (guint i = 0; i < n; i++) {
     const guint32 *s = vp_state_track_states (t, i);
@@ -626,6 +678,19 @@ vp_state_track_write_tsv (const VpStateTrack *t, const VpPuppet *puppet, FILE *o
       for (guint k = 0; k < t->n_states; k++) {
         fputc ('\t', out);
         vp_write_number (out, post[k], 4, FALSE);
+      }
+    }
+    if (t->n_guide > 0) {
+      const guint32 *d = &g_array_index (t->decoded, guint32, (gsize) i * t->n_parts);
+      const float *g = &g_array_index (t->guide, float, (gsize) i * t->n_guide);
+
+      for (guint p = 0; p < t->n_parts; p++)
+        fprintf (out, "\t%u", d[p]);
+      for (guint a = 0; a < t->n_guide; a++) {
+        if (isnan (g[a]))
+          fputs ("\t-", out);
+        else
+          fprintf (out, "\t%.9g", g[a]);   /* 9 digits: a float reads back exactly */
       }
     }
     fputc ('\n', out);
@@ -692,6 +757,8 @@ typedef struct {
   gint64  frame;        /* per-frame form */
   double  start, end;   /* run form */
   guint32 states[8];
+  guint32 decoded[8];   /* with a guide */
+  gsize   guide;        /* its first value in the reader's guide array */
   guint8  silent;
 } Row;
 
@@ -727,8 +794,11 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
   g_auto (GStrv) lines = g_strsplit (text, "\n", -1);
   g_autoptr (GArray) rows = g_array_new (FALSE, FALSE, sizeof (Row));
   gint col_frame = -1, col_time = -1, col_start = -1, col_end = -1, col_silent = -1;
-  gint col_state[8];
-  gboolean have_header = FALSE, run_form;
+  gint col_state[8], col_decoded[8];
+  g_autoptr (GArray) col_g = g_array_new (FALSE, TRUE, sizeof (gint));   /* column of g<k> */
+  g_autoptr (GArray) gvals = g_array_new (FALSE, FALSE, sizeof (float));
+  guint G = 0;
+  gboolean have_header = FALSE, run_form, guided = FALSE;
   guint n_parts = puppet->n_parts;
   VpStateTrack *track;
 
@@ -737,7 +807,12 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
     return NULL;
   }
   for (guint p = 0; p < n_parts; p++)
-    col_state[p] = -1;
+    col_state[p] = col_decoded[p] = -1;
+  for (guint p = 0; p < n_parts; p++)
+    G += vp_puppet_part_dim (&puppet->parts[p]);
+  g_array_set_size (col_g, G);
+  for (guint a = 0; a < G; a++)
+    g_array_index (col_g, gint, a) = -1;
 
   for (guint ln = 0; lines[ln] != NULL; ln++) {
     g_autofree gchar *where = g_strdup_printf ("%s:%u", name, ln + 1);
@@ -765,6 +840,20 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
           col_end = (gint) i;
         else if (g_str_equal (h, "silent"))
           col_silent = (gint) i;
+        else if (h[0] == 'g' && g_ascii_isdigit (h[1])) {
+          gchar *e = NULL;
+          guint64 k = g_ascii_strtoull (h + 1, &e, 10);
+
+          if (*e == '\0' && k < G)
+            g_array_index (col_g, gint, k) = (gint) i;
+        } else if (g_str_has_prefix (h, "decoded")) {
+          const gchar *sfx = h + 7;
+
+          for (guint q = 0; q < n_parts; q++)
+            if ((n_parts == 1 && *sfx == '\0') || (*sfx == '.' && g_str_equal (sfx + 1,
+                    puppet->parts[q].name)))
+              col_decoded[q] = (gint) i;
+        }
         else if (g_str_has_prefix (h, "state")) {
           const gchar *sfx = h + 5;
           gint p = -1;
@@ -810,6 +899,12 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
             "%s: the header needs a 'frame', 'time' or 'start' column", where);
         return NULL;
       }
+      /* the guide only when it is all there (and not in a run table) */
+      guided = G > 0 && col_start < 0;
+      for (guint a = 0; guided && a < G; a++)
+        guided = g_array_index (col_g, gint, a) >= 0;
+      for (guint p = 0; guided && p < n_parts; p++)
+        guided = col_decoded[p] >= 0;
       have_header = TRUE;
       continue;
     }
@@ -834,6 +929,33 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
       for (guint p = 0; p < n_parts; p++)
         if (!parse_state (puppet, p, f[col_state[p]], &row.states[p], where, error))
           return NULL;
+      if (guided) {
+        row.guide = gvals->len;
+        for (guint p = 0; p < n_parts; p++) {
+          gint c = col_decoded[p];
+
+          if (c >= (gint) nf || !parse_state (puppet, p, f[c], &row.decoded[p], where, error)) {
+            if (error != NULL && *error == NULL)
+              g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s: no decoded state", where);
+            return NULL;
+          }
+        }
+        for (guint a = 0; a < G; a++) {
+          gint c = g_array_index (col_g, gint, a);
+          double v = NAN;
+
+          if (c < (gint) nf && !g_str_equal (f[c], "-") && !parse_double (f[c], &v)) {
+            g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+                "%s: guide value '%s' is not a number (or '-')", where, c < (gint) nf ? f[c] : "");
+            return NULL;
+          }
+          {
+            float fv = (float) v;
+
+            g_array_append_val (gvals, fv);
+          }
+        }
+      }
       if (col_start >= 0) {
         if (!parse_double (f[col_start], &row.start) || !parse_double (f[col_end], &row.end)
             || row.start < 0 || row.end <= row.start) {
@@ -876,6 +998,8 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
   run_form = col_start >= 0;
   track = vp_state_track_new (puppet->fps_n, puppet->fps_d, n_parts,
       vp_puppet_total_states (puppet), FALSE);
+  if (guided)
+    vp_state_track_set_guide_dims (track, G);
   if (run_form) {
     const Row *last;
     guint64 n_frames;
@@ -901,10 +1025,17 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
     g_array_sort (rows, row_cmp_frame);
     n_frames = g_array_index (rows, Row, rows->len - 1).frame + 1;
     for (gint64 k = 0; k < n_frames; k++) {
+      const Row *row;
+
       while (r + 1 < rows->len && g_array_index (rows, Row, r + 1).frame <= k)
         r++;
-      vp_state_track_append (track, g_array_index (rows, Row, r).states, NULL,
-          g_array_index (rows, Row, r).silent);
+      row = &g_array_index (rows, Row, r);
+      if (guided)   /* a frame the file leaves out repeats the states, not the guide */
+        vp_state_track_append_guided (track, row->states, NULL,
+            row->frame == k ? &g_array_index (gvals, float, row->guide) : NULL, row->decoded,
+            row->silent);
+      else
+        vp_state_track_append (track, row->states, NULL, row->silent);
     }
   }
   return track;

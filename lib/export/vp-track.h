@@ -102,6 +102,12 @@ typedef struct {
   GArray  *states;        /* guint32, n_parts per frame (global indices) */
   GArray  *posteriors;    /* float, n_states per frame, when has_posteriors */
   GArray  *silent;        /* guint8 per frame: 1 silence, 0 voice, 2 unknown */
+  /* the voice network's guide targets (x-vp-states field "guide"), n_guide
+   * per frame, NaN = none; and the states as decoded, so that an edited
+   * frame (state ≠ decoded) can drop its guide. Empty when n_guide = 0. */
+  guint    n_guide;
+  GArray  *guide;         /* float */
+  GArray  *decoded;       /* guint32, n_parts per frame */
 } VpStateTrack;
 
 VpStateTrack *vp_state_track_new (gint fps_n, gint fps_d, guint n_parts, guint n_states,
@@ -112,6 +118,18 @@ guint vp_state_track_n_frames (const VpStateTrack *track);
 /* posteriors may be NULL (then zeros if the track has posteriors); silent: 0, 1, or 2 (unknown). */
 void vp_state_track_append (VpStateTrack *track, const guint32 *states, const float *posteriors,
                             guint8 silent);
+/* Makes the track carry n_guide guide values per frame (before the first
+ * append). */
+void vp_state_track_set_guide_dims (VpStateTrack *track, guint n_guide);
+/* vp_state_track_append with the frame's guide (n_guide floats, may be NULL:
+ * NaN) and the states as decoded (NULL: states). */
+void vp_state_track_append_guided (VpStateTrack *track, const guint32 *states,
+                                   const float *posteriors, const float *guide,
+                                   const guint32 *decoded, guint8 silent);
+/* The frame's guide (NULL without one): NaN on frames whose states differ
+ * from the decoded ones (edited), so re-synthesis follows the edit there and
+ * the network everywhere else. out: n_guide floats. */
+gboolean vp_state_track_guide (const VpStateTrack *track, guint i, float *out);
 const guint32 *vp_state_track_states (const VpStateTrack *track, guint i);
 const float *vp_state_track_posteriors (const VpStateTrack *track, guint i);
 
@@ -124,6 +142,7 @@ gint vp_puppet_state_part (const VpPuppet *puppet, guint global_state);
 /* The editable state-track TSV (docs/exports.md): comment lines starting
  * with '#', a header line, one row per frame:
  *   frame  time  state[.part]…  label[.part]…  silent  [p<k>…]
+ *   [decoded[.part]…  g<k>…]   (with a guide: the decoded states, the targets)
  * puppet (may be NULL) supplies the labels. */
 gboolean vp_state_track_write_tsv (const VpStateTrack *track, const VpPuppet *puppet, FILE *out,
                                    GError **error);
@@ -133,7 +152,10 @@ gboolean vp_state_track_write_tsv (const VpStateTrack *track, const VpPuppet *pu
  * frame numbers are sorted; missing frames repeat the previous state) and a
  * run form with columns `start end state…` (times in seconds, at the
  * puppet's frame rate). A state is a global index, a part-local index
- * written `part:index`, or a state label. Errors name the line. */
+ * written `part:index`, or a state label. The per-frame form may carry the
+ * guide (`decoded…` and `g0 … g<G−1>` columns, all of them, G the puppet's
+ * coefficients; "-" = none); frames missing from the file have none. Errors
+ * name the line. */
 VpStateTrack *vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet,
                                        const gchar *name, GError **error);
 

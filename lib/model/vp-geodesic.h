@@ -104,7 +104,9 @@ gboolean vp_synth_posterior (const VpSynth *synth, const double *gamma, guint T,
  * the position block's diagonal of P_t and prec ⊙ target_t to its
  * information. This is how a continuous voice → face regression (the
  * puppet's voice network) steers the state trajectory: the states keep the
- * dynamics, the target pulls the positions. prec: D values ≥ 0, finite. */
+ * dynamics, the target pulls the positions. prec: D values ≥ 0, finite. A
+ * NaN target value means no target for that coefficient at that frame (an
+ * edited frame of a state track, a frame the network could not see). */
 typedef struct {
   const double *target;   /* T × D */
   const double *prec;     /* D */
@@ -112,7 +114,7 @@ typedef struct {
 
 /* vp_synth_path (gamma NULL) or vp_synth_posterior (states ignored) with a
  * guide (may be NULL: then exactly those). VP_ERROR_INVALID_ARG for a
- * negative or non-finite guide precision, VP_ERROR_NUMERIC for a non-finite
+ * negative or non-finite guide precision, VP_ERROR_NUMERIC for an infinite
  * target value. */
 gboolean vp_synth_guided (const VpSynth *synth, const guint *states, const double *gamma,
                           const VpSynthGuide *guide, guint T, double alpha,

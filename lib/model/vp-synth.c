@@ -368,10 +368,11 @@ vp_synth_guided_frame (guint t, gpointer data, const double **prec, const double
   }
   if (*info != si)
     memcpy (si, *info, sizeof (double) * n);
-  for (guint a = 0; a < D; a++) {
-    sp[(gsize) a * n + a] += c->guide->prec[a];
-    si[a] += c->guide->prec[a] * tg[a];
-  }
+  for (guint a = 0; a < D; a++)
+    if (!isnan (tg[a])) {   /* NaN: this coefficient has no target at this frame */
+      sp[(gsize) a * n + a] += c->guide->prec[a];
+      si[a] += c->guide->prec[a] * tg[a];
+    }
   *prec = sp;
   *info = si;
 }
@@ -398,9 +399,9 @@ vp_synth_guided (const VpSynth *synth, const guint *states, const double *gamma,
       return FALSE;
     }
   for (gsize i = 0; i < (gsize) T * synth->dim; i++)
-    if (!isfinite (guide->target[i])) {
+    if (isinf (guide->target[i])) {   /* NaN: no target there */
       g_set_error (error, VP_ERROR, VP_ERROR_NUMERIC,
-                   "synth: guide target at frame %u is NaN or infinite", (guint) (i / synth->dim));
+                   "synth: guide target at frame %u is infinite", (guint) (i / synth->dim));
       return FALSE;
     }
   if (gamma != NULL) {

@@ -369,7 +369,7 @@ vp_synthesizer_push_guided (VpSynthesizer *sy, const guint32 *states, const floa
       g_array_set_size (sy->in_guide, 0);
     if (sy->in_guide->len == want)
       for (guint i = 0; i < sy->guide_dims; i++) {
-        double v = isfinite (guide[i]) ? guide[i] : 0.0;
+        double v = isinf (guide[i]) ? NAN : guide[i];   /* NaN: no target */
 
         g_array_append_val (sy->in_guide, v);
       }

@@ -42,8 +42,8 @@ gboolean vp_synthesizer_push (VpSynthesizer *sy, const guint32 *states, const fl
  * puppet's voice network. prec: one precision per coefficient (copied;
  * NULL or all zero switches the guide off). While it is on, every frame must
  * be pushed with vp_synthesizer_push_guided. Switched on during an utterance
- * it applies from the next one; a non-finite target value counts as 0 (the
- * mean face). */
+ * it applies from the next one; a NaN (or infinite) target value means no
+ * target for that coefficient at that frame. */
 void vp_synthesizer_set_guide (VpSynthesizer *sy, const double *prec);
 gboolean vp_synthesizer_has_guide (const VpSynthesizer *sy);
 guint vp_synthesizer_guide_dims (const VpSynthesizer *sy);

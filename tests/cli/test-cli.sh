@@ -285,6 +285,29 @@ if "$vp" train --help > /dev/null && gst-inspect-1.0 --exists --atleast-version=
   grep -q "source vptrain" summary.txt
   "$vp" export learned.puppet b.wav -o learned.tsv -q
   tail -1 learned.tsv | grep -q "	X$"
+  # a trained puppet has a voice network: its guide is in the state track, an
+  # unedited track re-synthesises the guided motion exactly, an edited frame
+  # drops the guide (and follows the edit)
+  "$vp" inspect learned.puppet | grep -q "voice network: 128 hidden units" || fail "no voice network"
+  "$vp" export learned.puppet b.wav -o lg.csv --states lg.tsv -q
+  grep -q "	decoded	g0	" lg.tsv || fail "the state track has no guide columns"
+  "$vp" export learned.puppet --from-states lg.tsv -o lg2.csv -q
+  cmp lg.csv lg2.csv || fail "re-synthesis from the unedited guided state track differs"
+  "$vp" export learned.puppet b.wav -o lg0.csv --guide-weight 0 -q
+  if cmp -s lg.csv lg0.csv; then fail "the guide does not change the exported motion"; fi
+  awk -F'\t' 'BEGIN { OFS = "\t" } /^#/ || $1 == "frame" { print; next }
+    { if ($1 == 20) $3 = ($3 == 0 ? 1 : 0); print }' lg.tsv > lg-edit.tsv
+  "$vp" export learned.puppet --from-states lg-edit.tsv -o lg3.csv -q
+  $PY - "$dir" <<'EOF3'
+import csv, sys
+d = sys.argv[1]
+rows = lambda p: [[float(x) for x in r[6:]] for r in list(csv.reader(open(d + "/" + p)))[1:]]
+a, b = rows("lg.csv"), rows("lg3.csv")
+diff = [max(abs(x - y) for x, y in zip(ra, rb)) for ra, rb in zip(a, b)]
+assert len(a) == len(b)
+assert diff[20] > 1e-4, diff[18:23]                   # the edited frame moved
+assert max(diff[:10] + diff[40:]) < 1e-3, max(diff)   # far from it, the guided motion stays
+EOF3
   expect_status 2 "$vp" train --landmarks face.csv -o x.puppet
   # the voice context front end: on by default (42 raw features → 20), --no-context, --context
   "$vp" inspect learned.puppet --json > ctx.json

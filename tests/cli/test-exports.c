@@ -329,6 +329,124 @@ test_state_tsv_roundtrip (void)
   g_assert_cmpuint (vp_state_track_n_frames (back), ==, 40);
 }
 
+/* The guide in the state track: written (decoded states, g<k>), read back
+ * exactly; a frame whose state was edited has no guide (NaN), the others
+ * keep theirs; frames the file leaves out, a run table, or a file with only
+ * some of the g columns have none. */
+static void
+test_state_tsv_guide (void)
+{
+  g_autoptr (VpPuppet) p = vp_puppet_new_builtin (2);
+  guint G = vp_puppet_part_dim (&p->parts[0]) + vp_puppet_part_dim (&p->parts[1]);
+  g_autoptr (VpStateTrack) t = vp_state_track_new (30000, 1001, 2, 16, FALSE);
+  g_autoptr (VpStateTrack) back = NULL;
+  g_autoptr (GError) error = NULL;
+  g_autofree gchar *tsv = NULL;
+  g_autofree float *g = g_new (float, G), *got = g_new (float, G);
+  GString *edited = g_string_new (NULL);
+  g_auto (GStrv) lines = NULL;
+
+  vp_state_track_set_guide_dims (t, G);
+  for (guint i = 0; i < 20; i++) {
+    guint32 st[2] = { i % 8, 8 + (i / 5) % 8 };
+
+    for (guint a = 0; a < G; a++)
+      g[a] = (float) (sin (0.37 * i + a) / 3.0);
+    if (i == 7)
+      g[1] = NAN;   /* a frame with one value missing */
+    vp_state_track_append_guided (t, st, NULL, g, NULL, 0);
+  }
+  tsv = to_string (write_states, t, p);
+  g_assert_nonnull (strstr (tsv, "\tdecoded.upper\tdecoded.lower\tg0\t"));
+  back = vp_state_track_read_tsv (tsv, p, "g.tsv", &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (back->n_guide, ==, G);
+  for (guint i = 0; i < 20; i++) {
+    const float *orig = &g_array_index (t->guide, float, (gsize) i * G);
+
+    g_assert_true (vp_state_track_guide (back, i, got));
+    for (guint a = 0; a < G; a++)
+      if (isnan (orig[a]))
+        g_assert_true (isnan (got[a]));
+      else
+        g_assert_cmpfloat (got[a], ==, orig[a]);   /* the float reads back exactly */
+  }
+  /* edit the upper state of frame 5: only that frame loses its guide */
+  lines = g_strsplit (tsv, "\n", -1);
+  for (guint l = 0; lines[l] != NULL; l++) {
+    if (g_str_has_prefix (lines[l], "5\t")) {
+      g_auto (GStrv) f = g_strsplit (lines[l], "\t", -1);
+
+      g_free (f[2]);
+      f[2] = g_strdup ("3");   /* was 5 */
+      g_free (lines[l]);
+      lines[l] = g_strjoinv ("\t", f);
+    }
+    g_string_append_printf (edited, "%s%s", lines[l], lines[l + 1] ? "\n" : "");
+  }
+  g_clear_pointer (&back, vp_state_track_free);
+  back = vp_state_track_read_tsv (edited->str, p, "e.tsv", &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (vp_state_track_states (back, 5)[0], ==, 3);
+  for (guint i = 0; i < 20; i++) {
+    g_assert_true (vp_state_track_guide (back, i, got));
+    g_assert_cmpint (isnan (got[0]), ==, i == 5);
+  }
+  /* rows left out: states repeat, guides do not */
+  g_clear_pointer (&back, vp_state_track_free);
+  {
+    g_autofree gchar *hdr = g_strdup ("frame\tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower");
+    GString *s2 = g_string_new (hdr);
+
+    for (guint a = 0; a < G; a++)
+      g_string_append_printf (s2, "\tg%u", a);
+    g_string_append (s2, "\n0\t0\t8\t0\t8");
+    for (guint a = 0; a < G; a++)
+      g_string_append (s2, "\t0.5");
+    g_string_append (s2, "\n3\t1\t9\t1\t9");
+    for (guint a = 0; a < G; a++)
+      g_string_append (s2, "\t-");
+    g_string_append (s2, "\n");
+    back = vp_state_track_read_tsv (s2->str, p, "gap.tsv", &error);
+    g_assert_no_error (error);
+    g_assert_cmpuint (vp_state_track_n_frames (back), ==, 4);
+    g_assert_true (vp_state_track_guide (back, 0, got));
+    g_assert_cmpfloat (got[0], ==, 0.5f);
+    g_assert_true (vp_state_track_guide (back, 1, got));
+    g_assert_true (isnan (got[0]));   /* left out */
+    g_assert_true (vp_state_track_guide (back, 3, got));
+    g_assert_true (isnan (got[G - 1]));   /* "-" */
+    g_string_free (s2, TRUE);
+  }
+  /* a run table, or only part of the g columns: no guide */
+  g_clear_pointer (&back, vp_state_track_free);
+  back = vp_state_track_read_tsv ("start\tend\tstate.upper\tstate.lower\n0\t1\t0\t8\n", p, "r.tsv",
+      &error);
+  g_assert_no_error (error);
+  g_assert_false (vp_state_track_guide (back, 0, got));
+  g_clear_pointer (&back, vp_state_track_free);
+  back = vp_state_track_read_tsv ("frame\tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower\tg0\n"
+      "0\t0\t8\t0\t8\t0.5\n", p, "p.tsv", &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (back->n_guide, ==, G > 1 ? 0 : G);
+  /* a guide value that is not a number is an error naming the line */
+  g_clear_pointer (&back, vp_state_track_free);
+  {
+    GString *s3 = g_string_new ("frame\tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower");
+
+    for (guint a = 0; a < G; a++)
+      g_string_append_printf (s3, "\tg%u", a);
+    g_string_append (s3, "\n0\t0\t8\t0\t8\tbanana");
+    for (guint a = 1; a < G; a++)
+      g_string_append (s3, "\t0");
+    g_string_append (s3, "\n");
+    g_assert_null (vp_state_track_read_tsv (s3->str, p, "bad.tsv", &error));
+    g_assert_nonnull (strstr (error->message, "bad.tsv:2"));
+    g_string_free (s3, TRUE);
+  }
+  g_string_free (edited, TRUE);
+}
+
 static void
 test_state_tsv_edits (void)
 {
@@ -615,6 +733,7 @@ main (int argc, char **argv)
   g_test_add_func ("/export/cues/states", test_cues_from_states);
   g_test_add_func ("/export/cues/faces", test_cues_from_faces);
   g_test_add_func ("/export/states/roundtrip", test_state_tsv_roundtrip);
+  g_test_add_func ("/export/states/guide", test_state_tsv_guide);
   g_test_add_func ("/export/states/edits", test_state_tsv_edits);
   g_test_add_func ("/export/trajectory/csv", test_csv_roundtrip);
   g_test_add_func ("/export/trajectory/image", test_image_coords);

@@ -942,10 +942,30 @@ test_guided (void)
     g_assert_error (error, VP_ERROR, VP_ERROR_INVALID_ARG);
     g_clear_error (&error);
     prec[0] = 1.0;
-    target[3] = NAN;
+    target[3] = INFINITY;
     g_assert_false (vp_synth_guided (synth, states, NULL, &g, T, alpha, NULL, y0, &error));
     g_assert_error (error, VP_ERROR, VP_ERROR_NUMERIC);
     g_clear_error (&error);
+    /* NaN: no target for that coefficient at that frame (the dense objective
+     * without that term) */
+    {
+      Objective o2;
+
+      Q[0] = prec[0];   /* reset to 1 above */
+      for (guint t = 0; t < T * D; t++)
+        target[t] = (t / D) % 3 == 1 ? NAN : 2.0 * randn (rng);
+      g_assert_true (vp_synth_guided (synth, states, weighted ? gamma : NULL, &g, T, alpha,
+          with_prev ? yp : NULL, y, &error));
+      g_assert_no_error (error);
+      objective_expected (&o2, &s, gamma, T, alpha, with_prev ? yp : NULL);
+      for (guint t = 0; t < T; t++)
+        if (t % 3 != 1)
+          objective_add (&o2, t, FALSE, 1.0, Q, target + t * D);
+      objective_dense_solve (&o2, yref);
+      err = max_abs_diff (y, yref, T * D) / MAX (1.0, max_abs (yref, T * D));
+      g_assert_cmpfloat (err, <=, 1e-9);
+      objective_clear (&o2);
+    }
     objective_clear (&o);
     rand_states_clear (&s);
   }
