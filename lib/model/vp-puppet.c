@@ -413,3 +413,34 @@ vp_puppet_guide_precision (const VpPuppet *puppet, double weight, double *prec)
     prec[a] = weight / res[a];
   return TRUE;
 }
+
+static void
+dict_put_doubles (GVariantDict *d, const char *key, const double *v, gsize n)
+{
+  g_variant_dict_insert_value (d, key,
+      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, v, n, sizeof (double)));
+}
+
+void
+vp_puppet_set_network (VpPuppet *puppet, const VpPuppetNetwork *net)
+{
+  GVariantDict d;
+  gsize din = (gsize) net->n_offsets * net->in_dims;
+
+  g_variant_dict_init (&d, puppet->voice_config);
+  g_variant_dict_insert_value (&d, "network-offsets",
+      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, net->offsets, net->n_offsets,
+          sizeof (gint32)));
+  dict_put_doubles (&d, "network-mean", net->in_mean, net->in_dims);
+  dict_put_doubles (&d, "network-std", net->in_std, net->in_dims);
+  dict_put_doubles (&d, "network-w1", net->w1, (gsize) net->hidden * din);
+  dict_put_doubles (&d, "network-b1", net->b1, net->hidden);
+  dict_put_doubles (&d, "network-w2", net->w2, (gsize) net->outputs * net->hidden);
+  dict_put_doubles (&d, "network-b2", net->b2, net->outputs);
+  dict_put_doubles (&d, "network-out-mean", net->out_mean, net->outputs);
+  dict_put_doubles (&d, "network-out-scale", net->out_scale, net->outputs);
+  dict_put_doubles (&d, "network-residual", net->residual, net->outputs);
+  g_variant_dict_insert (&d, "network-weight", "d", net->weight);
+  g_clear_pointer (&puppet->voice_config, g_variant_unref);
+  puppet->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+}

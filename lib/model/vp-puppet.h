@@ -130,6 +130,26 @@ VpPuppet *vp_puppet_new_builtin (guint n_parts);
  * features. */
 gint vp_puppet_energy_index (const VpPuppet *puppet);
 
+/* A voice network for vp_puppet_set_network (the "network-*" keys of the
+ * voice config, docs/model-format.md): frame offsets, the input z-score
+ * (in_dims values each: the raw features' context-mean/std, or the plain
+ * voice_mean/std), weights w1 (hidden × n_offsets·in_dims), b1 (hidden),
+ * w2 (outputs × hidden), b2, out_mean, out_scale and residual (outputs each;
+ * outputs = Σ_p n_pc + n_pose), and the default guide weight. */
+typedef struct {
+  guint         n_offsets;
+  const gint32 *offsets;
+  guint         in_dims;
+  const double *in_mean, *in_std;
+  guint         hidden, outputs;
+  const double *w1, *b1, *w2, *b2;
+  const double *out_mean, *out_scale, *residual;
+  double        weight;
+} VpPuppetNetwork;
+
+/* Writes (replaces) the network's keys in the puppet's voice config. */
+void vp_puppet_set_network (VpPuppet *puppet, const VpPuppetNetwork *net);
+
 /* The guide's precisions for a puppet with a voice network (voice config
  * "network-residual", "network-weight"): prec[a] = weight / residual[a] for
  * the Σ_p n_pc + n_pose coefficients. weight < 0 takes the puppet's

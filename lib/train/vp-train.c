@@ -936,7 +936,6 @@ network_stage (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
   g_autoptr (VpMlp) mlp = NULL;
   VpMlpConfig mc;
   NetRows nr = { tr, vmean, vstd, seq_of, t_of };
-  GVariantDict d;
   guint row = 0;
 
   for (guint q = 0; q < n_parts; q++)
@@ -1021,24 +1020,11 @@ network_stage (const VpTrain *tr, const Part *parts, guint n_parts, guint U,
 
   for (guint k = 0; k < cfg->n_network; k++)
     o[k] = cfg->network_offsets[k];
-  g_variant_dict_init (&d, pp->voice_config);
-#define AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
-      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
-  g_variant_dict_insert_value (&d, "network-offsets",
-      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, o, cfg->n_network, sizeof (gint32)));
-  AD ("network-mean", vmean, V);
-  AD ("network-std", vstd, V);
-  AD ("network-w1", mlp->w1, (gsize) mlp->n_hidden * Din);
-  AD ("network-b1", mlp->b1, mlp->n_hidden);
-  AD ("network-w2", mlp->w2, (gsize) G * mlp->n_hidden);
-  AD ("network-b2", mlp->b2, G);
-  AD ("network-out-mean", ymean, G);
-  AD ("network-out-scale", ysd, G);
-  AD ("network-residual", resid, G);
-#undef AD
-  g_variant_dict_insert (&d, "network-weight", "d", cfg->network_weight);
-  g_clear_pointer (&pp->voice_config, g_variant_unref);
-  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  vp_puppet_set_network (pp, &(VpPuppetNetwork) {
+      .n_offsets = cfg->n_network, .offsets = o, .in_dims = V, .in_mean = vmean,
+      .in_std = vstd, .hidden = mlp->n_hidden, .outputs = G, .w1 = mlp->w1, .b1 = mlp->b1,
+      .w2 = mlp->w2, .b2 = mlp->b2, .out_mean = ymean, .out_scale = ysd, .residual = resid,
+      .weight = cfg->network_weight });
   return TRUE;
 }
 

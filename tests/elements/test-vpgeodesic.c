@@ -277,7 +277,6 @@ guided_puppet_file (guint *G)
   double one = 1.0;
   g_autofree double *w1 = g_new0 (double, V), *w2 = g_new0 (double, g);
   g_autofree double *zero = g_new0 (double, g), *ones = g_new (double, g);
-  GVariantDict d;
   gchar *path = NULL;
   gint fd = g_file_open_tmp ("vp-guided-XXXXXX.puppet", &path, &error);
 
@@ -285,24 +284,10 @@ guided_puppet_file (guint *G)
   close (fd);
   for (guint a = 0; a < g; a++)
     ones[a] = 1e-4;   /* residual variance */
-  g_variant_dict_init (&d, pp->voice_config);
-#define AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
-      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
-  g_variant_dict_insert_value (&d, "network-offsets",
-      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, &off, 1, sizeof (gint32)));
-  AD ("network-mean", pp->voice_mean, V);
-  AD ("network-std", pp->voice_std, V);
-  AD ("network-w1", w1, V);
-  AD ("network-b1", &one, 1);
-  AD ("network-w2", w2, g);
-  AD ("network-b2", zero, g);
-  AD ("network-out-mean", zero, g);
-  AD ("network-out-scale", ones, g);
-  AD ("network-residual", ones, g);
-#undef AD
-  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
-  g_variant_unref (pp->voice_config);
-  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  vp_puppet_set_network (pp, &(VpPuppetNetwork) {
+      .n_offsets = 1, .offsets = &off, .in_dims = V, .in_mean = pp->voice_mean,
+      .in_std = pp->voice_std, .hidden = 1, .outputs = g, .w1 = w1, .b1 = &one, .w2 = w2,
+      .b2 = zero, .out_mean = zero, .out_scale = ones, .residual = ones, .weight = 8.0 });
   fail_unless (vp_puppet_save (pp, path, &error), "%s", error ? error->message : "");
   *G = g;
   return path;

@@ -384,7 +384,6 @@ network_puppet_file (const gchar *dir, guint *G)
   const gint32 off[3] = { -1, 0, 5 };
   const guint V = 16, H = 6, Din = 3 * V;
   double mean[16] = { 0 }, sd[16], w1[6 * 48], b1[6], w2[6 * 16], b2[16], om[16], os[16], res[16];
-  GVariantDict d;
   gchar *tdir = NULL;
 
   src = context_puppet_file (&tdir);
@@ -409,24 +408,10 @@ network_puppet_file (const gchar *dir, guint *G)
     os[a] = 0.1;
     res[a] = 0.01;
   }
-  g_variant_dict_init (&d, pp->voice_config);
-#define AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
-      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
-  g_variant_dict_insert_value (&d, "network-offsets",
-      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, off, 3, sizeof (gint32)));
-  AD ("network-mean", mean, V);
-  AD ("network-std", sd, V);
-  AD ("network-w1", w1, H * Din);
-  AD ("network-b1", b1, H);
-  AD ("network-w2", w2, *G * H);
-  AD ("network-b2", b2, *G);
-  AD ("network-out-mean", om, *G);
-  AD ("network-out-scale", os, *G);
-  AD ("network-residual", res, *G);
-#undef AD
-  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
-  g_clear_pointer (&pp->voice_config, g_variant_unref);
-  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  vp_puppet_set_network (pp, &(VpPuppetNetwork) {
+      .n_offsets = 3, .offsets = off, .in_dims = V, .in_mean = mean, .in_std = sd, .hidden = H,
+      .outputs = *G, .w1 = w1, .b1 = b1, .w2 = w2, .b2 = b2, .out_mean = om, .out_scale = os,
+      .residual = res, .weight = 8.0 });
   fail_unless (vp_puppet_save (pp, path, NULL));
   return g_steal_pointer (&path);
 }

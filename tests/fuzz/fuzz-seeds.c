@@ -74,26 +74,10 @@ tiny_network_puppet (void)
   static const double w1[2 * 6] = { 0.1, -0.2, 0.3, 0.0, 0.1, 0.2, -0.1, 0.2, 0.0, 0.1, -0.3, 0.1 };
   static const double b1[2] = { 0.1, -0.1 }, w2[2] = { 0.5, -0.5 }, b2[1] = { 0.0 };
   static const double om[1] = { 0.0 }, os[1] = { 0.1 }, res[1] = { 0.001 };
-  GVariantDict d;
-
-  g_variant_dict_init (&d, pp->voice_config);
-#define AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
-      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
-  g_variant_dict_insert_value (&d, "network-offsets",
-      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, off, 3, sizeof (gint32)));
-  AD ("network-mean", pp->voice_mean, 2);
-  AD ("network-std", pp->voice_std, 2);
-  AD ("network-w1", w1, 12);
-  AD ("network-b1", b1, 2);
-  AD ("network-w2", w2, 2);
-  AD ("network-b2", b2, 1);
-  AD ("network-out-mean", om, 1);
-  AD ("network-out-scale", os, 1);
-  AD ("network-residual", res, 1);
-#undef AD
-  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
-  g_variant_unref (pp->voice_config);
-  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  vp_puppet_set_network (pp, &(VpPuppetNetwork) {
+      .n_offsets = 3, .offsets = off, .in_dims = 2, .in_mean = pp->voice_mean,
+      .in_std = pp->voice_std, .hidden = 2, .outputs = 1, .w1 = w1, .b1 = b1, .w2 = w2, .b2 = b2,
+      .out_mean = om, .out_scale = os, .residual = res, .weight = 8.0 });
   return pp;
 }
 

@@ -1264,7 +1264,6 @@ net_free (Net *n)
 static void
 net_attach (VpPuppet *pp, Net *n, GRand *r, guint H, const gint32 *off, guint n_off)
 {
-  GVariantDict d;
   guint Din;
 
   n->V = pp->voice_dims;
@@ -1294,24 +1293,11 @@ net_attach (VpPuppet *pp, Net *n, GRand *r, guint H, const gint32 *off, guint n_
     n->os[a] = 0.05 + g_rand_double (r) * 0.1;
     n->res[a] = 0.001 + 0.01 * g_rand_double (r);
   }
-  g_variant_dict_init (&d, pp->voice_config);
-#define AD(key, ptr, cnt) g_variant_dict_insert_value (&d, key, \
-      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, cnt, sizeof (double)))
-  g_variant_dict_insert_value (&d, "network-offsets",
-      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, n->off, n_off, sizeof (gint32)));
-  AD ("network-mean", pp->voice_mean, n->V);
-  AD ("network-std", pp->voice_std, n->V);
-  AD ("network-w1", n->w1, (gsize) H * Din);
-  AD ("network-b1", n->b1, H);
-  AD ("network-w2", n->w2, (gsize) n->G * H);
-  AD ("network-b2", n->b2, n->G);
-  AD ("network-out-mean", n->om, n->G);
-  AD ("network-out-scale", n->os, n->G);
-  AD ("network-residual", n->res, n->G);
-#undef AD
-  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
-  g_variant_unref (pp->voice_config);
-  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  vp_puppet_set_network (pp, &(VpPuppetNetwork) {
+      .n_offsets = n_off, .offsets = n->off, .in_dims = n->V, .in_mean = pp->voice_mean,
+      .in_std = pp->voice_std, .hidden = H, .outputs = n->G, .w1 = n->w1, .b1 = n->b1,
+      .w2 = n->w2, .b2 = n->b2, .out_mean = n->om, .out_scale = n->os, .residual = n->res,
+      .weight = 8.0 });
 }
 
 /* The network's output for frame t of an utterance f (T × V), in double. */

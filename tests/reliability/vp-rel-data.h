@@ -155,7 +155,6 @@ vp_rel_networked_puppet (guint parts)
   const gint32 off[5] = { -8, -4, 0, 4, 8 };
   guint V = pp->voice_dims, H = 16, G = 0, Din = 5 * V;
   double *w1, *b1, *w2, *b2, *om, *os, *res;
-  GVariantDict d;
   GError *err = NULL;
 
   for (guint p = 0; p < pp->n_parts; p++)
@@ -177,24 +176,10 @@ vp_rel_networked_puppet (guint parts)
     os[a] = 0.05;
     res[a] = 0.01;
   }
-  g_variant_dict_init (&d, pp->voice_config);
-#define VP_REL_AD(key, ptr, n) g_variant_dict_insert_value (&d, key, \
-      g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE, ptr, n, sizeof (double)))
-  g_variant_dict_insert_value (&d, "network-offsets",
-      g_variant_new_fixed_array (G_VARIANT_TYPE_INT32, off, 5, sizeof (gint32)));
-  VP_REL_AD ("network-mean", pp->voice_mean, V);
-  VP_REL_AD ("network-std", pp->voice_std, V);
-  VP_REL_AD ("network-w1", w1, (gsize) H * Din);
-  VP_REL_AD ("network-b1", b1, H);
-  VP_REL_AD ("network-w2", w2, (gsize) G * H);
-  VP_REL_AD ("network-b2", b2, G);
-  VP_REL_AD ("network-out-mean", om, G);
-  VP_REL_AD ("network-out-scale", os, G);
-  VP_REL_AD ("network-residual", res, G);
-#undef VP_REL_AD
-  g_variant_dict_insert (&d, "network-weight", "d", 8.0);
-  g_clear_pointer (&pp->voice_config, g_variant_unref);
-  pp->voice_config = g_variant_ref_sink (g_variant_dict_end (&d));
+  vp_puppet_set_network (pp, &(VpPuppetNetwork) {
+      .n_offsets = 5, .offsets = off, .in_dims = V, .in_mean = pp->voice_mean,
+      .in_std = pp->voice_std, .hidden = H, .outputs = G, .w1 = w1, .b1 = b1, .w2 = w2, .b2 = b2,
+      .out_mean = om, .out_scale = os, .residual = res, .weight = 8.0 });
   g_free (w1);
   g_free (b1);
   g_free (w2);
