@@ -380,56 +380,22 @@ GST_END_TEST;
 
 GST_START_TEST (test_guide_of_another_puppet_fails)
 {
-  GstElement *e = gst_element_factory_make ("vpgeodesic", NULL);
-  GstHarness *h;
-  GstBus *bus;
-  GError *err;
-  GstCaps *caps;
+  GError *err = vp_test_caps_error ("vpgeodesic", "builtin", STATE_CAPS ",guide=97");
 
-  g_object_set (e, "puppet", "builtin", NULL);
-  h = gst_harness_new_with_element (e, "sink", "src");
-  bus = vp_test_attach_bus (e);
-  gst_harness_play (h);
-  gst_harness_push_event (h, gst_event_new_stream_start ("test"));
-  caps = gst_caps_from_string (STATE_CAPS ",guide=97");
-  gst_harness_push_event (h, gst_event_new_caps (caps));
-  gst_caps_unref (caps);
-  err = vp_test_pop_error (bus);
   fail_unless (err != NULL && g_error_matches (err, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION));
   fail_unless (strstr (err->message, "guide values") != NULL, "%s", err->message);
   g_error_free (err);
-  gst_element_set_bus (e, NULL);
-  gst_object_unref (bus);
-  gst_object_unref (e);
-  gst_harness_teardown (h);
 }
 GST_END_TEST;
 
 GST_START_TEST (test_wrong_state_count_fails)
 {
-  GstElement *e = gst_element_factory_make ("vpgeodesic", NULL);
-  GstHarness *h;
-  GstBus *bus;
-  GError *err;
-  GstCaps *caps;
+  GError *err = vp_test_caps_error ("vpgeodesic", "builtin",
+      "application/x-vp-states,n-states=5,framerate=30000/1001");
 
-  g_object_set (e, "puppet", "builtin", NULL);
-  h = gst_harness_new_with_element (e, "sink", "src");
-  bus = vp_test_attach_bus (e);
-  gst_harness_play (h);
-  gst_harness_push_event (h, gst_event_new_stream_start ("test"));
-  caps = gst_caps_from_string ("application/x-vp-states,n-states=5,framerate=30000/1001");
-  /* a sticky event is stored even when refused, so check the error instead */
-  gst_harness_push_event (h, gst_event_new_caps (caps));
-  gst_caps_unref (caps);
-  err = vp_test_pop_error (bus);
   fail_unless (err != NULL && g_error_matches (err, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION));
   fail_unless (strstr (err->message, "same puppet") != NULL, "%s", err->message);
   g_error_free (err);
-  gst_element_set_bus (e, NULL);
-  gst_object_unref (bus);
-  gst_object_unref (e);
-  gst_harness_teardown (h);
 }
 GST_END_TEST;
 

@@ -346,27 +346,11 @@ GST_START_TEST (test_context_puppet)
   }
   /* the 8 model features are refused, with the count it wants */
   {
-    GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
-    GstHarness *h;
-    GstBus *bus;
-    GError *err;
-    GstCaps *caps = gst_caps_from_string (FEATURE_CAPS);
+    GError *err = vp_test_caps_error ("vpviterbi", path, FEATURE_CAPS);
 
-    g_object_set (e, "puppet", path, NULL);
-    h = gst_harness_new_with_element (e, "sink", "src");
-    bus = vp_test_attach_bus (e);
-    gst_harness_play (h);
-    gst_harness_push_event (h, gst_event_new_stream_start ("test"));
-    gst_harness_push_event (h, gst_event_new_caps (caps));
-    gst_caps_unref (caps);
-    err = vp_test_pop_error (bus);
     fail_unless (err != NULL);
     fail_unless (strstr (err->message, "expects 16 voice features") != NULL, "%s", err->message);
     g_error_free (err);
-    gst_element_set_bus (e, NULL);
-    gst_object_unref (bus);
-    gst_object_unref (e);
-    gst_harness_teardown (h);
   }
   g_remove (path);
   g_rmdir (dir);
@@ -556,29 +540,12 @@ GST_END_TEST;
 
 GST_START_TEST (test_wrong_framerate_fails_negotiation)
 {
-  GstElement *e = gst_element_factory_make ("vpviterbi", NULL);
-  GstHarness *h;
-  GstBus *bus;
-  GError *err;
-  GstCaps *caps;
+  GError *err = vp_test_caps_error ("vpviterbi", "builtin",
+      "application/x-vp-features,format=F32LE,n-dims=8,framerate=25/1");
 
-  g_object_set (e, "puppet", "builtin", NULL);
-  h = gst_harness_new_with_element (e, "sink", "src");
-  bus = vp_test_attach_bus (e);
-  gst_harness_play (h);
-  gst_harness_push_event (h, gst_event_new_stream_start ("test"));
-  caps = gst_caps_from_string ("application/x-vp-features,format=F32LE,n-dims=8,framerate=25/1");
-  /* a sticky event is stored even when refused, so check the error instead */
-  gst_harness_push_event (h, gst_event_new_caps (caps));
-  gst_caps_unref (caps);
-  err = vp_test_pop_error (bus);
   fail_unless (err != NULL);
   fail_unless (strstr (err->message, "trained at 30000/1001") != NULL, "%s", err->message);
   g_error_free (err);
-  gst_element_set_bus (e, NULL);
-  gst_object_unref (bus);
-  gst_object_unref (e);
-  gst_harness_teardown (h);
 }
 GST_END_TEST;
 

@@ -33,6 +33,33 @@ vp_test_pop_error (GstBus *bus)
   return err;
 }
 
+/* The error an element posts when it refuses caps_str on its sink pad
+ * (NULL if none): factory with puppet=puppet, stream-start, caps. A sticky
+ * caps event is stored even when refused, so the bus is what tells. */
+static inline GError *
+vp_test_caps_error (const gchar *factory, const gchar *puppet, const gchar *caps_str)
+{
+  GstElement *e = gst_element_factory_make (factory, NULL);
+  GstHarness *h;
+  GstBus *bus;
+  GstCaps *caps = gst_caps_from_string (caps_str);
+  GError *err;
+
+  g_object_set (e, "puppet", puppet, NULL);
+  h = gst_harness_new_with_element (e, "sink", "src");
+  bus = vp_test_attach_bus (e);
+  gst_harness_play (h);
+  gst_harness_push_event (h, gst_event_new_stream_start ("test"));
+  gst_harness_push_event (h, gst_event_new_caps (caps));
+  gst_caps_unref (caps);
+  err = vp_test_pop_error (bus);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+  gst_harness_teardown (h);
+  return err;
+}
+
 /* Pushes T frames (one buffer each, timestamped) of dims floats. */
 static inline GstFlowReturn
 vp_test_push_frames (GstHarness *h, const float *frames, guint T, guint dims, gint fps_n,
