@@ -60,47 +60,6 @@ struct _VpAnalyzer {
 
 #define VP_ANALYZER_BATCH 64
 
-/* The context front end from the puppet's voice config: offsets "ai",
- * input z-score "ad" × 2, projection "ad" of voice_dims × n_off·in_dims.
- * Anything inconsistent leaves the plain front end. */
-static void
-context_init (VpAnalyzer *an, GVariant *vc)
-{
-  g_autoptr (GVariant) vo = g_variant_lookup_value (vc, "context-offsets", G_VARIANT_TYPE ("ai"));
-  g_autoptr (GVariant) vm = g_variant_lookup_value (vc, "context-mean", G_VARIANT_TYPE ("ad"));
-  g_autoptr (GVariant) vs = g_variant_lookup_value (vc, "context-std", G_VARIANT_TYPE ("ad"));
-  g_autoptr (GVariant) vp = g_variant_lookup_value (vc, "context-projection", G_VARIANT_TYPE ("ad"));
-  const gint32 *o;
-  const double *m, *sd, *pr;
-  gsize no, nm, ns, np;
-
-  if (vo == NULL || vm == NULL || vs == NULL || vp == NULL)
-    return;
-  o = g_variant_get_fixed_array (vo, &no, sizeof (gint32));
-  m = g_variant_get_fixed_array (vm, &nm, sizeof (double));
-  sd = g_variant_get_fixed_array (vs, &ns, sizeof (double));
-  pr = g_variant_get_fixed_array (vp, &np, sizeof (double));
-  if (no == 0 || no > 64 || nm == 0 || ns != nm || np != (gsize) an->dims * no * nm)
-    return;
-  for (gsize i = 0; i < no; i++)
-    if (o[i] < -1000 || o[i] > 1000)
-      return;
-  for (gsize i = 0; i < nm; i++)
-    if (!isfinite (m[i]) || !(sd[i] > 0) || !isfinite (sd[i]))
-      return;
-  for (gsize i = 0; i < np; i++)
-    if (!isfinite (pr[i]))
-      return;
-  an->n_off = (guint) no;
-  an->in_dims = (guint) nm;
-  an->off = g_new (gint, no);
-  for (gsize i = 0; i < no; i++)
-    an->off[i] = o[i];
-  an->in_mean = g_memdup2 (m, sizeof (double) * nm);
-  an->in_std = g_memdup2 (sd, sizeof (double) * nm);
-  an->proj = g_memdup2 (pr, sizeof (double) * np);
-}
-
 static const double *
 lookup_ad (GVariant *vc, const char *key, gsize *n, GVariant **hold)
 {
@@ -121,6 +80,44 @@ all_finite (const double *x, gsize n)
   return TRUE;
 }
 
+/* The context front end from the puppet's voice config: offsets "ai",
+ * input z-score "ad" × 2, projection "ad" of voice_dims × n_off·in_dims.
+ * Anything inconsistent leaves the plain front end. */
+static void
+context_init (VpAnalyzer *an, GVariant *vc)
+{
+  g_autoptr (GVariant) vo = g_variant_lookup_value (vc, "context-offsets", G_VARIANT_TYPE ("ai"));
+  g_autoptr (GVariant) hm = NULL, hs = NULL, hp = NULL;
+  const gint32 *o;
+  const double *m, *sd, *pr;
+  gsize no, nm, ns, np;
+
+  m = lookup_ad (vc, "context-mean", &nm, &hm);
+  sd = lookup_ad (vc, "context-std", &ns, &hs);
+  pr = lookup_ad (vc, "context-projection", &np, &hp);
+  if (vo == NULL || m == NULL || sd == NULL || pr == NULL)
+    return;
+  o = g_variant_get_fixed_array (vo, &no, sizeof (gint32));
+  if (no == 0 || no > 64 || nm == 0 || ns != nm || np != (gsize) an->dims * no * nm)
+    return;
+  for (gsize i = 0; i < no; i++)
+    if (o[i] < -1000 || o[i] > 1000)
+      return;
+  for (gsize i = 0; i < nm; i++)
+    if (!(sd[i] > 0))
+      return;
+  if (!all_finite (m, nm) || !all_finite (sd, ns) || !all_finite (pr, np))
+    return;
+  an->n_off = (guint) no;
+  an->in_dims = (guint) nm;
+  an->off = g_new (gint, no);
+  for (gsize i = 0; i < no; i++)
+    an->off[i] = o[i];
+  an->in_mean = g_memdup2 (m, sizeof (double) * nm);
+  an->in_std = g_memdup2 (sd, sizeof (double) * nm);
+  an->proj = g_memdup2 (pr, sizeof (double) * np);
+}
+
 /* The voice network from the voice config (after context_init): offsets
  * "ai", input z-score "ad" × 2 (must equal the ring's: context-mean/std, or
  * the plain voice_mean/std), weights, output mean/scale. Anything
@@ -130,9 +127,9 @@ network_init (VpAnalyzer *an, GVariant *vc)
 {
   g_autoptr (GVariant) vo = g_variant_lookup_value (vc, "network-offsets", G_VARIANT_TYPE ("ai"));
   g_autoptr (GVariant) hm = NULL, hs = NULL, hw1 = NULL, hb1 = NULL, hw2 = NULL, hb2 = NULL;
-  g_autoptr (GVariant) hom = NULL, hos = NULL, hres = NULL;
-  gsize no, nm, ns, nw1, nb1, nw2, nb2, nom, nos, nres;
-  const double *m, *sd, *w1, *b1, *w2, *b2, *om, *os, *res;
+  g_autoptr (GVariant) hom = NULL, hos = NULL;
+  gsize no, nm, ns, nw1, nb1, nw2, nb2, nom, nos;
+  const double *m, *sd, *w1, *b1, *w2, *b2, *om, *os;
   double weight;
   const double *ring_mean = an->n_off > 0 ? an->in_mean : an->puppet->voice_mean;
   const double *ring_std = an->n_off > 0 ? an->in_std : an->puppet->voice_std;
@@ -150,23 +147,24 @@ network_init (VpAnalyzer *an, GVariant *vc)
   b2 = lookup_ad (vc, "network-b2", &nb2, &hb2);
   om = lookup_ad (vc, "network-out-mean", &nom, &hom);
   os = lookup_ad (vc, "network-out-scale", &nos, &hos);
-  res = lookup_ad (vc, "network-residual", &nres, &hres);
   /* sizes in gsize first: a file cannot make them wrap (H and G are bounded
    * by the arrays' lengths, Din by 64 offsets of the V input features) */
   if (no == 0 || no > 64 || nm != V || ns != V || nb1 == 0 || nb1 > 65536 || nb2 == 0
-      || nb2 > 4096 || nw1 != nb1 * no * V || nw2 != nb2 * nb1 || nom != nb2 || nos != nb2
-      || nres != nb2)
+      || nb2 > 4096 || nw1 != nb1 * no * V || nw2 != nb2 * nb1 || nom != nb2 || nos != nb2)
     return;
   H = (guint) nb1;
   G = (guint) nb2;
   Din = (guint) (no * V);
   /* the guide's precision (weight / residual) must be usable too, or the
-   * network would run for a guide nobody can follow (vp_puppet_guide_precision) */
-  if (!g_variant_lookup (vc, "network-weight", "d", &weight) || !isfinite (weight) || weight < 0)
+   * network would run for a guide nobody can follow */
+  if (!g_variant_lookup (vc, "network-weight", "d", &weight) || !(weight >= 0))
     return;
-  for (guint a = 0; a < G; a++)
-    if (!(res[a] > 0) || !isfinite (res[a]) || !isfinite (weight / res[a]))
+  {
+    g_autofree double *prec = g_new (double, G);
+
+    if (!vp_puppet_guide_precision (an->puppet, -1, prec))
       return;
+  }
   {   /* G = Σ part dims */
     guint sum = 0;
 
