@@ -622,7 +622,6 @@ frame_shapes (const VpPuppet *pp, const float *pts, guint T, VpMouthShape *out)
  * face, 2 guided Viterbi face (export's default), 3 frames with a true shape] */
 static gboolean opt_cues = FALSE;
 static guint64 cue_hits[2][4];
-static VpMouthShape *cue_truth, *cue_face;   /* per utterance, while scoring */
 
 /* Posterior-weighted synthesis guided by the puppet's voice network
  * (guide: T × guide dims from the analyzer; weight < 0: the puppet's). */
@@ -1356,6 +1355,9 @@ main (int argc, char **argv)
       y = synthesise (ent, st, post, u->T);
       score_add (&sc[M_ENT_POST], u->points, y, u->T, ent->mean_face);
       if (guide != NULL) {
+        g_autofree VpMouthShape *cue_truth = opt_cues ? g_new (VpMouthShape, u->T) : NULL;
+        g_autofree VpMouthShape *cue_face = opt_cues ? g_new (VpMouthShape, u->T) : NULL;
+
         g_free (y);
         y = synthesise_guided (ent, st, post, u->T, guide, guide_weight);
         score_add (&sc[M_GUIDED], u->points, y, u->T, ent->mean_face);
@@ -1364,8 +1366,6 @@ main (int argc, char **argv)
           VpCueRules r;
           gint mp = vp_puppet_mouth_part (ent);
 
-          cue_truth = g_new (VpMouthShape, u->T);
-          cue_face = g_new (VpMouthShape, u->T);
           vp_cue_rules_init (&r);
           vp_puppet_state_shapes (ent, &r, NULL, ss);
           frame_shapes (ent, u->points, u->T, cue_truth);
@@ -1385,8 +1385,6 @@ main (int argc, char **argv)
           frame_shapes (ent, y, u->T, cue_face);
           for (guint t = 0; t < u->T; t++)
             cue_hits[sp][2] += cue_truth[t] != '?' && cue_face[t] == cue_truth[t];
-          g_clear_pointer (&cue_truth, g_free);
-          g_clear_pointer (&cue_face, g_free);
         }
       }
     }
