@@ -56,6 +56,10 @@ struct _VpAnalyzer {
   GArray *guide;                  /* float, G per frame */
   guint guide_head;               /* frames of guide already popped */
   gboolean ring_on;               /* ring in use: context front end or network */
+  /* vp_analyzer_keep_emissions: each part's ln b of the current (or, after
+   * finish, the last) utterance, for vp_analyzer_path_logprob */
+  GArray **kept;                  /* per part: double, K per frame; NULL: not kept */
+  gboolean kept_done;             /* kept holds a finished utterance */
 };
 
 #define VP_ANALYZER_BATCH 64
@@ -355,6 +359,9 @@ vp_analyzer_free (VpAnalyzer *an)
   g_free (an->ny);
   if (an->guide != NULL)
     g_array_unref (an->guide);
+  for (guint p = 0; an->kept != NULL && p < an->n_parts; p++)
+    g_array_unref (an->kept[p]);
+  g_free (an->kept);
   g_free (an);
 }
 
@@ -381,6 +388,46 @@ double
 vp_analyzer_get_emission_scale (const VpAnalyzer *an)
 {
   return an->emission_scale;
+}
+
+void
+vp_analyzer_keep_emissions (VpAnalyzer *an)
+{
+  if (an->kept != NULL)
+    return;
+  an->kept = g_new0 (GArray *, an->n_parts);
+  for (guint p = 0; p < an->n_parts; p++)
+    an->kept[p] = g_array_new (FALSE, FALSE, sizeof (double));
+}
+
+double
+vp_analyzer_path_logprob (VpAnalyzer *an, const guint32 *states, guint T)
+{
+  VpFbStats st;
+  guint n, off = 0;
+  double lp = 0;
+
+  if (an->kept == NULL || !an->kept_done || !vp_analyzer_get_stats (an, &n, &st) || n != T
+      || !isfinite (st.loglik))
+    return NAN;
+  for (guint p = 0; p < an->n_parts; p++) {
+    guint K = an->puppet->parts[p].hmm->n_states;
+    g_autofree guint *path = g_new (guint, MAX (T, 1));
+
+    if (an->kept[p]->len != (gsize) T * K)
+      return NAN;
+    for (guint t = 0; t < T; t++) {
+      guint32 s = states[(gsize) t * an->n_parts + p];
+
+      if (s < off || s >= off + K)
+        return NAN;
+      path[t] = s - off;
+    }
+    lp += vp_hmm_path_logprob (an->puppet->parts[p].hmm, (const double *) an->kept[p]->data, T,
+        path);
+    off += K;
+  }
+  return lp - st.loglik;
 }
 
 gboolean
@@ -419,6 +466,11 @@ flush_batch (VpAnalyzer *an)
         g_array_append_val (an->guide, v);
       }
   }
+  if (an->kept != NULL && an->kept_done) {   /* a new utterance */
+    for (guint p = 0; p < an->n_parts; p++)
+      g_array_set_size (an->kept[p], 0);
+    an->kept_done = FALSE;
+  }
   for (guint p = 0; p < an->n_parts; p++) {
     const VpPuppetPart *part = &pp->parts[p];
     guint k = part->hmm->n_states;
@@ -447,6 +499,8 @@ flush_batch (VpAnalyzer *an)
           an->logb[j] = an->emission_scale
               * vp_gaussian_logpdf (&part->voice[j], zf, an->scratch);
       }
+      if (an->kept != NULL)
+        g_array_append_vals (an->kept[p], an->logb, k);
       vp_decoder_push (an->dec[p], an->logb);
     }
   }
@@ -621,6 +675,7 @@ vp_analyzer_finish (VpAnalyzer *an)
   an->n_in = an->n_out = 0;
   for (guint p = 0; p < an->n_parts; p++)
     vp_decoder_finish (an->dec[p]);
+  an->kept_done = an->kept != NULL;
   an->in_utterance = FALSE;
 }
 
@@ -635,6 +690,9 @@ vp_analyzer_reset (VpAnalyzer *an)
   if (an->guide != NULL)
     g_array_set_size (an->guide, 0);
   an->guide_head = 0;
+  for (guint p = 0; an->kept != NULL && p < an->n_parts; p++)
+    g_array_set_size (an->kept[p], 0);
+  an->kept_done = FALSE;
   an->silent_run = 0;
   an->split_done = FALSE;
 }

@@ -87,6 +87,17 @@ guint vp_analyzer_pending (const VpAnalyzer *an);
  * the next pushed frame; non-finite or non-positive values are ignored. */
 void vp_analyzer_set_emission_scale (VpAnalyzer *an, double scale);
 double vp_analyzer_get_emission_scale (const VpAnalyzer *an);
+/* Diagnostics: keep every part's emissions of the current utterance, so
+ * that after it finishes vp_analyzer_path_logprob gives
+ * ln P(path | features) = ln P(X, path) − ln P(X) of any state path (T
+ * frames of n_parts global states, as vp_analyzer_pop gives them). With the
+ * true states this is the decoder's log-score, which an over-confident
+ * decoder pays for (docs/results.md). Costs T·K doubles per part. NaN when
+ * nothing was kept, T is not the utterance's length, a state is out of its
+ * part's range, or the utterance was impossible; −∞ for a path the model
+ * cannot take. */
+void vp_analyzer_keep_emissions (VpAnalyzer *an);
+double vp_analyzer_path_logprob (VpAnalyzer *an, const guint32 *states, guint T);
 /* Stats of the last finished utterance, summed over parts (whole mode). */
 gboolean vp_analyzer_get_stats (const VpAnalyzer *an, guint *n_frames, VpFbStats *stats);
 

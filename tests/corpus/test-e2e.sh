@@ -61,6 +61,13 @@ check "posterior-weighted synthesis no worse than Viterbi (within 5 %)" \
 # within a few per cent either way (docs/results.md, table 4), so only
 # "not worse" is asserted
 check "entropy rate entropic no higher than conventional (within 5 %)" "rent < 1.05 * rml"
+# the decoder's log-score of the true (oracle) states: the oracle path is one
+# the state machine can take, so it is finite; the same seed gives the same
+p1=$(grep '^summary_paths ' "$dir/r1") || { echo "FAILED: no log-score of the true states"; exit 1; }
+[ "$p1" = "$(grep '^summary_paths ' "$dir/r2")" ] || { echo "FAILED: the log-scores differ for the same seed"; exit 1; }
+echo "$p1" | tr ' ' '\n' | sed -n 's/^nll_[a-z_]*=//p' | awk '{ if (!($1 ~ /^[0-9]+[.][0-9]+$/ && $1 + 0 > 0 && $1 + 0 < 1e6)) bad = 1 } END { exit bad || NR != 4 }' \
+  || { echo "FAILED: a log-score of the true states is not finite and positive: $p1"; exit 1; }
+echo "ok: the log-scores of the true states are finite ($p1)"
 check "the context front end beats the plain one on held-out voices (by 10 %)" "postv < 0.9 * postv0"
 # the reference row (a nonlinear regression, not the product): trained and far below the mean face
 net=$(grep '^summary_network' "$dir/r1") || { echo "FAILED: no voice network row"; exit 1; }

@@ -658,6 +658,7 @@ synthesise_guided (const VpPuppet *pp, const guint32 *states, const float *post,
 
 typedef struct {
   double path_entropy;
+  double truth_nll;   /* −Σ ln P(true states | voice): the decoder's log-score */
   guint64 frames;
   double code_bits, zlib_bits;
 } PathStats;
@@ -665,10 +666,12 @@ typedef struct {
 /* Voice → states with the puppet's analyzer (whole utterance). */
 static double emission_scale = 0.0;   /* 0: the puppet's */
 
-/* guide: T × guide dims of the voice network (may be NULL). */
+/* guide: T × guide dims of the voice network (may be NULL). truth (may be
+ * NULL): the oracle states, whose log-score under the decoder's posterior
+ * over paths is added to ps->truth_nll. */
 static void
 decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, float *guide,
-    PathStats *ps)
+    PathStats *ps, const guint32 *truth)
 {
   VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, TRUE, 0);
   VpFbStats st;
@@ -681,6 +684,8 @@ decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, fl
   g_assert (vp_analyzer_input_dims (an) == (raw ? u->Vraw : u->V));
   if (emission_scale > 0)
     vp_analyzer_set_emission_scale (an, emission_scale);
+  if (truth != NULL)
+    vp_analyzer_keep_emissions (an);
   for (guint t = 0; t < u->T; t++)
     vp_analyzer_push (an, raw ? u->raw + (gsize) t * u->Vraw : u->voice + (gsize) t * u->V);
   vp_analyzer_finish (an);
@@ -692,6 +697,8 @@ decode_voice (const VpPuppet *pp, const Utt *u, guint32 *states, float *post, fl
   if (vp_analyzer_get_stats (an, &nf, &st)) {
     ps->path_entropy += st.path_entropy;
     ps->frames += nf;
+    if (truth != NULL)
+      ps->truth_nll -= vp_analyzer_path_logprob (an, truth, u->T);
   }
   /* coding cost of part 0's track: model code length and zlib */
   {
@@ -791,7 +798,7 @@ dump_utterances (const VpPuppet *pp, GPtrArray *utts, const char *dir)
     PathStats dummy = { 0, };
 
     oracle_states (pp, u, orc);
-    decode_voice (pp, u, st, post, NULL, &dummy);
+    decode_voice (pp, u, st, post, NULL, &dummy, NULL);
     f = open_or_die (rp, "wb");
     fwrite (u->raw, sizeof (float), (gsize) u->T * u->Vraw, f);
     fclose (f);
@@ -1264,9 +1271,9 @@ main (int argc, char **argv)
 
       if (strcmp (u->split, "test-sentence") != 0)
         continue;
-      decode_voice (ent, u, s0, p0, NULL, &dummy);
+      decode_voice (ent, u, s0, p0, NULL, &dummy, NULL);
       attach_context (ent, off, m, cmean, cstd, Vin, proj);
-      decode_voice (ent, u, s1, p0, NULL, &dummy);
+      decode_voice (ent, u, s1, p0, NULL, &dummy, NULL);
       for (guint t = 0; t < u->T; t++)
         differ += s0[t * ent->n_parts] != s1[t * ent->n_parts];
       fprintf (stderr, "diagnose: context front end in the analyzer vs projected here: %u of %u "
@@ -1319,6 +1326,8 @@ main (int argc, char **argv)
       g_autofree float *post = g_new (float, (gsize) u->T * K);
       g_autofree guint32 *st_ml = g_new (guint32, (gsize) u->T * ml->n_parts);
       g_autofree float *post_ml = g_new (float, (gsize) u->T * Kml);
+      g_autofree guint32 *orc = g_new (guint32, (gsize) u->T * ent->n_parts);
+      g_autofree guint32 *orc_ml = g_new (guint32, (gsize) u->T * ml->n_parts);
       g_autofree float *y = NULL;
       g_autofree float *guide = G > 0 ? g_new (float, (gsize) u->T * G) : NULL;
 
@@ -1343,12 +1352,14 @@ main (int argc, char **argv)
         g_free (y);
       }
 
-      decode_voice (ml, u, st_ml, post_ml, NULL, &ps[sp][0]);
+      oracle_states (ml, u, orc_ml);
+      decode_voice (ml, u, st_ml, post_ml, NULL, &ps[sp][0], orc_ml);
       y = synthesise (ml, st_ml, NULL, u->T);
       score_add (&sc[M_ML], u->points, y, u->T, ent->mean_face);
       g_free (y);
 
-      decode_voice (ent, u, st, post, guide, &ps[sp][1]);
+      memcpy (orc, st, sizeof (guint32) * u->T * ent->n_parts);
+      decode_voice (ent, u, st, post, guide, &ps[sp][1], orc);
       y = synthesise (ent, st, NULL, u->T);
       score_add (&sc[M_ENT], u->points, y, u->T, ent->mean_face);
       g_free (y);
@@ -1425,13 +1436,13 @@ main (int argc, char **argv)
       printf ("| %s | %.3f | %.4f | %.2f | %.3f | %.4f | %.2f |\n", method_names[m],
         res[0][m].err, res[0][m].rmse, res[0][m].r, res[1][m].err, res[1][m].rmse, res[1][m].r);
 
-  printf ("\n| model | states (initial → final) | transitions | perplexity (stationary / occupancy) | context (frames, occupancy) | entropy rate, held-out sentences / voices (nats/frame) | bits/frame (model / zlib) | training time (s) |\n");
-  printf ("|---|---|---|---|---|---|---|---|\n");
+  printf ("\n| model | states (initial → final) | transitions | perplexity (stationary / occupancy) | context (frames, occupancy) | entropy rate, held-out sentences / voices (nats/frame) | log-score of the true states, held-out sentences / voices (nats/frame) | bits/frame (model / zlib) | training time (s) |\n");
+  printf ("|---|---|---|---|---|---|---|---|---|\n");
   for (int k = 0; k < 2; k++) {
     const VpPuppet *pp = k == 0 ? ml : ent;
     const VpHmm *h = pp->parts[0].hmm;
     VpPerplexity pst, pocc;
-    double rate[2], bits = 0, zbits = 0, frames = 0;
+    double rate[2], nll[2], bits = 0, zbits = 0, frames = 0;
     g_autofree double *occ = g_new0 (double, h->n_states);
 
     /* occupancy: the facial Viterbi paths of the training data */
@@ -1450,13 +1461,15 @@ main (int argc, char **argv)
     vp_hmm_perplexity (h, occ, &pocc);
     for (int sp = 0; sp < 2; sp++) {
       rate[sp] = ps[sp][k].frames ? ps[sp][k].path_entropy / ps[sp][k].frames : 0;
+      nll[sp] = ps[sp][k].frames ? ps[sp][k].truth_nll / ps[sp][k].frames : 0;
       bits += ps[sp][k].code_bits;
       zbits += ps[sp][k].zlib_bits;
       frames += ps[sp][k].frames;
     }
-    printf ("| %s | %d → %u | %u | %.2f / %.2f | %.2f | %.4f / %.4f | %.2f / %.2f | %.1f |\n",
+    printf ("| %s | %d → %u | %u | %.2f / %.2f | %.2f | %.4f / %.4f | %.3f / %.3f | %.2f / %.2f | %.1f |\n",
         k == 0 ? "conventional (ML)" : "entropic", states, h->n_states, vp_hmm_nnz (h),
-        pst.perplexity, pocc.perplexity, pocc.context, rate[0], rate[1], frames ? bits / frames : 0,
+        pst.perplexity, pocc.perplexity, pocc.context, rate[0], rate[1], nll[0], nll[1],
+        frames ? bits / frames : 0,
         frames ? zbits / frames : 0, k == 0 ? t_ml : t_ent);
   }
   /* machine-readable summary for tests: key=value */
@@ -1473,6 +1486,11 @@ main (int argc, char **argv)
       res[1][M_MEAN].err, res[1][M_ORACLE].err,
       ps[1][1].frames ? ps[1][1].path_entropy / ps[1][1].frames : 0,
       ps[1][0].frames ? ps[1][0].path_entropy / ps[1][0].frames : 0);
+  printf ("summary_paths nll_ent=%.5f nll_ent_voice=%.5f nll_ml=%.5f nll_ml_voice=%.5f\n",
+      ps[0][1].frames ? ps[0][1].truth_nll / ps[0][1].frames : 0,
+      ps[1][1].frames ? ps[1][1].truth_nll / ps[1][1].frames : 0,
+      ps[0][0].frames ? ps[0][0].truth_nll / ps[0][0].frames : 0,
+      ps[1][0].frames ? ps[1][0].truth_nll / ps[1][0].frames : 0);
   if (opt_cues && G > 0)
     printf ("summary_cues states=%.4f face=%.4f face_viterbi=%.4f states_voice=%.4f "
         "face_voice=%.4f face_viterbi_voice=%.4f\n",

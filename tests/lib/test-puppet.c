@@ -1486,6 +1486,118 @@ test_network_analyzer (void)
 /* The synthesizer follows the guide: with weight → ∞ its output is the
  * guide's face, with no guide it is the states' own; frames pushed without a
  * target while the guide is on are an error. */
+/* Visits every state path of T frames of pp's parts (global states, as
+ * vp_analyzer_pop gives them) and sums P(path | X) and −P ln P. */
+static void
+paths_enumerate (VpAnalyzer *an, const VpPuppet *pp, guint T, double *mass, double *entropy,
+    double *best)
+{
+  guint P = pp->n_parts, M = 1;
+  g_autofree guint *digit = g_new0 (guint, T);
+  g_autofree guint32 *path = g_new (guint32, (gsize) T * P);
+  guint64 n = 1;
+
+  for (guint p = 0; p < P; p++)
+    M *= pp->parts[p].hmm->n_states;
+  for (guint t = 0; t < T; t++)
+    n *= M;
+  *mass = *entropy = 0;
+  *best = -INFINITY;
+  for (guint64 i = 0; i < n; i++) {
+    double lp;
+
+    for (guint t = 0; t < T; t++) {   /* digit t → one state per part */
+      guint rest = digit[t], off = 0;
+
+      for (guint p = 0; p < P; p++) {
+        guint K = pp->parts[p].hmm->n_states;
+
+        path[(gsize) t * P + p] = off + rest % K;
+        rest /= K;
+        off += K;
+      }
+    }
+    lp = vp_analyzer_path_logprob (an, path, T);
+    g_assert_false (isnan (lp));
+    if (lp > -INFINITY) {
+      *mass += exp (lp);
+      *entropy -= exp (lp) * lp;
+    }
+    *best = MAX (*best, lp);
+    for (guint t = 0; t < T && ++digit[t] == M; t++)
+      digit[t] = 0;
+  }
+}
+
+/* vp_analyzer_path_logprob is a distribution over paths: it sums to 1 over
+ * all of them, its entropy is the decoder's path entropy, the Viterbi path
+ * is its mode, and a fixed-lag analyzer scores paths the same. */
+static void
+test_path_logprob (void)
+{
+  g_autoptr (GRand) r = g_rand_new_with_seed (5);
+
+  for (guint parts = 1; parts <= 2; parts++) {
+    g_autoptr (VpPuppet) pp = vp_puppet_new_builtin (parts);
+    const guint lens[2] = { parts == 1 ? 5 : 3, parts == 1 ? 4 : 2 };
+    guint V = pp->voice_dims;
+    VpAnalyzer *an = vp_analyzer_new (pp, VP_DECODER_WHOLE, TRUE, 0);
+    VpAnalyzer *lag = vp_analyzer_new (pp, 2, FALSE, 0);
+
+    /* soft emissions, so that many paths carry mass */
+    vp_analyzer_set_emission_scale (an, 0.05);
+    vp_analyzer_set_emission_scale (lag, 0.05);
+    {
+      guint32 one[2] = { 0, 8 };
+
+      g_assert_true (isnan (vp_analyzer_path_logprob (an, one, 1)));   /* nothing kept */
+    }
+    vp_analyzer_keep_emissions (an);
+    vp_analyzer_keep_emissions (lag);
+    for (guint u = 0; u < 2; u++) {
+      guint T = lens[u], n = 0, nl = 0;
+      g_autofree float *f = g_new (float, (gsize) T * V);
+      g_autofree guint32 *vit = g_new (guint32, (gsize) T * parts);
+      g_autofree guint32 *vl = g_new (guint32, (gsize) T * parts);
+      double mass, entropy, best, lp;
+      VpFbStats st;
+      guint nf;
+
+      for (gsize i = 0; i < (gsize) T * V; i++)
+        f[i] = (float) (pp->voice_mean[i % V] + pp->voice_std[i % V] * net_randn (r));
+      for (guint t = 0; t < T; t++) {
+        vp_analyzer_push (an, f + (gsize) t * V);
+        vp_analyzer_push (lag, f + (gsize) t * V);
+        while (vp_analyzer_pop (lag, vl + (gsize) nl * parts, NULL))
+          nl++;
+      }
+      g_assert_true (isnan (vp_analyzer_path_logprob (lag, vl, T)));   /* not finished yet */
+      vp_analyzer_finish (an);
+      vp_analyzer_finish (lag);
+      while (vp_analyzer_pop (an, vit + (gsize) n * parts, NULL))
+        n++;
+      while (vp_analyzer_pop (lag, vl + (gsize) nl * parts, NULL))
+        nl++;
+      g_assert_cmpuint (n, ==, T);
+      g_assert_cmpuint (nl, ==, T);
+      g_assert_true (vp_analyzer_get_stats (an, &nf, &st));
+      paths_enumerate (an, pp, T, &mass, &entropy, &best);
+      g_assert_cmpfloat_with_epsilon (mass, 1.0, 1e-9);
+      g_assert_cmpfloat_with_epsilon (entropy, st.path_entropy, 1e-8);
+      g_assert_cmpfloat (st.path_entropy, >, 0.5);   /* the test is not about one path */
+      lp = vp_analyzer_path_logprob (an, vit, T);
+      g_assert_cmpfloat_with_epsilon (lp, best, 1e-9);
+      /* the filtered ln P(X) of a fixed lag is ln P(X) */
+      g_assert_cmpfloat_with_epsilon (vp_analyzer_path_logprob (lag, vit, T), lp, 1e-9);
+      g_assert_true (isnan (vp_analyzer_path_logprob (an, vit, T - 1)));
+      vit[0] = vp_puppet_total_states (pp);   /* out of range */
+      g_assert_true (isnan (vp_analyzer_path_logprob (an, vit, T)));
+    }
+    vp_analyzer_free (an);
+    vp_analyzer_free (lag);
+  }
+}
+
 static void
 test_network_synthesizer (void)
 {
@@ -1584,5 +1696,6 @@ main (int argc, char **argv)
   g_test_add_func ("/puppet/invalid/sizes", test_invalid_sizes);
   g_test_add_func ("/puppet/network/analyzer", test_network_analyzer);
   g_test_add_func ("/puppet/network/synthesizer", test_network_synthesizer);
+  g_test_add_func ("/puppet/analyzer/path-logprob", test_path_logprob);
   return g_test_run ();
 }
