@@ -394,15 +394,24 @@ score_init (Score *s)
   s->gap_pred = g_array_new (FALSE, FALSE, sizeof (double));
 }
 
+/* --motion with --train-landmarks: the truth's and the prediction's
+ * deviations are taken from their own training mean faces (the true one and
+ * the tracked one), i.e. the motion that retargeting transfers; the
+ * tracker's constant placement offset then drops out. NULL: both from mean. */
+static double *motion_truth_mean, *motion_pred_mean;
+
 static void
 score_add (Score *s, const float *truth, const float *pred, guint T, const double *mean)
 {
+  const double *mt = motion_truth_mean != NULL ? motion_truth_mean : mean;
+  const double *mp = motion_pred_mean != NULL ? motion_pred_mean : mean;
+
   for (guint t = 0; t < T; t++) {
     const float *a = truth + (gsize) t * 2 * NP, *b = pred + (gsize) t * 2 * NP;
     double gt = a[2 * 66 + 1] - a[2 * 62 + 1], gp = b[2 * 66 + 1] - b[2 * 62 + 1];
 
     for (guint i = 0; i < 2 * NP; i++) {
-      double x = a[i] - mean[i], y = b[i] - mean[i];
+      double x = a[i] - mt[i], y = b[i] - mp[i];
 
       s->num += (x - y) * (x - y);
       s->den += (x + y) * (x + y);
@@ -621,6 +630,7 @@ frame_shapes (const VpPuppet *pp, const float *pts, guint T, VpMouthShape *out)
  * face's: [split][0 states' shapes along Viterbi, 1 guided posterior-weighted
  * face, 2 guided Viterbi face (export's default), 3 frames with a true shape] */
 static gboolean opt_cues = FALSE;
+static gboolean opt_motion = FALSE;
 static guint64 cue_hits[2][4];
 
 /* Posterior-weighted synthesis guided by the puppet's voice network
@@ -1077,11 +1087,18 @@ typedef struct {
 
 /* Reads DIR/<id>.csv for every utterance that has one, adds its error
  * against the truth to err[split: 0 train, 1 test-sentence, 2 test-voice],
- * and replaces the points of the training utterances by them. */
+ * and replaces the points of the training utterances by them. The training
+ * frames' mean faces, true and tracked, go to mean_true and mean_tracked
+ * (2·NP each). */
 static void
-use_tracked (GPtrArray *utts, const char *dir, TrackErr err[3])
+use_tracked (GPtrArray *utts, const char *dir, TrackErr err[3], double *mean_true,
+    double *mean_tracked)
 {
+  guint64 n_train = 0;
+
   memset (err, 0, sizeof (TrackErr) * 3);
+  memset (mean_true, 0, sizeof (double) * 2 * NP);
+  memset (mean_tracked, 0, sizeof (double) * 2 * NP);
   for (guint i = 0; i < utts->len; i++) {
     Utt *u = utts->pdata[i];
     g_autofree gchar *name = g_strconcat (u->id, ".csv", NULL);
@@ -1114,12 +1131,22 @@ use_tracked (GPtrArray *utts, const char *dir, TrackErr err[3])
     err[sp].frames += T;
     err[sp].utts++;
     if (sp == 0) {
+      for (guint t = 0; t < T; t++)
+        for (guint k = 0; k < 2 * NP; k++) {
+          mean_true[k] += u->points[(gsize) t * 2 * NP + k];
+          mean_tracked[k] += tr[(gsize) t * 2 * NP + k];
+        }
+      n_train += T;
       g_free (u->points);
       u->points = tr;
       u->T = T;
     } else {
       g_free (tr);
     }
+  }
+  for (guint k = 0; k < 2 * NP; k++) {
+    mean_true[k] /= MAX (n_train, 1);
+    mean_tracked[k] /= MAX (n_train, 1);
   }
 }
 
@@ -1178,6 +1205,7 @@ main (int argc, char **argv)
     { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "Weight of the voice network's guide (default: the puppet's)", "W" },
     { "network", 0, 0, G_OPTION_ARG_NONE, &network, "Also score a nonlinear regression (voice network, ±8 frames, 128 units) from the voice straight to the landmarks", NULL },
     { "dump", 0, 0, G_OPTION_ARG_FILENAME, &dump, "Experiment: write raw features, oracle and voice-decoded states and posteriors of the entropic puppet per utterance to DIR", "DIR" },
+    { "motion", 0, 0, G_OPTION_ARG_NONE, &opt_motion, "With --train-landmarks: score the motion, the truth and the prediction each from its own training mean face (the tracker's constant offset drops out, as in retargeting)", NULL },
     { "train-landmarks", 0, 0, G_OPTION_ARG_FILENAME, &train_landmarks, "Train from DIR/<id>.csv (e.g. tracked, vp-untrack) instead of the ground truth; scores stay against the truth", "DIR" },
     { NULL }
   };
@@ -1233,8 +1261,15 @@ main (int argc, char **argv)
     no_guide = TRUE;   /* and its voice network, which reads the raw features */
   }
   utts = load_corpus (argv[1], &kinds);
-  if (train_landmarks != NULL)
-    use_tracked (utts, train_landmarks, terr);
+  if (train_landmarks != NULL) {
+    motion_truth_mean = g_new (double, 2 * NP);
+    motion_pred_mean = g_new (double, 2 * NP);
+    use_tracked (utts, train_landmarks, terr, motion_truth_mean, motion_pred_mean);
+    if (!opt_motion) {
+      g_clear_pointer (&motion_truth_mean, g_free);
+      g_clear_pointer (&motion_pred_mean, g_free);
+    }
+  }
   if (deltas > 0)
     for (guint i = 0; i < utts->len; i++)
       add_deltas (utts->pdata[i], (guint) deltas);
@@ -1410,7 +1445,8 @@ main (int argc, char **argv)
   else if (ent->voice_dims != ((Utt *) utts->pdata[0])->V)
     printf (", the trainer's context front end (%u dims)", ent->voice_dims);
   if (train_landmarks != NULL)
-    printf (", trained from the landmarks in %s", train_landmarks);
+    printf (", trained from the landmarks in %s%s", train_landmarks,
+        motion_truth_mean != NULL ? ", scored as motion (each face from its own training mean)" : "");
   printf ("\n");
   if (train_landmarks != NULL) {
     const double *m = vp_layout_ibug68_mean ();
@@ -1529,5 +1565,7 @@ main (int argc, char **argv)
   g_free (train_context);
   g_free (train_landmarks);
   g_free (kinds_opt);
+  g_free (motion_truth_mean);
+  g_free (motion_pred_mean);
   return 0;
 }
