@@ -320,7 +320,7 @@ cmd_export (int argc, char **argv)
     { "no-project", 0, 0, G_OPTION_ARG_NONE, &no_project, "Add a frame's expression as it is, not projected onto the puppet's face space", NULL },
     { "latency", 0, 0, G_OPTION_ARG_INT, &latency, "Fixed-lag decoding and synthesis in ms (default 0: whole utterances)", "MS" },
     { "weighted", 0, 0, G_OPTION_ARG_NONE, &weighted, "Posterior-weighted synthesis instead of the single best state path", NULL },
-    { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "How closely the face follows the puppet's voice network next to its states (default: the puppet's, 8; 0: the states alone; a state track from --from-states has no guide)", "W" },
+    { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "How closely the face follows the puppet's voice network next to its states (default: the puppet's, 8; 0: the states alone; with --from-states it also sets how strongly an edited frame is keyed to its new state)", "W" },
     { "coords", 0, 0, G_OPTION_ARG_STRING, &coords, "normalised (default) or image (pixels, head pose applied)", "C" },
     { "image-size", 0, 0, G_OPTION_ARG_STRING, &image_size, "With --coords image: frame size for faces without a head pose (default 640x480)", "WxH" },
     { "min-cue", 0, 0, G_OPTION_ARG_DOUBLE, &min_cue, "Shortest mouth cue in seconds; shorter ones merge (default 0.05)", "S" },

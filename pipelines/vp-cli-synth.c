@@ -333,7 +333,7 @@ vp_cli_synth_from_states (VpCliSynth *s, const VpStateTrack *track)
   si.n_states = (gint) track->n_states;
   si.n_parts = (gint) track->n_parts;
   si.posteriors = FALSE;
-  si.guide = (gint) track->n_guide;   /* the voice network's targets, NaN on edited frames */
+  si.guide = (gint) track->n_guide;   /* the voice network's targets; keys on edited frames */
   si.fps_n = track->fps_n;
   si.fps_d = track->fps_d;
   caps = vp_states_info_to_caps (&si);
@@ -349,7 +349,7 @@ vp_cli_synth_from_states (VpCliSynth *s, const VpStateTrack *track)
     if (track->n_guide > 0) {
       g_autofree float *g = g_new (float, track->n_guide);
 
-      vp_state_track_guide (track, t, g);
+      vp_state_track_guide (track, s->puppet, t, g);
       gst_buffer_fill (buf, sb, g, gb);
     }
 

@@ -516,19 +516,39 @@ vp_state_track_append_guided (VpStateTrack *t, const guint32 *states, const floa
 }
 
 gboolean
-vp_state_track_guide (const VpStateTrack *t, guint i, float *out)
+vp_state_track_guide (const VpStateTrack *t, const VpPuppet *puppet, guint i, float *out)
 {
   const guint32 *s, *d;
-  gboolean edited = FALSE;
+  guint G = 0;
 
   if (t->n_guide == 0 || i >= vp_state_track_n_frames (t))
     return FALSE;
   s = vp_state_track_states (t, i);
   d = &g_array_index (t->decoded, guint32, (gsize) i * t->n_parts);
-  for (guint p = 0; p < t->n_parts; p++)
-    edited |= s[p] != d[p];
-  for (guint a = 0; a < t->n_guide; a++)
-    out[a] = edited ? NAN : g_array_index (t->guide, float, (gsize) i * t->n_guide + a);
+  memcpy (out, &g_array_index (t->guide, float, (gsize) i * t->n_guide),
+      sizeof (float) * t->n_guide);
+  if (puppet != NULL && puppet->n_parts == t->n_parts)
+    for (guint p = 0; p < puppet->n_parts; p++)
+      G += vp_puppet_part_dim (&puppet->parts[p]);
+  for (guint p = 0, off = 0; p < t->n_parts; p++) {
+    guint dp = G == t->n_guide ? vp_puppet_part_dim (&puppet->parts[p]) : 0, j;
+
+    if (s[p] == d[p]) {
+      off += dp;
+      continue;
+    }
+    if (G != t->n_guide) {   /* no puppet to key with: no target on the frame */
+      for (guint a = 0; a < t->n_guide; a++)
+        out[a] = NAN;
+      return TRUE;
+    }
+    /* an edit: the part's key is its new state's mean coefficients */
+    j = s[p] - vp_puppet_part_state_offset (puppet, p);
+    for (guint a = 0; a < dp; a++)
+      out[off + a] = j < puppet->parts[p].n_states
+          ? (float) puppet->parts[p].face[j].mean[a] : NAN;
+    off += dp;
+  }
   return TRUE;
 }
 

@@ -104,7 +104,8 @@ typedef struct {
   GArray  *silent;        /* guint8 per frame: 1 silence, 0 voice, 2 unknown */
   /* the voice network's guide targets (x-vp-states field "guide"), n_guide
    * per frame, NaN = none; and the states as decoded, so that an edited
-   * frame (state ≠ decoded) can drop its guide. Empty when n_guide = 0. */
+   * frame (state ≠ decoded) is recognised and keyed (vp_state_track_guide).
+   * Empty when n_guide = 0. */
   guint    n_guide;
   GArray  *guide;         /* float */
   GArray  *decoded;       /* guint32, n_parts per frame */
@@ -126,10 +127,16 @@ void vp_state_track_set_guide_dims (VpStateTrack *track, guint n_guide);
 void vp_state_track_append_guided (VpStateTrack *track, const guint32 *states,
                                    const float *posteriors, const float *guide,
                                    const guint32 *decoded, guint8 silent);
-/* The frame's guide (NULL without one): NaN on frames whose states differ
- * from the decoded ones (edited), so re-synthesis follows the edit there and
- * the network everywhere else. out: n_guide floats. */
-gboolean vp_state_track_guide (const VpStateTrack *track, guint i, float *out);
+/* The frame's guide targets (FALSE without a guide). Where a part's state
+ * differs from the decoded one (an edit), its values are the new state's
+ * mean coefficients: the edit is a key, and re-synthesis pulls the face to
+ * that state's own shape there as the guide pulls it to the network's
+ * prediction elsewhere (a one-frame edit is visible; the states alone would
+ * smooth it away, docs/exports.md). Without a puppet whose parts make
+ * n_guide coefficients, an edited frame has no target (NaN). out: n_guide
+ * floats. */
+gboolean vp_state_track_guide (const VpStateTrack *track, const VpPuppet *puppet, guint i,
+                               float *out);
 const guint32 *vp_state_track_states (const VpStateTrack *track, guint i);
 const float *vp_state_track_posteriors (const VpStateTrack *track, guint i);
 

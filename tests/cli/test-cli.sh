@@ -287,7 +287,7 @@ if "$vp" train --help > /dev/null && gst-inspect-1.0 --exists --atleast-version=
   tail -1 learned.tsv | grep -q "	X$"
   # a trained puppet has a voice network: its guide is in the state track, an
   # unedited track re-synthesises the guided motion exactly, an edited frame
-  # drops the guide (and follows the edit)
+  # is keyed to its new state (and moves further than the states alone move it)
   "$vp" inspect learned.puppet | grep -q "voice network: 128 hidden units" || fail "no voice network"
   "$vp" export learned.puppet b.wav -o lg.csv --states lg.tsv -q
   grep -q "	decoded	g0	" lg.tsv || fail "the state track has no guide columns"
@@ -301,12 +301,54 @@ if "$vp" train --help > /dev/null && gst-inspect-1.0 --exists --atleast-version=
   $PY - "$dir" <<'EOF3'
 import csv, sys
 d = sys.argv[1]
-rows = lambda p: [[float(x) for x in r[6:]] for r in list(csv.reader(open(d + "/" + p)))[1:]]
+rows = lambda p: [[float(x) for x in r[9:]] for r in list(csv.reader(open(d + "/" + p)))[1:]]
 a, b = rows("lg.csv"), rows("lg3.csv")
 diff = [max(abs(x - y) for x, y in zip(ra, rb)) for ra, rb in zip(a, b)]
 assert len(a) == len(b)
 assert diff[20] > 1e-4, diff[18:23]                   # the edited frame moved
 assert max(diff[:10] + diff[40:]) < 1e-3, max(diff)   # far from it, the guided motion stays
+EOF3
+  # a one-frame edit is a key: on nine frames, one at a time, set to the state
+  # whose mouth opening (held for the whole track) is furthest from the
+  # frame's own state's, the edited frame covers on average more than twice
+  # the way to that opening that the states alone (--guide-weight 0) cover
+  # (measured 0.43 against 0.14; docs/exports.md)
+  $PY - "$dir" "$vp" <<'EOF3'
+import csv, subprocess, sys
+d, vp = sys.argv[1], sys.argv[2]
+rows = [l.split("\t") for l in open(d + "/lg.tsv").read().split("\n")]
+def opening(p):
+    r = list(csv.reader(open(d + "/" + p)))
+    i, j = r[0].index("y62"), r[0].index("y66")
+    return [float(x[j]) - float(x[i]) for x in r[1:]]
+def synth(edit, out, *extra):
+    with open(d + "/key.tsv", "w") as f:
+        f.write("\n".join("\t".join([r[0], r[1], str(edit(int(r[0]), int(r[2]))), "-"] + r[4:])
+                          if r[0].isdigit() else "\t".join(r) for r in rows))
+    subprocess.run([vp, "export", d + "/learned.puppet", "--from-states", d + "/key.tsv",
+                    "-o", d + "/" + out, "-q"] + list(extra), check=True)
+    return opening(out)
+held = {}
+def hold(s):
+    if s not in held:
+        o = synth(lambda t, cur: s, "hold.csv")
+        held[s] = o[len(o) // 2]
+    return held[s]
+n = len([r for r in rows if r[0].isdigit()])
+for s in range(10):
+    hold(s)
+a, a0 = opening("lg.csv"), opening("lg0.csv")
+state = {int(r[0]): int(r[2]) for r in rows if r[0].isdigit()}
+fk, fa = [], []
+for t in range(8, min(n - 4, 60), 6):
+    tgt = max(held, key=lambda s: abs(held[s] - held[state[t]]))
+    edit = lambda u, cur: tgt if u == t else cur
+    b, b0 = synth(edit, "k1.csv"), synth(edit, "k0.csv", "--guide-weight", "0")
+    fk.append((b[t] - a[t]) / (held[tgt] - a[t]))
+    fa.append((b0[t] - a0[t]) / (held[tgt] - a0[t]))
+mk, ma = sum(fk) / len(fk), sum(fa) / len(fa)
+print("one-frame edits: %.2f of the way keyed, %.2f by the states alone (%d frames)" % (mk, ma, len(fk)))
+assert len(fk) >= 5 and mk > 2 * ma and mk > 0.3, (fk, fa)
 EOF3
   expect_status 2 "$vp" train --landmarks face.csv -o x.puppet
   # the voice context front end: on by default (42 raw features → 20), --no-context, --context

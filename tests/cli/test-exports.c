@@ -330,8 +330,9 @@ test_state_tsv_roundtrip (void)
 }
 
 /* The guide in the state track: written (decoded states, g<k>), read back
- * exactly; a frame whose state was edited has no guide (NaN), the others
- * keep theirs; frames the file leaves out, a run table, or a file with only
+ * exactly; a part whose state was edited is keyed to its new state's mean
+ * coefficients (NaN without a puppet), the other parts and frames keep
+ * their guide; frames the file leaves out, a run table, or a file with only
  * some of the g columns have none. */
 static void
 test_state_tsv_guide (void)
@@ -364,14 +365,14 @@ test_state_tsv_guide (void)
   for (guint i = 0; i < 20; i++) {
     const float *orig = &g_array_index (t->guide, float, (gsize) i * G);
 
-    g_assert_true (vp_state_track_guide (back, i, got));
+    g_assert_true (vp_state_track_guide (back, p, i, got));
     for (guint a = 0; a < G; a++)
       if (isnan (orig[a]))
         g_assert_true (isnan (got[a]));
       else
         g_assert_cmpfloat (got[a], ==, orig[a]);   /* the float reads back exactly */
   }
-  /* edit the upper state of frame 5: only that frame loses its guide */
+  /* edit the upper state of frame 5: only that part of that frame changes */
   lines = g_strsplit (tsv, "\n", -1);
   for (guint l = 0; lines[l] != NULL; l++) {
     if (g_str_has_prefix (lines[l], "5\t")) {
@@ -389,8 +390,22 @@ test_state_tsv_guide (void)
   g_assert_no_error (error);
   g_assert_cmpuint (vp_state_track_states (back, 5)[0], ==, 3);
   for (guint i = 0; i < 20; i++) {
-    g_assert_true (vp_state_track_guide (back, i, got));
+    const float *orig = &g_array_index (t->guide, float, (gsize) i * G);
+    guint du = vp_puppet_part_dim (&p->parts[0]);
+
+    g_assert_true (vp_state_track_guide (back, p, i, got));
+    for (guint a = 0; a < G; a++) {
+      float want = i == 5 && a < du ? (float) p->parts[0].face[3].mean[a] : orig[a];
+
+      if (isnan (want))
+        g_assert_true (isnan (got[a]));
+      else
+        g_assert_cmpfloat (got[a], ==, want);
+    }
+    /* without the puppet an edited frame has no target */
+    g_assert_true (vp_state_track_guide (back, NULL, i, got));
     g_assert_cmpint (isnan (got[0]), ==, i == 5);
+    g_assert_cmpint (isnan (got[G - 1]), ==, i == 5);
   }
   /* rows left out: states repeat, guides do not */
   g_clear_pointer (&back, vp_state_track_free);
@@ -410,11 +425,11 @@ test_state_tsv_guide (void)
     back = vp_state_track_read_tsv (s2->str, p, "gap.tsv", &error);
     g_assert_no_error (error);
     g_assert_cmpuint (vp_state_track_n_frames (back), ==, 4);
-    g_assert_true (vp_state_track_guide (back, 0, got));
+    g_assert_true (vp_state_track_guide (back, p, 0, got));
     g_assert_cmpfloat (got[0], ==, 0.5f);
-    g_assert_true (vp_state_track_guide (back, 1, got));
+    g_assert_true (vp_state_track_guide (back, p, 1, got));
     g_assert_true (isnan (got[0]));   /* left out */
-    g_assert_true (vp_state_track_guide (back, 3, got));
+    g_assert_true (vp_state_track_guide (back, p, 3, got));
     g_assert_true (isnan (got[G - 1]));   /* "-" */
     g_string_free (s2, TRUE);
   }
@@ -423,7 +438,7 @@ test_state_tsv_guide (void)
   back = vp_state_track_read_tsv ("start\tend\tstate.upper\tstate.lower\n0\t1\t0\t8\n", p, "r.tsv",
       &error);
   g_assert_no_error (error);
-  g_assert_false (vp_state_track_guide (back, 0, got));
+  g_assert_false (vp_state_track_guide (back, p, 0, got));
   g_clear_pointer (&back, vp_state_track_free);
   back = vp_state_track_read_tsv ("frame\tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower\tg0\n"
       "0\t0\t8\t0\t8\t0.5\n", p, "p.tsv", &error);

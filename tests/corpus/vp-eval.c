@@ -494,7 +494,7 @@ static gboolean train_anneal = FALSE;
 /* --context experiment: u->voice holds the features projected here */
 static gboolean voice_projected = FALSE;
 static gboolean no_guide = FALSE;
-static gint net_hidden = 0, net_n_off = -1, net_off[VP_TRAIN_MAX_NETWORK_CONTEXT];
+static gint net_hidden = 0, net_epochs = 0, net_n_off = -1, net_off[VP_TRAIN_MAX_NETWORK_CONTEXT];
 static double guide_weight = -1.0;   /* < 0: the puppet's */
 
 static VpPuppet *
@@ -526,6 +526,8 @@ train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint it
   cfg.seed = seed;
   if (net_hidden > 0)
     cfg.network_hidden = (guint) net_hidden;
+  if (net_epochs > 0)
+    cfg.network_epochs = (guint) net_epochs;
   if (net_n_off > 0) {
     cfg.n_network = (guint) net_n_off;
     memcpy (cfg.network_offsets, net_off, sizeof (gint) * (gsize) net_n_off);
@@ -1200,6 +1202,7 @@ main (int argc, char **argv)
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
     { "cues", 0, 0, G_OPTION_ARG_NONE, &opt_cues, "Also measure how often the mouth shape (Rhubarb cue) agrees with the true face's: from the states and from the guided face", NULL },
     { "no-guide", 0, 0, G_OPTION_ARG_NONE, &no_guide, "Train the entropic puppet without its voice network (no guided row)", NULL },
+    { "network-epochs", 0, 0, G_OPTION_ARG_INT, &net_epochs, "Epochs of the trainer's voice network (default: its default)", "N" },
     { "network-hidden", 0, 0, G_OPTION_ARG_INT, &net_hidden, "Hidden units of the trainer's voice network (default: its default)", "N" },
     { "network-offsets", 0, 0, G_OPTION_ARG_STRING, &net_offsets, "Frame offsets of the trainer's voice network (default: its default, -8..8)", "LIST" },
     { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "Weight of the voice network's guide (default: the puppet's)", "W" },
