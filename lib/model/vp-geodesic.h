@@ -105,8 +105,8 @@ gboolean vp_synth_posterior (const VpSynth *synth, const double *gamma, guint T,
  * information. This is how a continuous voice → face regression (the
  * puppet's voice network) steers the state trajectory: the states keep the
  * dynamics, the target pulls the positions. prec: D values ≥ 0, finite. A
- * NaN target value means no target for that coefficient at that frame (an
- * edited frame of a state track, a frame the network could not see). */
+ * NaN target value means no target for that coefficient at that frame (a
+ * frame a state track leaves out, a frame the network could not see). */
 typedef struct {
   const double *target;   /* T × D */
   const double *prec;     /* D */
