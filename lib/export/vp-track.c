@@ -520,6 +520,7 @@ vp_state_track_guide (const VpStateTrack *t, const VpPuppet *puppet, guint i, fl
 {
   const guint32 *s, *d;
   guint G = 0;
+  gboolean keyable;
 
   if (t->n_guide == 0 || i >= vp_state_track_n_frames (t))
     return FALSE;
@@ -530,14 +531,15 @@ vp_state_track_guide (const VpStateTrack *t, const VpPuppet *puppet, guint i, fl
   if (puppet != NULL && puppet->n_parts == t->n_parts)
     for (guint p = 0; p < puppet->n_parts; p++)
       G += vp_puppet_part_dim (&puppet->parts[p]);
+  keyable = puppet != NULL && G == t->n_guide;
   for (guint p = 0, off = 0; p < t->n_parts; p++) {
-    guint dp = G == t->n_guide ? vp_puppet_part_dim (&puppet->parts[p]) : 0, j;
+    guint dp = keyable ? vp_puppet_part_dim (&puppet->parts[p]) : 0, j;
 
     if (s[p] == d[p]) {
       off += dp;
       continue;
     }
-    if (G != t->n_guide) {   /* no puppet to key with: no target on the frame */
+    if (!keyable) {   /* no puppet to key with: no target on the frame */
       for (guint a = 0; a < t->n_guide; a++)
         out[a] = NAN;
       return TRUE;
@@ -1050,10 +1052,11 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
       while (r + 1 < rows->len && g_array_index (rows, Row, r + 1).frame <= k)
         r++;
       row = &g_array_index (rows, Row, r);
-      if (guided)   /* a frame the file leaves out repeats the states, not the guide */
+      if (guided)   /* a frame the file leaves out repeats the states, not the guide,
+                     * and is no edit (no key: the states alone hold it) */
         vp_state_track_append_guided (track, row->states, NULL,
-            row->frame == k ? &g_array_index (gvals, float, row->guide) : NULL, row->decoded,
-            row->silent);
+            row->frame == k ? &g_array_index (gvals, float, row->guide) : NULL,
+            row->frame == k ? row->decoded : row->states, row->silent);
       else
         vp_state_track_append (track, row->states, NULL, row->silent);
     }

@@ -401,7 +401,7 @@ vp_analyzer_keep_emissions (VpAnalyzer *an)
 }
 
 double
-vp_analyzer_path_logprob (VpAnalyzer *an, const guint32 *states, guint T)
+vp_analyzer_path_logprob (const VpAnalyzer *an, const guint32 *states, guint T)
 {
   VpFbStats st;
   guint n, off = 0;

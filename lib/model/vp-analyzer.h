@@ -97,7 +97,7 @@ double vp_analyzer_get_emission_scale (const VpAnalyzer *an);
  * part's range, or the utterance was impossible; −∞ for a path the model
  * cannot take. */
 void vp_analyzer_keep_emissions (VpAnalyzer *an);
-double vp_analyzer_path_logprob (VpAnalyzer *an, const guint32 *states, guint T);
+double vp_analyzer_path_logprob (const VpAnalyzer *an, const guint32 *states, guint T);
 /* Stats of the last finished utterance, summed over parts (whole mode). */
 gboolean vp_analyzer_get_stats (const VpAnalyzer *an, guint *n_frames, VpFbStats *stats);
 

@@ -335,13 +335,16 @@ def hold(s):
         held[s] = o[len(o) // 2]
     return held[s]
 n = len([r for r in rows if r[0].isdigit()])
-for s in range(10):
+n_states = int(rows[0][0].split("n-states=")[1].split()[0])
+for s in range(n_states):
     hold(s)
 a, a0 = opening("lg.csv"), opening("lg0.csv")
 state = {int(r[0]): int(r[2]) for r in rows if r[0].isdigit()}
 fk, fa = [], []
 for t in range(8, min(n - 4, 60), 6):
     tgt = max(held, key=lambda s: abs(held[s] - held[state[t]]))
+    if min(abs(held[tgt] - a[t]), abs(held[tgt] - a0[t])) < 0.01:
+        continue   # the frame is there already: no way to measure
     edit = lambda u, cur: tgt if u == t else cur
     b, b0 = synth(edit, "k1.csv"), synth(edit, "k0.csv", "--guide-weight", "0")
     fk.append((b[t] - a[t]) / (held[tgt] - a[t]))

@@ -331,8 +331,8 @@ test_state_tsv_roundtrip (void)
 
 /* The guide in the state track: written (decoded states, g<k>), read back
  * exactly; a part whose state was edited is keyed to its new state's mean
- * coefficients (NaN without a puppet), the other parts and frames keep
- * their guide; frames the file leaves out, a run table, or a file with only
+ * coefficients (NaN without a puppet that fits), the other parts and frames
+ * keep their guide; rows left out (also after an edited row) have none; frames the file leaves out, a run table, or a file with only
  * some of the g columns have none. */
 static void
 test_state_tsv_guide (void)
@@ -432,6 +432,43 @@ test_state_tsv_guide (void)
     g_assert_true (vp_state_track_guide (back, p, 3, got));
     g_assert_true (isnan (got[G - 1]));   /* "-" */
     g_string_free (s2, TRUE);
+  }
+  /* rows left out after an edited row repeat its states but are no keys */
+  g_clear_pointer (&back, vp_state_track_free);
+  {
+    GString *s2 = g_string_new ("frame\tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower");
+    guint du = vp_puppet_part_dim (&p->parts[0]);
+
+    for (guint a = 0; a < G; a++)
+      g_string_append_printf (s2, "\tg%u", a);
+    g_string_append (s2, "\n0\t2\t8\t0\t8");   /* upper edited 0 → 2 */
+    for (guint a = 0; a < G; a++)
+      g_string_append (s2, "\t0.25");
+    g_string_append (s2, "\n3\t1\t9\t1\t9");
+    for (guint a = 0; a < G; a++)
+      g_string_append (s2, "\t0.5");
+    g_string_append (s2, "\n");
+    back = vp_state_track_read_tsv (s2->str, p, "gap2.tsv", &error);
+    g_assert_no_error (error);
+    g_assert_true (vp_state_track_guide (back, p, 0, got));
+    for (guint a = 0; a < G; a++)
+      g_assert_cmpfloat (got[a], ==, a < du ? (float) p->parts[0].face[2].mean[a] : 0.25f);
+    for (guint k = 1; k <= 2; k++) {
+      g_assert_cmpuint (vp_state_track_states (back, k)[0], ==, 2);
+      g_assert_true (vp_state_track_guide (back, p, k, got));
+      for (guint a = 0; a < G; a++)
+        g_assert_true (isnan (got[a]));
+    }
+    g_string_free (s2, TRUE);
+  }
+  /* a puppet whose parts do not make the track's guide cannot key: NaN */
+  {
+    g_autoptr (VpPuppet) one = vp_puppet_new_builtin (1);
+
+    g_assert_true (vp_state_track_guide (back, one, 0, got));
+    g_assert_true (isnan (got[0]) && isnan (got[G - 1]));
+    g_assert_true (vp_state_track_guide (back, one, 3, got));
+    g_assert_cmpfloat (got[0], ==, 0.5f);   /* unedited frames keep their guide */
   }
   /* a run table, or only part of the g columns: no guide */
   g_clear_pointer (&back, vp_state_track_free);

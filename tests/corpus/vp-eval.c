@@ -1264,6 +1264,10 @@ main (int argc, char **argv)
     no_guide = TRUE;   /* and its voice network, which reads the raw features */
   }
   utts = load_corpus (argv[1], &kinds);
+  if (opt_motion && train_landmarks == NULL) {
+    fprintf (stderr, "vp-eval: --motion needs --train-landmarks (the truth and the training faces are the same without it)\n");
+    return 2;
+  }
   if (train_landmarks != NULL) {
     motion_truth_mean = g_new (double, 2 * NP);
     motion_pred_mean = g_new (double, 2 * NP);

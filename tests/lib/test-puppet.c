@@ -1483,9 +1483,6 @@ test_network_analyzer (void)
   }
 }
 
-/* The synthesizer follows the guide: with weight → ∞ its output is the
- * guide's face, with no guide it is the states' own; frames pushed without a
- * target while the guide is on are an error. */
 /* Visits every state path of T frames of pp's parts (global states, as
  * vp_analyzer_pop gives them) and sums P(path | X) and −P ln P. */
 static void
@@ -1596,8 +1593,73 @@ test_path_logprob (void)
     vp_analyzer_free (an);
     vp_analyzer_free (lag);
   }
+  /* a long utterance through the voice network's ring and several 64-frame
+   * batches: whole and fixed-lag analyzers score paths alike, and no
+   * one-frame change of the Viterbi path scores higher */
+  {
+    static const gint32 offs[3] = { -2, 0, 3 };
+    g_autoptr (VpPuppet) pp = vp_puppet_new_builtin (1);
+    const guint T = 150;
+    guint V = pp->voice_dims, K, n = 0, nl = 0, better = 0, tried = 0;
+    g_autofree float *f = g_new (float, (gsize) T * V);
+    g_autofree guint32 *vit = g_new (guint32, T), *vl = g_new (guint32, T);
+    VpAnalyzer *an, *lag;
+    Net net;
+    double lp;
+
+    net_attach (pp, &net, r, 5, offs, 3);
+    g_assert_true (vp_puppet_validate (pp, NULL));
+    K = vp_puppet_total_states (pp);
+    an = vp_analyzer_new (pp, VP_DECODER_WHOLE, FALSE, 0);
+    lag = vp_analyzer_new (pp, 4, FALSE, 0);
+    g_assert_cmpuint (vp_analyzer_guide_dims (an), >, 0);
+    vp_analyzer_set_emission_scale (an, 0.2);
+    vp_analyzer_set_emission_scale (lag, 0.2);
+    vp_analyzer_keep_emissions (an);
+    vp_analyzer_keep_emissions (lag);
+    for (gsize i = 0; i < (gsize) T * V; i++)
+      f[i] = (float) (pp->voice_mean[i % V] + pp->voice_std[i % V] * net_randn (r));
+    for (guint t = 0; t < T; t++) {
+      vp_analyzer_push (an, f + (gsize) t * V);
+      vp_analyzer_push (lag, f + (gsize) t * V);
+      while (vp_analyzer_pop (lag, vl + nl, NULL))
+        nl++;
+    }
+    vp_analyzer_finish (an);
+    vp_analyzer_finish (lag);
+    while (vp_analyzer_pop (an, vit + n, NULL))
+      n++;
+    while (vp_analyzer_pop (lag, vl + nl, NULL))
+      nl++;
+    g_assert_cmpuint (n, ==, T);
+    g_assert_cmpuint (nl, ==, T);
+    lp = vp_analyzer_path_logprob (an, vit, T);
+    g_assert_true (isfinite (lp) && lp <= 0);
+    g_assert_cmpfloat (fabs (vp_analyzer_path_logprob (lag, vit, T) - lp), <, 1e-8 * MAX (1, fabs (lp)));
+    for (guint t = 0; t < T; t += 3)
+      for (guint s = 0; s < K; s++) {
+        guint32 keep = vit[t];
+        double l2;
+
+        vit[t] = s;
+        l2 = vp_analyzer_path_logprob (an, vit, T);
+        vit[t] = keep;
+        if (s == keep || !isfinite (l2))
+          continue;
+        tried++;
+        better += l2 > lp + 1e-9;
+      }
+    g_assert_cmpuint (tried, >=, 20);
+    g_assert_cmpuint (better, ==, 0);
+    vp_analyzer_free (an);
+    vp_analyzer_free (lag);
+    net_free (&net);
+  }
 }
 
+/* The synthesizer follows the guide: with weight → ∞ its output is the
+ * guide's face, with no guide it is the states' own; frames pushed without a
+ * target while the guide is on are an error. */
 static void
 test_network_synthesizer (void)
 {
