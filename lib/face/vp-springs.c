@@ -11,6 +11,9 @@ typedef struct {
   guint  i, j;
   double rest[2];    /* rest vector x_j − x_i, normalised frame */
   double var;        /* σ_e², normalised units (per coordinate) */
+  double follow;     /* β_e: share of the pull towards the last observed vector */
+  double last[2];    /* the edge as last observed (valid when has_last) */
+  gboolean has_last;
   /* running statistics, exponentially weighted */
   double sw, mean[2], m2;
 } Edge;
@@ -42,6 +45,7 @@ edge_restart (Edge *e, const double *shape, double prior_var)
   e->rest[0] = shape[2 * e->j] - shape[2 * e->i];
   e->rest[1] = shape[2 * e->j + 1] - shape[2 * e->i + 1];
   e->var = prior_var;
+  e->has_last = FALSE;
   e->sw = 0;
   e->mean[0] = e->mean[1] = 0;
   e->m2 = 0;
@@ -153,6 +157,9 @@ vp_springs_observe (VpSprings *s, const double *shape, guint horizon)
 
     if (!isfinite (v[0]) || !isfinite (v[1]))
       continue;
+    ed->last[0] = v[0];
+    ed->last[1] = v[1];
+    ed->has_last = TRUE;
     ed->sw = keep * ed->sw + 1.0;
     ed->m2 *= keep;
     f = 1.0 / ed->sw;
@@ -188,6 +195,19 @@ vp_springs_reestimate (VpSprings *s, double prior_frames)
     ed->rest[1] = w * ed->mean[1] + (1 - w) * ed->rest[1];
     var = (0.5 * ed->m2 + prior_frames * s->prior_var) / (ed->sw + prior_frames);
     ed->var = var + s->floor_var;
+  }
+}
+
+void
+vp_springs_set_follow (VpSprings *s, double follow, const gboolean *anchored)
+{
+  if (!isfinite (follow))
+    follow = 0.0;
+  follow = CLAMP (follow, 0.0, 0.99);
+  for (guint e = 0; e < s->edges->len; e++) {
+    Edge *ed = &g_array_index (s->edges, Edge, e);
+
+    ed->follow = anchored != NULL && (anchored[ed->i] || anchored[ed->j]) ? 0.0 : follow;
   }
 }
 
@@ -232,8 +252,11 @@ vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const doubl
   for (guint e = 0; e < s->edges->len; e++) {
     const Edge *ed = &g_array_index (s->edges, Edge, e);
     double k = 1.0 / (s2 * ed->var);
-    /* the rest vector in the image: s R r_e */
-    double vx = c * ed->rest[0] - sn * ed->rest[1], vy = sn * ed->rest[0] + c * ed->rest[1];
+    double f = ed->has_last ? ed->follow : 0.0;
+    double r0 = f > 0 ? (1 - f) * ed->rest[0] + f * ed->last[0] : ed->rest[0];
+    double r1 = f > 0 ? (1 - f) * ed->rest[1] + f * ed->last[1] : ed->rest[1];
+    /* the target vector in the image: s R r */
+    double vx = c * r0 - sn * r1, vy = sn * r0 + c * r1;
 
     a[ed->i * n + ed->i] += k;
     a[ed->j * n + ed->j] += k;

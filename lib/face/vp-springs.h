@@ -55,6 +55,17 @@ guint vp_springs_n_observed (const VpSprings *springs);
  * posterior with the prior weighted as prior_frames observations;
  * σ_e² = posterior variance + floor_sigma². */
 void vp_springs_reestimate (VpSprings *springs, double prior_frames);
+/* Lets the springs follow the face: each relaxation then pulls edge e
+ * towards (1 − β) r_e + β v_e, v_e the edge as last observed
+ * (vp_springs_observe), instead of towards r_e. So a deformation that builds
+ * up over frames (a mouth opening) is resisted by the share 1 − β of the
+ * spring only, not shrunk towards the rest shape by all of it, while a
+ * measurement that jumps away from the last frame still departs from both
+ * targets. Edges touching an anchored point (n flags, NULL: none) keep
+ * β = 0: points whose measurements can slide along an edge of the image
+ * (the jaw line) need the rest shape to hold them. follow is clamped to
+ * [0, 0.99]; 0 (the default) is the plain mesh. Kept over restarts. */
+void vp_springs_set_follow (VpSprings *springs, double follow, const gboolean *anchored);
 /* Forgets the statistics and restarts from shape (a new face). */
 void vp_springs_restart (VpSprings *springs, const double *shape);
 

@@ -33,6 +33,7 @@
 #define SPRING_FLOOR     0.006  /* added to every estimate */
 #define SPRING_HORIZON   300    /* frames of memory */
 #define SPRING_EVERY     30     /* re-estimate this often */
+#define SPRING_FOLLOW    0.5    /* springs follow the last frame this much (not the jaw line) */
 #define KEY_MAX_ROTATION 0.17   /* radians (~10°) */
 #define KEY_MAX_SCALE    1.15
 #define KEY_MIN_NCC      0.80
@@ -157,6 +158,17 @@ build_mesh (VpTracker *t)
   guint ne;
 
   t->springs = vp_springs_new (t->mean_all, t->n, SPRING_K, SPRING_PRIOR, SPRING_FLOOR);
+  /* the springs follow the face's slow deformations (docs/facetrack.md,
+   * "Mouth articulation") except on the jaw line (iBUG 0–16), whose points
+   * slide along the face's outline without the rest shape; custom points
+   * (no iBUG ids) keep the plain mesh */
+  if (t->model_ids != NULL) {
+    g_autofree gboolean *jaw = g_new0 (gboolean, t->n);
+
+    for (guint i = 0; i < t->n; i++)
+      jaw[i] = t->model_ids[i] < 17;
+    vp_springs_set_follow (t->springs, SPRING_FOLLOW, jaw);
+  }
   ne = vp_springs_n_edges (t->springs);
   t->mesh = g_new (guint, 2 * ne);
   for (guint e = 0; e < ne; e++)

@@ -196,6 +196,69 @@ test_springs_pull_back (void)
   vp_springs_free (s);
 }
 
+/* Two points, one spring: the relaxed edge is (w dz + 2k t)/(w + 2k), dz the
+ * measured edge, k = 1/(s² σ²) and t = s R ((1 − β) r + β v): r the rest
+ * vector, v the edge as last observed, β the follow share (0 on an anchored
+ * point, before any observation and after a restart). */
+static void
+follow_expect (const VpPose *pose, double k, double w, const double *z, const double *r,
+    const double *v, double beta, double *d)
+{
+  double c = pose->scale * cos (pose->rotation), sn = pose->scale * sin (pose->rotation);
+  double tr[2] = { (1 - beta) * r[0] + beta * v[0], (1 - beta) * r[1] + beta * v[1] };
+  double t[2] = { c * tr[0] - sn * tr[1], sn * tr[0] + c * tr[1] };
+
+  for (guint a = 0; a < 2; a++)
+    d[a] = (w * (z[2 + a] - z[a]) + 2 * k * t[a]) / (w + 2 * k);
+}
+
+static void
+test_springs_follow (void)
+{
+  const double rest[4] = { -0.5, 0, 0.5, 0 }, seen[4] = { -0.5, -0.1, 0.5, 0.2 };
+  const double r[2] = { 1, 0 }, v[2] = { 1, 0.3 };
+  const double sigma = 0.05;
+  VpPose pose = { 100, 50, 40, 0.3 };
+  double z[4], x[4], w[2] = { 2, 2 }, d[2], k = 1.0 / (40.0 * 40.0 * sigma * sigma);
+  const gboolean anchor1[2] = { FALSE, TRUE };
+  VpSprings *s = vp_springs_new (rest, 2, 1, sigma, 0.0);
+
+  g_assert_cmpuint (vp_springs_n_edges (s), ==, 1);
+  /* measurements: the rest pose with the edge stretched and turned */
+  {
+    const double m[4] = { -0.6, 0.05, 0.7, 0.35 };
+
+    vp_pose_apply (&pose, m, 2, z);
+  }
+  /* following, but nothing observed yet: the plain spring */
+  vp_springs_set_follow (s, 0.5, NULL);
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  follow_expect (&pose, k, w[0], z, r, v, 0.0, d);
+  g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-9);
+  /* observed once: pulled halfway towards the observed edge */
+  vp_springs_observe (s, seen, 300);
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  follow_expect (&pose, k, w[0], z, r, v, 0.5, d);
+  g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-9);
+  /* the mean of the two points follows the measurements either way */
+  g_assert_cmpfloat (fabs (x[0] + x[2] - z[0] - z[2]) + fabs (x[1] + x[3] - z[1] - z[3]), <, 1e-9);
+  /* an anchored end keeps the rest target */
+  vp_springs_set_follow (s, 0.5, anchor1);
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  follow_expect (&pose, k, w[0], z, r, v, 0.0, d);
+  g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-9);
+  /* out-of-range shares are clamped; a restart forgets the observed edge */
+  vp_springs_set_follow (s, 7.0, NULL);
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  follow_expect (&pose, k, w[0], z, r, v, 0.99, d);
+  g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-9);
+  vp_springs_restart (s, rest);
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  follow_expect (&pose, k, w[0], z, r, v, 0.0, d);
+  g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-9);
+  vp_springs_free (s);
+}
+
 static gboolean
 moves (guint i)
 {
@@ -271,5 +334,6 @@ main (int argc, char **argv)
   g_test_add_func ("/face/shape/points-file", test_points_file);
   g_test_add_func ("/face/springs/pull-back", test_springs_pull_back);
   g_test_add_func ("/face/springs/estimate", test_springs_estimate);
+  g_test_add_func ("/face/springs/follow", test_springs_follow);
   return g_test_run ();
 }

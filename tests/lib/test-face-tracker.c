@@ -941,15 +941,17 @@ test_mouth_amplitude (void)
         "tracked amplitude %.3f of the true one", 1.5 * 0.228 * scene.iod, parts[p].name,
         sg[p] / T, sqrt (vg), slope[p]);
   }
-  /* 4.5 σ: 0.74, 0.88, 0.88 at 640×480 (light mode, a 36 px face:
-   * 0.48, 0.71, 0.87); with measurements taken for slips beyond 3 σ of
-   * the relaxed mesh, as before: 0.54, 0.85, 0.79 (0.33, 0.62, 0.70). The
-   * smaller face is damped more (a lip is a few pixels of texture). */
+  /* Springs that follow the last frame (β 0.5, not on the jaw line): 0.93,
+   * 0.92, 0.89 at 640×480 (light mode, a 36 px face: 0.67, 0.83, 1.01).
+   * Springs that pull to the rest shape, outliers at 4.5 σ: 0.74, 0.88,
+   * 0.88 (0.48, 0.71, 0.87); outliers at 3 σ: 0.54, 0.85, 0.79 (0.33, 0.62,
+   * 0.70). The smaller face is damped more (a lip is a few pixels of
+   * texture). The inner lips' bound fails with the rest-shape springs. */
   {
     const gboolean light = vp_test_light ();
 
-    g_assert_cmpfloat (slope[0], >, light ? 0.42 : 0.65);
-    g_assert_cmpfloat (slope[1], >, light ? 0.66 : 0.80);
+    g_assert_cmpfloat (slope[0], >, light ? 0.58 : 0.85);
+    g_assert_cmpfloat (slope[1], >, light ? 0.76 : 0.85);
     g_assert_cmpfloat (slope[2], >, light ? 0.80 : 0.83);
   }
   for (guint p = 0; p < 3; p++)
