@@ -33,7 +33,7 @@
 #define SPRING_FLOOR     0.006  /* added to every estimate */
 #define SPRING_HORIZON   300    /* frames of memory */
 #define SPRING_EVERY     30     /* re-estimate this often */
-#define SPRING_FOLLOW    0.5    /* springs follow the last frame this much (not the jaw line) */
+#define SPRING_FOLLOW    0.45   /* springs follow the last frame this much (not the jaw line) */
 #define KEY_MAX_ROTATION 0.17   /* radians (~10°) */
 #define KEY_MAX_SCALE    1.15
 #define KEY_MIN_NCC      0.80

@@ -941,8 +941,8 @@ test_mouth_amplitude (void)
         "tracked amplitude %.3f of the true one", 1.5 * 0.228 * scene.iod, parts[p].name,
         sg[p] / T, sqrt (vg), slope[p]);
   }
-  /* Springs that follow the last frame (β 0.5, not on the jaw line): 0.93,
-   * 0.92, 0.89 at 640×480 (light mode, a 36 px face: 0.67, 0.83, 1.01).
+  /* Springs that follow the last frame (β 0.45, not on the jaw line): 0.91,
+   * 0.91, 0.85 at 640×480 (light mode, a 36 px face: 0.65, 0.82, 1.05).
    * Springs that pull to the rest shape, outliers at 4.5 σ: 0.74, 0.88,
    * 0.88 (0.48, 0.71, 0.87); outliers at 3 σ: 0.54, 0.85, 0.79 (0.33, 0.62,
    * 0.70). The smaller face is damped more (a lip is a few pixels of
