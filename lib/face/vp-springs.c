@@ -212,6 +212,13 @@ vp_springs_set_follow (VpSprings *s, double follow, const gboolean *anchored)
 }
 
 void
+vp_springs_forget_last (VpSprings *s)
+{
+  for (guint e = 0; e < s->edges->len; e++)
+    g_array_index (s->edges, Edge, e).has_last = FALSE;
+}
+
+void
 vp_springs_restart (VpSprings *s, const double *shape)
 {
   for (guint e = 0; e < s->edges->len; e++)

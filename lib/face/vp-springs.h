@@ -11,11 +11,13 @@
  * that never change (nose, eye corners) are stiff and lips are soft.
  * Relaxation minimises, in pixels,
  *
- *   Σ_i w_i |x_i − z_i|²  +  Σ_e |x_j − x_i − s R r_e|² / (s² σ_e²)
+ *   Σ_i w_i |x_i − z_i|²  +  Σ_e |x_j − x_i − s R t_e|² / (s² σ_e²)
  *
  * over the points x, given tracker measurements z with inverse variances
  * w (px⁻²) and the head pose (s, R) — a sparse linear least-squares
- * problem, solved exactly. */
+ * problem, solved exactly. The target t_e is r_e, or with
+ * vp_springs_set_follow the blend (1 − β) r_e + β v_e with the edge as last
+ * observed. */
 #pragma once
 
 #include <glib.h>
@@ -59,13 +61,19 @@ void vp_springs_reestimate (VpSprings *springs, double prior_frames);
  * towards (1 − β) r_e + β v_e, v_e the edge as last observed
  * (vp_springs_observe), instead of towards r_e. So a deformation that builds
  * up over frames (a mouth opening) is resisted by the share 1 − β of the
- * spring only, not shrunk towards the rest shape by all of it, while a
+ * spring only, not shrunk towards the rest shape by all of it. The price: a
+ * slip that builds up slowly, or is held, is resisted by that share only
+ * too (its steady state is the plain mesh's with σ_e / √(1 − β)); a
  * measurement that jumps away from the last frame still departs from both
  * targets. Edges touching an anchored point (n flags, NULL: none) keep
  * β = 0: points whose measurements can slide along an edge of the image
  * (the jaw line) need the rest shape to hold them. follow is clamped to
  * [0, 0.99]; 0 (the default) is the plain mesh. Kept over restarts. */
 void vp_springs_set_follow (VpSprings *springs, double follow, const gboolean *anchored);
+/* Forgets the last observed edges (a face found again after a loss, which
+ * may look different): until the next vp_springs_observe the springs pull
+ * to the rest vectors only. vp_springs_restart does this too. */
+void vp_springs_forget_last (VpSprings *springs);
 /* Forgets the statistics and restarts from shape (a new face). */
 void vp_springs_restart (VpSprings *springs, const double *shape);
 
@@ -77,8 +85,9 @@ void vp_springs_restart (VpSprings *springs, const double *shape);
 gboolean vp_springs_relax (VpSprings *springs, const VpPose *pose, const double *z,
                            const double *w, double *x);
 
-/* The spring energy of image points x under pose, Σ_e |…|² / (s² σ_e²),
- * divided by the number of edges (≈ 2 for a shape the statistics expect). */
+/* The spring energy of image points x under pose against the rest vectors
+ * (t_e = r_e whatever the follow share), Σ_e |…|² / (s² σ_e²), divided by
+ * the number of edges (≈ 2 for a shape the statistics expect). */
 double vp_springs_energy (const VpSprings *springs, const VpPose *pose, const double *x);
 
 G_END_DECLS

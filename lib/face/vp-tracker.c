@@ -521,6 +521,8 @@ start_face (VpTracker *t)
 
   t->steps = 0;
   t->agreement = 1.0;
+  /* the last frame's edges may be another face's, or an old expression */
+  vp_springs_forget_last (t->springs);
   if (vp_springs_n_observed (t->springs) >= SPRING_EVERY)
     return;
   if (vp_shape_pose (t->x, t->mean_all, t->n, &p, t->tmp))

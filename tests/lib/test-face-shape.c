@@ -259,6 +259,52 @@ test_springs_follow (void)
   vp_springs_free (s);
 }
 
+/* A slip that is held settles, under springs that follow, where the plain
+ * mesh with σ / √(1 − β) puts it: following frees slow articulation and
+ * weakens the pull-back of slow slips by the same share. Still pulled back
+ * part of the way; more than that only with the plain springs. */
+static void
+test_springs_follow_slip (void)
+{
+  const double *mean = vp_layout_ibug68_mean ();
+  const double sigma = 0.05, beta = 0.45;
+  VpPose pose = { 320, 240, 50, 0.1 };
+  VpSprings *s = vp_springs_new (mean, N, 4, sigma, 0.0);
+  VpSprings *soft = vp_springs_new (mean, N, 4, sigma / sqrt (1 - beta), 0.0);
+  VpSprings *plain = vp_springs_new (mean, N, 4, sigma, 0.0);
+  double img[2 * N], z[2 * N], w[N], x[2 * N], ref[2 * N], x0[2 * N], shape[2 * N];
+  double moved, moved0, slipped;
+
+  vp_pose_apply (&pose, mean, N, img);
+  memcpy (z, img, sizeof z);
+  z[2 * 48] += 6;
+  z[2 * 48 + 1] -= 2;
+  for (guint i = 0; i < N; i++)
+    w[i] = 4;
+  w[48] = 0.5;
+  vp_springs_set_follow (s, beta, NULL);
+  for (guint it = 0; it < 400; it++) {
+    g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+    vp_pose_remove (&pose, x, N, shape);
+    vp_springs_observe (s, shape, 300);
+  }
+  g_assert_true (vp_springs_relax (soft, &pose, z, w, ref));
+  g_assert_cmpfloat (max_diff (x, ref, 2 * N), <, 1e-6);
+  g_assert_true (vp_springs_relax (plain, &pose, z, w, x0));
+  moved = hypot (x[2 * 48] - img[2 * 48], x[2 * 48 + 1] - img[2 * 48 + 1]);
+  moved0 = hypot (x0[2 * 48] - img[2 * 48], x0[2 * 48 + 1] - img[2 * 48 + 1]);
+  slipped = hypot (6, 2);
+  g_assert_cmpfloat (moved0, <, moved);
+  g_assert_cmpfloat (moved, <, 0.8 * slipped);
+  /* found again (forget_last): the first relaxation is the plain mesh's */
+  vp_springs_forget_last (s);
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  g_assert_cmpfloat (max_diff (x, x0, 2 * N), <, 1e-9);
+  vp_springs_free (s);
+  vp_springs_free (soft);
+  vp_springs_free (plain);
+}
+
 static gboolean
 moves (guint i)
 {
@@ -335,5 +381,6 @@ main (int argc, char **argv)
   g_test_add_func ("/face/springs/pull-back", test_springs_pull_back);
   g_test_add_func ("/face/springs/estimate", test_springs_estimate);
   g_test_add_func ("/face/springs/follow", test_springs_follow);
+  g_test_add_func ("/face/springs/follow-slip", test_springs_follow_slip);
   return g_test_run ();
 }
