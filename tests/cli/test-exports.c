@@ -329,6 +329,25 @@ test_state_tsv_roundtrip (void)
   g_assert_cmpuint (vp_state_track_n_frames (back), ==, 40);
 }
 
+/* A state track of two parts with every guide column: rows[k] ("frame
+ * \tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower") each followed
+ * by G copies of vals[k]. */
+static gchar *
+guide_tsv (guint G, const char *const *rows, const char *const *vals)
+{
+  GString *s = g_string_new ("frame\tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower");
+
+  for (guint a = 0; a < G; a++)
+    g_string_append_printf (s, "\tg%u", a);
+  for (guint k = 0; rows[k] != NULL; k++) {
+    g_string_append_printf (s, "\n%s", rows[k]);
+    for (guint a = 0; a < G; a++)
+      g_string_append_printf (s, "\t%s", vals[k]);
+  }
+  g_string_append (s, "\n");
+  return g_string_free (s, FALSE);
+}
+
 /* The guide in the state track: written (decoded states, g<k>), read back
  * exactly; a part whose state was edited is keyed to its new state's mean
  * coefficients (NaN without a puppet that fits), the other parts and frames
@@ -410,19 +429,11 @@ test_state_tsv_guide (void)
   /* rows left out: states repeat, guides do not */
   g_clear_pointer (&back, vp_state_track_free);
   {
-    g_autofree gchar *hdr = g_strdup ("frame\tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower");
-    GString *s2 = g_string_new (hdr);
+    static const char *const rows[] = { "0\t0\t8\t0\t8", "3\t1\t9\t1\t9", NULL };
+    static const char *const vals[] = { "0.5", "-" };
+    g_autofree gchar *tsv2 = guide_tsv (G, rows, vals);
 
-    for (guint a = 0; a < G; a++)
-      g_string_append_printf (s2, "\tg%u", a);
-    g_string_append (s2, "\n0\t0\t8\t0\t8");
-    for (guint a = 0; a < G; a++)
-      g_string_append (s2, "\t0.5");
-    g_string_append (s2, "\n3\t1\t9\t1\t9");
-    for (guint a = 0; a < G; a++)
-      g_string_append (s2, "\t-");
-    g_string_append (s2, "\n");
-    back = vp_state_track_read_tsv (s2->str, p, "gap.tsv", &error);
+    back = vp_state_track_read_tsv (tsv2, p, "gap.tsv", &error);
     g_assert_no_error (error);
     g_assert_cmpuint (vp_state_track_n_frames (back), ==, 4);
     g_assert_true (vp_state_track_guide (back, p, 0, got));
@@ -431,24 +442,16 @@ test_state_tsv_guide (void)
     g_assert_true (isnan (got[0]));   /* left out */
     g_assert_true (vp_state_track_guide (back, p, 3, got));
     g_assert_true (isnan (got[G - 1]));   /* "-" */
-    g_string_free (s2, TRUE);
   }
   /* rows left out after an edited row repeat its states but are no keys */
   g_clear_pointer (&back, vp_state_track_free);
   {
-    GString *s2 = g_string_new ("frame\tstate.upper\tstate.lower\tdecoded.upper\tdecoded.lower");
+    static const char *const rows[] = { "0\t2\t8\t0\t8" /* upper edited 0 → 2 */, "3\t1\t9\t1\t9", NULL };
+    static const char *const vals[] = { "0.25", "0.5" };
+    g_autofree gchar *tsv2 = guide_tsv (G, rows, vals);
     guint du = vp_puppet_part_dim (&p->parts[0]);
 
-    for (guint a = 0; a < G; a++)
-      g_string_append_printf (s2, "\tg%u", a);
-    g_string_append (s2, "\n0\t2\t8\t0\t8");   /* upper edited 0 → 2 */
-    for (guint a = 0; a < G; a++)
-      g_string_append (s2, "\t0.25");
-    g_string_append (s2, "\n3\t1\t9\t1\t9");
-    for (guint a = 0; a < G; a++)
-      g_string_append (s2, "\t0.5");
-    g_string_append (s2, "\n");
-    back = vp_state_track_read_tsv (s2->str, p, "gap2.tsv", &error);
+    back = vp_state_track_read_tsv (tsv2, p, "gap2.tsv", &error);
     g_assert_no_error (error);
     g_assert_true (vp_state_track_guide (back, p, 0, got));
     for (guint a = 0; a < G; a++)
@@ -459,7 +462,6 @@ test_state_tsv_guide (void)
       for (guint a = 0; a < G; a++)
         g_assert_true (isnan (got[a]));
     }
-    g_string_free (s2, TRUE);
   }
   /* a puppet whose parts do not make the track's guide cannot key: NaN */
   {
