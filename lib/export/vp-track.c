@@ -1018,6 +1018,24 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
     return NULL;
   }
   run_form = col_start >= 0;
+  {
+    /* a day of frames at most: a typo in a hand-written file ("1e9") must
+     * not allocate gigabytes or run for hours */
+    double max_frames = 24.0 * 3600.0 * puppet->fps_n / puppet->fps_d, need = 0;
+
+    for (guint i = 0; i < rows->len; i++) {
+      const Row *rw = &g_array_index (rows, Row, i);
+
+      need = MAX (need, run_form ? ceil (rw->end * puppet->fps_n / puppet->fps_d - 1e-9)
+          : (double) rw->frame + 1);
+    }
+    if (!(need <= max_frames)) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "%s: the track would be %.0f frames long, more than 24 hours at the puppet's frame rate",
+          name, need);
+      return NULL;
+    }
+  }
   track = vp_state_track_new (puppet->fps_n, puppet->fps_d, n_parts,
       vp_puppet_total_states (puppet), FALSE);
   if (guided)

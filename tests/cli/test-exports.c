@@ -549,6 +549,23 @@ test_state_tsv_edits (void)
   t = vp_state_track_read_tsv ("", p, "empty.tsv", &error);
   g_assert_null (t);
   g_assert_nonnull (strstr (error->message, "empty.tsv"));
+  g_clear_error (&error);
+  /* a typo must not make a track of years: more than 24 hours is an error
+   * (a day at 30000/1001 fps is 2 589 410.6 frames: frame 2 589 409 is the last) */
+  t = vp_state_track_read_tsv ("start\tend\tstate\n0\t1e9\t0\n", p, "long.tsv", &error);
+  g_assert_null (t);
+  g_assert_nonnull (strstr (error->message, "24 hours"));
+  g_clear_error (&error);
+  t = vp_state_track_read_tsv ("frame\tstate\n2000000000\t1\n", p, "long.tsv", &error);
+  g_assert_null (t);
+  g_assert_nonnull (strstr (error->message, "long.tsv"));
+  g_clear_error (&error);
+  t = vp_state_track_read_tsv ("frame\tstate\n2589410\t1\n", p, "day.tsv", &error);
+  g_assert_null (t);
+  g_clear_error (&error);
+  t = vp_state_track_read_tsv ("frame\tstate\n2589409\t1\n", p, "day.tsv", &error);
+  g_assert_no_error (error);
+  g_assert_cmpuint (vp_state_track_n_frames (t), ==, 2589410);
 }
 
 /* ---- trajectories -------------------------------------------------------- */
