@@ -1,7 +1,7 @@
 #!/bin/sh
 # Runs the libFuzzer campaigns (issue 9, docs/reliability.md).
 #   tools/fuzz.sh [SECONDS per target] [TARGET...]
-#     (default 1800 s; targets puppet caps points init-points)
+#     (default 1800 s; targets puppet caps points init-points states)
 # Needs clang-14 and libfuzzer-14-dev (apt-get install clang-14 libfuzzer-14-dev
 # libclang-rt-14-dev). The targets run one after the other, or all at once
 # with FUZZ_PARALLEL=1. Each campaign's libFuzzer log is build-fuzz/fuzz-<target>.log,
@@ -13,7 +13,7 @@ set -eu
 cd "$(dirname "$0")/.."
 secs="${1:-1800}"
 [ $# -gt 0 ] && shift
-targets="${*:-puppet caps points init-points}"
+targets="${*:-puppet caps points init-points states}"
 # Coverage instrumentation for every object, not just the targets: without
 # it libFuzzer sees only the target's own few edges (the first campaign
 # stayed at 15 edges for 4.5 million runs).

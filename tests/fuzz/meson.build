@@ -16,5 +16,7 @@ executable('fuzz-points', 'fuzz-points.c',
   dependencies : [vp_lib_dep], c_args : fuzz_args, link_args : fuzz_args)
 executable('fuzz-init-points', 'fuzz-init-points.c',
   dependencies : [vp_lib_dep], c_args : fuzz_args, link_args : fuzz_args)
+executable('fuzz-states', 'fuzz-states.c',
+  dependencies : [vp_lib_dep], c_args : fuzz_args, link_args : fuzz_args)
 # seed corpora from the project's own writers (no command-line tool needed)
 executable('fuzz-seeds', 'fuzz-seeds.c', dependencies : [vp_lib_dep])

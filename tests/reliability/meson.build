@@ -58,6 +58,7 @@ vp_replay = {
   'caps' : [files('..' / 'fuzz' / 'fuzz-caps.c'), vp_elements_dep],
   'points' : [files('..' / 'fuzz' / 'fuzz-points.c'), vp_lib_dep],
   'init-points' : [files('..' / 'fuzz' / 'fuzz-init-points.c'), vp_lib_dep],
+  'states' : [files('..' / 'fuzz' / 'fuzz-states.c'), vp_lib_dep],
 }
 foreach target, spec : vp_replay
   exe = executable('replay-' + target, [spec[0], replay_main], dependencies : [spec[1]])
