@@ -501,6 +501,19 @@ test_state_tsv_guide (void)
   g_string_free (edited, TRUE);
 }
 
+/* vp_state_track_read_tsv refuses text with an error whose message contains want. */
+static void
+assert_tsv_error (const gchar *text, const VpPuppet *p, const gchar *name, const gchar *want)
+{
+  g_autoptr (GError) error = NULL;
+  VpStateTrack *t = vp_state_track_read_tsv (text, p, name, &error);
+
+  g_assert_null (t);
+  g_assert_nonnull (error);
+  if (strstr (error->message, want) == NULL)
+    g_error ("'%s' does not say '%s'", error->message, want);
+}
+
 static void
 test_state_tsv_edits (void)
 {
@@ -531,38 +544,16 @@ test_state_tsv_edits (void)
   g_clear_pointer (&t, vp_state_track_free);
 
   /* errors name the file and line */
-  t = vp_state_track_read_tsv ("frame\tstate\n0\t1\n1\tnosuchstate\n", p, "bad.tsv", &error);
-  g_assert_null (t);
-  g_assert_nonnull (strstr (error->message, "bad.tsv:3"));
-  g_clear_error (&error);
-  t = vp_state_track_read_tsv ("frame\tstate\n0\t99\n", p, "bad.tsv", &error);
-  g_assert_null (t);
-  g_assert_nonnull (strstr (error->message, "outside"));
-  g_clear_error (&error);
-  t = vp_state_track_read_tsv ("frame\tlabel\n0\topen\n", p, "bad.tsv", &error);
-  g_assert_null (t);
-  g_assert_nonnull (strstr (error->message, "'state'"));
-  g_clear_error (&error);
-  t = vp_state_track_read_tsv ("start\tend\tstate\n1\t0.5\t0\n", p, "bad.tsv", &error);
-  g_assert_null (t);
-  g_clear_error (&error);
-  t = vp_state_track_read_tsv ("", p, "empty.tsv", &error);
-  g_assert_null (t);
-  g_assert_nonnull (strstr (error->message, "empty.tsv"));
-  g_clear_error (&error);
+  assert_tsv_error ("frame\tstate\n0\t1\n1\tnosuchstate\n", p, "bad.tsv", "bad.tsv:3");
+  assert_tsv_error ("frame\tstate\n0\t99\n", p, "bad.tsv", "outside");
+  assert_tsv_error ("frame\tlabel\n0\topen\n", p, "bad.tsv", "'state'");
+  assert_tsv_error ("start\tend\tstate\n1\t0.5\t0\n", p, "bad.tsv", "start < end");
+  assert_tsv_error ("", p, "empty.tsv", "empty.tsv");
   /* a typo must not make a track of years: more than 24 hours is an error
    * (a day at 30000/1001 fps is 2 589 410.6 frames: frame 2 589 409 is the last) */
-  t = vp_state_track_read_tsv ("start\tend\tstate\n0\t1e9\t0\n", p, "long.tsv", &error);
-  g_assert_null (t);
-  g_assert_nonnull (strstr (error->message, "24 hours"));
-  g_clear_error (&error);
-  t = vp_state_track_read_tsv ("frame\tstate\n2000000000\t1\n", p, "long.tsv", &error);
-  g_assert_null (t);
-  g_assert_nonnull (strstr (error->message, "long.tsv"));
-  g_clear_error (&error);
-  t = vp_state_track_read_tsv ("frame\tstate\n2589410\t1\n", p, "day.tsv", &error);
-  g_assert_null (t);
-  g_clear_error (&error);
+  assert_tsv_error ("start\tend\tstate\n0\t1e9\t0\n", p, "long.tsv", "24 hours");
+  assert_tsv_error ("frame\tstate\n2000000000\t1\n", p, "long.tsv", "long.tsv: the track would be");
+  assert_tsv_error ("frame\tstate\n2589410\t1\n", p, "day.tsv", "24 hours");
   t = vp_state_track_read_tsv ("frame\tstate\n2589409\t1\n", p, "day.tsv", &error);
   g_assert_no_error (error);
   g_assert_cmpuint (vp_state_track_n_frames (t), ==, 2589410);
