@@ -158,6 +158,58 @@ vp_cv_gray_set_region (VpCvGray *gray, const VpCvView *view, const VpCvRect *roi
   return TRUE;
 }
 
+/* floor (a / b) for b > 0 */
+static int
+floor_div (int a, int b)
+{
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
+extern "C" gboolean
+vp_cv_gray_set_zoomed (VpCvGray *gray, const VpCvView *view, gint zoom, const VpCvRect *roi,
+    GError **error)
+{
+  g_return_val_if_fail (gray != NULL && view != NULL && zoom >= 1, FALSE);
+  if (zoom == 1)
+    return roi ? vp_cv_gray_set_region (gray, view, roi, error) : vp_cv_gray_set (gray, view, error);
+  if (!check_view (view, error))
+    return FALSE;
+  VP_CV_TRY (error, FALSE, "enlarging a frame",
+    const int W = view->width * zoom, H = view->height * zoom;
+    /* the bicubic kernel reads up to 2 source pixels beyond the region:
+     * with 3 more the region's pixels are the whole frame's */
+    const int margin = 3;
+    cv::Rect src (0, 0, view->width, view->height), dst, want;
+    cv::Mat part, big;
+    bool ok = false;
+
+    if (roi) {
+      int x0 = floor_div (roi->x, zoom) - margin, y0 = floor_div (roi->y, zoom) - margin;
+      int x1 = floor_div (roi->x + roi->width - 1, zoom) + 1 + margin;
+      int y1 = floor_div (roi->y + roi->height - 1, zoom) + 1 + margin;
+
+      src &= cv::Rect (x0, y0, x1 - x0, y1 - y0);
+    }
+    if (gray->mat.rows != H || gray->mat.cols != W || gray->mat.type () != CV_8UC1)
+      gray->mat = roi ? cv::Mat::zeros (H, W, CV_8UC1) : cv::Mat (H, W, CV_8UC1);
+    if (src.width <= 0 || src.height <= 0)
+      return TRUE;
+    dst = cv::Rect (src.x * zoom, src.y * zoom, src.width * zoom, src.height * zoom);
+    want = roi ? dst & cv::Rect (roi->x, roi->y, roi->width, roi->height) : dst;
+    if (want.width <= 0 || want.height <= 0)
+      return TRUE;
+    vp_cv_serial ([&] {
+      ok = convert_region (view, src, part, error);
+      if (ok)
+        cv::resize (part, big, dst.size (), 0, 0, cv::INTER_CUBIC);
+    });
+    if (!ok)
+      return FALSE;
+    big (want - dst.tl ()).copyTo (gray->mat (want));
+  )
+  return TRUE;
+}
+
 extern "C" gint
 vp_cv_gray_width (const VpCvGray *gray)
 {

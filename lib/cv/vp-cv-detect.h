@@ -52,6 +52,13 @@ gboolean  vp_cv_gray_set (VpCvGray *gray, const VpCvView *view, GError **error);
  * where only the pixels round the face are looked at. */
 gboolean  vp_cv_gray_set_region (VpCvGray *gray, const VpCvView *view, const VpCvRect *roi,
                                  GError **error);
+/* Converts the view enlarged zoom times (bicubic; zoom ≥ 1; 1 is
+ * vp_cv_gray_set / _set_region). The source pixel centre x lands on
+ * zoom·x + (zoom − 1)/2. roi, in the enlarged frame's coordinates, or NULL
+ * for all of it: only that region is converted, its pixels exactly those of
+ * the whole enlarged frame; the rest of gray keeps what it held. */
+gboolean  vp_cv_gray_set_zoomed (VpCvGray *gray, const VpCvView *view, gint zoom,
+                                 const VpCvRect *roi, GError **error);
 gint      vp_cv_gray_width (const VpCvGray *gray);
 gint      vp_cv_gray_height (const VpCvGray *gray);
 /* Row-major pixels, *stride bytes per row (for tests and drawing). */

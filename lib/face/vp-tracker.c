@@ -38,10 +38,19 @@
 #define KEY_MAX_SCALE    1.15
 #define KEY_MIN_NCC      0.80
 #define BOX_ITERATIONS   4
+/* Small faces are tracked on the frame enlarged (bicubic) until the face
+ * has at least ZOOM_SCALE pixels per face unit (≈ 50 px between the eye
+ * centres; the constants above were tuned at 36–60 px). On the corpus's
+ * 28 px faces this took the inner-lip slope from 0.38 to 0.63 and the
+ * product trained through facetrack from 0.453 to 0.380 (docs/facetrack.md,
+ * "Small faces"). */
+#define ZOOM_SCALE       32.0
+#define ZOOM_HYSTERESIS  0.9    /* keep the zoom while the face is within this of it */
 
 struct _VpTracker {
   /* configuration */
   gint     face_index, min_face_size;
+  gint     max_zoom;
   double   min_confidence;
   gboolean use_predictor;
   guint    detect_interval;
@@ -52,7 +61,9 @@ struct _VpTracker {
   VpCvLandmarker *lm;
   VpCvFlow       *flow, *flow_mesh;
   VpCvGray       *gray, *prev, *key;
-  gint            width, height;
+  gint            frame_w, frame_h; /* the frames' size */
+  gint            zoom;             /* the frames are tracked enlarged this many times */
+  gint            width, height;    /* the enlarged frames' size: all pixel coordinates below */
 
   guint   n;                /* tracked points */
   guint  *model_ids;        /* per tracked point its predictor point, or NULL */
@@ -86,6 +97,7 @@ struct _VpTracker {
   guint    steps;           /* tracking steps since (re)initialisation */
   gboolean gray_full;       /* gray holds the whole frame (else the tracking region) */
   VpCvRect roi;             /* this frame's tracking region */
+  VpCvRect face_box;        /* the box the face was last started from */
   VpCvRect target_roi;      /* the region of flow's last target */
   gint     roi_w, roi_h;    /* its size (kept while it fits) */
   gboolean target_now;      /* flow's target was set on this frame */
@@ -93,9 +105,11 @@ struct _VpTracker {
   gboolean target_prev;     /* on this frame: flow's previous target is prev */
   double   agreement;       /* the predictor's, at its last measurement (0…1) */
 
-  /* result */
-  double  *res_norm, *res_img;
+  /* result (frame pixels, not enlarged) */
+  double  *res_norm, *res_img, *res_all;
 };
+
+static void zoom_to (VpTracker *t, gint zoom);
 
 void
 vp_tracker_config_init (VpTrackerConfig *c)
@@ -137,6 +151,7 @@ alloc_points (VpTracker *t)
   t->mean_out = g_new0 (double, 2 * t->n_out);
   t->res_norm = g_new0 (double, 2 * t->n_out);
   t->res_img = g_new0 (double, 2 * t->n_out);
+  t->res_all = g_new0 (double, 2 * n);
 }
 
 /* The normalised mean shape of the given iBUG points. */
@@ -186,6 +201,8 @@ vp_tracker_new (const VpTrackerConfig *c, GError **error)
 
   t->face_index = c->face_index;
   t->min_face_size = MAX (c->min_face_size, 0);
+  t->max_zoom = c->max_zoom == 0 ? VP_TRACKER_MAX_ZOOM : CLAMP (c->max_zoom, 1, VP_TRACKER_MAX_ZOOM);
+  t->zoom = 1;
   t->min_confidence = CLAMP (c->min_confidence, 0.0, 1.0);
   t->use_predictor = c->use_predictor;
   t->detect_interval = MAX (c->detect_interval, 1);
@@ -197,7 +214,7 @@ vp_tracker_new (const VpTrackerConfig *c, GError **error)
 
     vp_cv_flow_params_init (&fp);
     fp.window = FLOW_WINDOW;
-    fp.levels = FLOW_LEVELS;
+    fp.levels = FLOW_LEVELS + 2;        /* the pyramid for zoom 3 (zoom_to) */
     fp.keep_previous = TRUE;
     t->flow = vp_cv_flow_new (&fp);
     fp.window = MESH_WINDOW;
@@ -209,6 +226,7 @@ vp_tracker_new (const VpTrackerConfig *c, GError **error)
     g_set_error (error, VP_ERROR, VP_ERROR_FAILED, "out of memory");
     return NULL;
   }
+  vp_cv_flow_set_window (t->flow, FLOW_WINDOW, FLOW_LEVELS);
 
   if (ids == NULL) {
     for (guint i = 0; i < VP_IBUG68_N_POINTS; i++)
@@ -347,6 +365,7 @@ vp_tracker_free (VpTracker *t)
   g_free (t->tmp);
   g_free (t->res_norm);
   g_free (t->res_img);
+  g_free (t->res_all);
   g_free (t);
 }
 
@@ -358,6 +377,7 @@ vp_tracker_reset (VpTracker *t)
   t->init_pending = t->init_points != NULL;
   t->have_rel = FALSE;
   t->target_now = t->target_ok = t->target_prev = FALSE;
+  zoom_to (t, 1);
   vp_springs_restart (t->springs, t->mean_all);
 }
 
@@ -382,7 +402,13 @@ vp_tracker_n_all_points (const VpTracker *t)
 const double *
 vp_tracker_all_points (const VpTracker *t)
 {
-  return t->x;
+  return t->res_all;
+}
+
+gint
+vp_tracker_zoom (const VpTracker *t)
+{
+  return t->zoom;
 }
 
 guint
@@ -418,8 +444,40 @@ static gint
 auto_min_face (const VpTracker *t)
 {
   if (t->min_face_size > 0)
-    return t->min_face_size;
-  return MAX (24, MIN (t->width, t->height) / 12);
+    return t->min_face_size * t->zoom;
+  return MAX (24 * t->zoom, MIN (t->width, t->height) / 12);
+}
+
+/* Tracks on frames enlarged zoom times from now on. The previous-frame
+ * tracks look one pyramid level higher per doubling, so that they still
+ * follow the same motion in frame pixels. */
+static void
+zoom_to (VpTracker *t, gint zoom)
+{
+  t->zoom = zoom;
+  t->width = t->frame_w * zoom;
+  t->height = t->frame_h * zoom;
+  vp_cv_flow_set_window (t->flow, FLOW_WINDOW, FLOW_LEVELS + (zoom > 1) + (zoom > 2));
+}
+
+/* Frame pixels ↔ the enlarged frame's (the pixel centre x lands on
+ * zoom·x + (zoom − 1)/2, as vp_cv_gray_set_zoomed enlarges). */
+static void
+to_source (const VpTracker *t, const double *in, guint n, double *out)
+{
+  const double k = t->zoom, c = 0.5 * (t->zoom - 1);
+
+  for (guint i = 0; i < 2 * n; i++)
+    out[i] = (in[i] - c) / k;
+}
+
+static void
+to_work (const VpTracker *t, const double *in, guint n, double *out)
+{
+  const double k = t->zoom, c = 0.5 * (t->zoom - 1);
+
+  for (guint i = 0; i < 2 * n; i++)
+    out[i] = k * in[i] + c;
 }
 
 /* Predictor points of the face in box, for the tracked points (d, 2n). */
@@ -533,6 +591,7 @@ start_face (VpTracker *t)
 static gboolean
 init_from_box (VpTracker *t, const VpCvRect *r, GError **error)
 {
+  t->face_box = *r;
   if (t->lm) {
     /* the detector's box convention differs from the predictor's: iterate
      * predict → fit the predictor's box to the points → predict */
@@ -608,7 +667,7 @@ init_from_points (VpTracker *t, gint *n_faces, GError **error)
   double x0, y0, x1, y1;
   gint n = 0;
 
-  memcpy (t->x, t->init_points, sizeof (double) * 2 * t->n);
+  to_work (t, t->init_points, t->n, t->x);
   t->init_pending = FALSE;
   /* remember the points relative to a box (the detector's, if it sees the
    * face) for re-initialisation without a predictor */
@@ -978,9 +1037,10 @@ fill_result (VpTracker *t, guint flags, double confidence, VpTrackResult *res)
     res->confidence = 0.0;
     return;
   }
+  to_source (t, t->x, t->n, t->res_all);
   for (guint i = 0; i < t->n_out; i++) {
-    t->res_img[2 * i] = t->x[2 * t->out[i]];
-    t->res_img[2 * i + 1] = t->x[2 * t->out[i] + 1];
+    t->res_img[2 * i] = t->res_all[2 * t->out[i]];
+    t->res_img[2 * i + 1] = t->res_all[2 * t->out[i] + 1];
   }
   if (!vp_shape_pose (t->res_img, t->mean_out, t->n_out, &res->pose, t->res_norm)) {
     vp_pose_init (&res->pose);
@@ -989,7 +1049,7 @@ fill_result (VpTracker *t, guint flags, double confidence, VpTrackResult *res)
   {
     double x0, y0, x1, y1;
 
-    bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
+    bounds_of (t->res_all, t->n, &x0, &y0, &x1, &y1);
     res->box.x = (gint) floor (x0);
     res->box.y = (gint) floor (y0);
     res->box.width = (gint) ceil (x1) - res->box.x;
@@ -1029,18 +1089,74 @@ search (VpTracker *t, const VpCvRect *roi, GError **error)
   return n;
 }
 
+/* The zoom for a face that has just been found: the current one while it
+ * gives the face ZOOM_SCALE pixels per face unit and one less would not
+ * (each within ZOOM_HYSTERESIS), else the least that gives it
+ * ZOOM_HYSTERESIS · ZOOM_SCALE. */
+static gint
+wanted_zoom (const VpTracker *t)
+{
+  double s = t->key_pose.scale / t->zoom;     /* frame pixels per face unit */
+  gint z;
+
+  if (!(s > 0) || !isfinite (s))
+    return t->zoom;
+  if (s * t->zoom >= ZOOM_HYSTERESIS * ZOOM_SCALE
+      && (t->zoom == 1 || s * (t->zoom - 1) < ZOOM_SCALE / ZOOM_HYSTERESIS))
+    return t->zoom;
+  z = (gint) ceil (ZOOM_HYSTERESIS * ZOOM_SCALE / s);
+  return CLAMP (z, 1, t->max_zoom);
+}
+
+/* Tracks at another zoom from this frame on: the frame is converted again,
+ * and the detection box carried over to start the face again in it. */
+static gboolean
+set_zoom (VpTracker *t, gint zoom, const VpCvView *frame, GError **error)
+{
+  double b[4] = { t->face_box.x, t->face_box.y, t->face_box.x + t->face_box.width,
+                  t->face_box.y + t->face_box.height };
+
+  to_source (t, b, 2, b);
+  zoom_to (t, zoom);
+  to_work (t, b, 2, b);
+  t->face_box.x = (gint) lround (b[0]);
+  t->face_box.y = (gint) lround (b[1]);
+  t->face_box.width = MAX ((gint) lround (b[2] - b[0]), 1);
+  t->face_box.height = MAX ((gint) lround (b[3] - b[1]), 1);
+  t->tracking = FALSE;
+  t->roi_w = t->roi_h = 0;
+  t->target_now = t->target_prev = FALSE;
+  t->gray_full = TRUE;
+  return vp_cv_gray_set_zoomed (t->gray, frame, zoom, NULL, error);
+}
+
 gboolean
 vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GError **error)
 {
   guint flags = 0;
   double confidence = 0.0;
+  gboolean from_points = FALSE;
 
   g_return_val_if_fail (t != NULL && frame != NULL && res != NULL, FALSE);
   memset (res, 0, sizeof (*res));
   res->n_faces = -1;
   t->target_prev = t->target_ok;
   t->target_ok = t->target_now = FALSE;
-  if (t->tracking && frame->width == t->width && frame->height == t->height) {
+  if (frame->width != t->frame_w || frame->height != t->frame_h) {
+    if (t->frame_w != 0) {
+      /* a new frame size: the points and keyframe mean nothing any more
+       * (the first frame's points neither) — detect again */
+      t->tracking = FALSE;
+      t->init_pending = FALSE;
+      t->lost_frames = 0;
+    }
+    t->frame_w = frame->width;
+    t->frame_h = frame->height;
+    zoom_to (t, 1);
+  }
+  if (!t->tracking && !t->init_pending && t->zoom != 1)
+    zoom_to (t, 1);     /* a search of the whole frame: at its own size */
+  if (t->tracking) {
     /* only the pixels round the face (with room for the next frame's
      * region too), the rest is not looked at */
     VpCvRect r;
@@ -1050,24 +1166,13 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
     r.y = t->roi.y - REGION_EXTRA;
     r.width = t->roi.width + 2 * REGION_EXTRA;
     r.height = t->roi.height + 2 * REGION_EXTRA;
-    if (!vp_cv_gray_set_region (t->gray, frame, &r, error))
+    if (!vp_cv_gray_set_zoomed (t->gray, frame, t->zoom, &r, error))
       return FALSE;
     t->gray_full = FALSE;
   } else {
-    if (!vp_cv_gray_set (t->gray, frame, error))
+    if (!vp_cv_gray_set_zoomed (t->gray, frame, t->zoom, NULL, error))
       return FALSE;
     t->gray_full = TRUE;
-  }
-  if (frame->width != t->width || frame->height != t->height) {
-    if (t->width != 0) {
-      /* a new frame size: the points and keyframe mean nothing any more
-       * (the first frame's points neither) — detect again */
-      t->tracking = FALSE;
-      t->init_pending = FALSE;
-      t->lost_frames = 0;
-    }
-    t->width = frame->width;
-    t->height = frame->height;
   }
   t->new_key = FALSE;
 
@@ -1085,7 +1190,7 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
       VpCvRect roi;
 
       t->tracking = FALSE;
-      if (!t->gray_full && !vp_cv_gray_set (t->gray, frame, error))
+      if (!t->gray_full && !vp_cv_gray_set_zoomed (t->gray, frame, t->zoom, NULL, error))
         return FALSE;
       t->gray_full = TRUE;
       bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
@@ -1102,6 +1207,7 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
   } else if (t->init_pending) {
     gint n = -1;
 
+    from_points = TRUE;
     if (!init_from_points (t, &n, error))
       return FALSE;
     res->n_faces = n;
@@ -1109,6 +1215,25 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
     res->n_faces = search (t, NULL, error);
     if (res->n_faces < 0)
       return FALSE;
+  }
+  /* a face found on this frame: at the zoom its size wants (once; the
+   * face is found again in the frame converted at that zoom) */
+  if (!(flags & VP_TRACK_FOUND) && t->tracking) {
+    gint z = wanted_zoom (t);
+
+    if (z != t->zoom) {
+      if (!set_zoom (t, z, frame, error))
+        return FALSE;
+      if (from_points) {
+        gint n = -1;
+
+        if (!init_from_points (t, &n, error))
+          return FALSE;
+        res->n_faces = n;
+      } else if (!init_from_box (t, &t->face_box, error)) {
+        return FALSE;
+      }
+    }
   }
   if (!(flags & VP_TRACK_FOUND) && t->tracking) {
     /* (re)initialised on this frame */

@@ -57,7 +57,13 @@ typedef struct {
   double        min_confidence; /* re-detect below this, 0…1 */
   gboolean      use_predictor;  /* combine the predictor while tracking (if loaded) */
   guint         detect_interval;/* while no face is found, detect on every n-th frame */
+  /* Faces smaller than about 50 px between the eyes are tracked on the
+   * frame enlarged up to this many times (0: VP_TRACKER_MAX_ZOOM; 1: never);
+   * the zoom is chosen whenever a face is found. */
+  guint         max_zoom;
 } VpTrackerConfig;
+
+#define VP_TRACKER_MAX_ZOOM 3
 
 /* Defaults: largest face, min_confidence 0.4, predictor on, detect every frame. */
 void vp_tracker_config_init (VpTrackerConfig *config);
@@ -106,6 +112,8 @@ const double *vp_tracker_mean_shape (const VpTracker *tracker);
 /* The spring mesh, for drawing: pairs of indices into all_points. */
 guint         vp_tracker_n_all_points (const VpTracker *tracker);
 const double *vp_tracker_all_points (const VpTracker *tracker);
+/* How many times the frames are enlarged for the face now tracked (1: not). */
+gint          vp_tracker_zoom (const VpTracker *tracker);
 guint         vp_tracker_mesh (const VpTracker *tracker, const guint **pairs);
 
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpTracker, vp_tracker_free)

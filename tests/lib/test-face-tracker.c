@@ -895,19 +895,21 @@ motion_talk (guint t, guint T, VpTestMotion *mo, double *disp, VpTestField *f, d
   g_assert_true (vp_test_field_init (f, ctrl, cd, n, scene.face, 2.2 * iod_src, 3));
 }
 
+/* Tracks the talking sequence (T frames) in the current scene; the tracked
+ * amplitude of the inner lips', outer lips' and chin's opening (regression
+ * slope on the truth) in slope, and the mean landmark error (% of the IOD)
+ * in err if not NULL. */
 static void
-test_mouth_amplitude (void)
+track_talking (VpTracker *t, guint T, double slope[3], double *err)
 {
   static const guint inner[][2] = { { 61, 67 }, { 62, 66 }, { 63, 65 } };
   static const guint outer[][2] = { { 50, 58 }, { 51, 57 }, { 52, 56 } };
   static const guint jaw[][2] = { { 33, 8 }, { 33, 7 }, { 33, 9 } };
   static const struct { const char *name; const guint (*pairs)[2]; } parts[] = {
     { "inner lips", inner }, { "outer lips", outer }, { "chin", jaw } };
-  g_autoptr (VpTracker) t = new_tracker (NULL);
   g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
   g_autoptr (GRand) rand = g_rand_new_with_seed (5);
-  const guint T = vp_test_light () ? 40 : 90;
-  double sg[3] = { 0 }, so[3] = { 0 }, sgg[3] = { 0 }, sgo[3] = { 0 }, slope[3];
+  double sg[3] = { 0 }, so[3] = { 0 }, sgg[3] = { 0 }, sgo[3] = { 0 }, se = 0;
 
   for (guint k = 0; k < T; k++) {
     VpTestMotion mo;
@@ -932,6 +934,9 @@ test_mouth_amplitude (void)
       sgg[p] += g * g;
       sgo[p] += g * o;
     }
+    for (guint i = 0; i < 68; i++)
+      se += hypot (res.image_points[2 * i] - truth[2 * i],
+          res.image_points[2 * i + 1] - truth[2 * i + 1]) / 68;
   }
   for (guint p = 0; p < 3; p++) {
     double vg = sgg[p] / T - (sg[p] / T) * (sg[p] / T), cgo = sgo[p] / T - (sg[p] / T) * (so[p] / T);
@@ -941,27 +946,130 @@ test_mouth_amplitude (void)
         "tracked amplitude %.3f of the true one", 1.5 * 0.228 * scene.iod, parts[p].name,
         sg[p] / T, sqrt (vg), slope[p]);
   }
+  if (err)
+    *err = 100 * se / T / scene.iod;
+}
+
+static void
+test_mouth_amplitude (void)
+{
+  g_autoptr (VpTracker) t = new_tracker (NULL);
+  double slope[3];
+
+  track_talking (t, vp_test_light () ? 40 : 90, slope, NULL);
   /* Springs that follow the last frame (β 0.45, not on the jaw line): 0.91,
-   * 0.91, 0.85 at 640×480 (light mode, a 36 px face: 0.65, 0.82, 1.05).
-   * Springs that pull to the rest shape, outliers at 4.5 σ: 0.74, 0.88,
-   * 0.88 (0.48, 0.71, 0.87); outliers at 3 σ: 0.54, 0.85, 0.79 (0.33, 0.62,
-   * 0.70). The smaller face is damped more (a lip is a few pixels of
-   * texture). The inner lips' bound fails with the rest-shape springs. */
+   * 0.91, 0.85 at 640×480 (light mode, a 36 px face, tracked at zoom 2:
+   * 0.89, 0.93, 0.87; at zoom 1 0.65, 0.82, 1.05). Springs that pull to the
+   * rest shape, outliers at 4.5 σ: 0.74, 0.88, 0.88 (zoom 1: 0.48, 0.71,
+   * 0.87); outliers at 3 σ: 0.54, 0.85, 0.79 (0.33, 0.62, 0.70). The inner
+   * lips' bound fails with the rest-shape springs. */
   {
     const gboolean light = vp_test_light ();
 
-    g_assert_cmpfloat (slope[0], >, light ? 0.58 : 0.85);
-    g_assert_cmpfloat (slope[1], >, light ? 0.76 : 0.85);
+    g_assert_cmpfloat (slope[0], >, light ? 0.80 : 0.85);
+    g_assert_cmpfloat (slope[1], >, light ? 0.85 : 0.85);
     g_assert_cmpfloat (slope[2], >, light ? 0.80 : 0.83);
   }
   for (guint p = 0; p < 3; p++)
     g_assert_cmpfloat (slope[p], <, 1.25);
 }
 
-/* The bridge's previous-frame tracking: from the pyramid kept when that
- * frame was the target (another region of the same size) it finds the
- * known motion, agrees with tracking from the frame itself, and its patch
- * correlation can be had afterwards; mismatched regions are refused. */
+/* A face of 25 px between the eyes (the corpus's are 28) is tracked on the
+ * frame enlarged twice: a lip is then more than a few pixels of texture,
+ * and the tracker's pixel constants (windows, noise, margins) act as at
+ * the sizes they were tuned at. Against the same tracker kept at zoom 1 the
+ * inner lips' amplitude must rise clearly and the error must not grow. */
+static void
+test_small_face (void)
+{
+  const Scene saved = scene;
+  const guint T = vp_test_light () ? 30 : 60;
+  double slope[2][3], err[2];
+
+  scene.width = 320;
+  scene.height = 240;
+  scene.s0 = 0.42;
+  scene.iod = saved.iod * scene.s0 / saved.s0;
+  for (guint z = 0; z < 2; z++) {
+    VpTrackerConfig cfg;
+    g_autoptr (VpTracker) t = NULL;
+
+    vp_tracker_config_init (&cfg);
+    cfg.cascade = VP_TEST_CASCADE;
+    cfg.predictor = VP_TEST_PREDICTOR;
+    cfg.shape_model = model;
+    cfg.max_zoom = z == 0 ? 1 : 0;
+    t = new_tracker (&cfg);
+    g_test_message ("a %.0f px face, %s:", scene.iod, z == 0 ? "max-zoom 1" : "default zoom");
+    track_talking (t, T, slope[z], &err[z]);
+    g_assert_cmpint (vp_tracker_zoom (t), ==, (z == 0 ? 1 : 2));
+    g_test_message ("  mean error %.2f %% of the IOD", err[z]);
+  }
+  scene = saved;
+  g_assert_cmpfloat (slope[1][0], >, slope[0][0] + 0.1);
+  g_assert_cmpfloat (slope[1][0], >, 0.7);
+  g_assert_cmpfloat (slope[1][1], >, 0.8);
+  for (guint p = 0; p < 3; p++)
+    g_assert_cmpfloat (slope[1][p], <, 1.25);
+  g_assert_cmpfloat (err[1], <, err[0] * 1.1);
+  g_assert_cmpfloat (err[1], <, 5.0);
+}
+
+/* The enlarged grey frame: a region converted alone has exactly the whole
+ * enlarged frame's pixels, and the source pixel centre x lands on
+ * zoom·x + (zoom − 1)/2 (a linear ramp is reproduced by the bicubic). */
+static void
+test_zoomed_grey (void)
+{
+  const gint W = 97, H = 61;
+  g_autofree guint8 *px = g_new (guint8, W * H);
+  g_autoptr (GRand) rand = g_rand_new_with_seed (11);
+  VpCvView v = { px, W, H, W, VP_CV_PIXELS_GRAY8 };
+  const VpCvRect rois[] = { { 10, 7, 40, 30 }, { -5, -9, 30, 22 }, { 150, 90, 200, 200 },
+                            { 1, 1, 1, 1 }, { 0, 0, 400, 400 } };
+  GError *error = NULL;
+
+  for (gint zoom = 2; zoom <= 3; zoom++) {
+    VpCvGray *full = vp_cv_gray_new (), *part = vp_cv_gray_new ();
+    const guint8 *pf, *pp;
+    gint sf, sp;
+
+    /* a ramp: the enlarged frame is the ramp at the mapped coordinates */
+    for (gint y = 0; y < H; y++)
+      for (gint x = 0; x < W; x++)
+        px[y * W + x] = (guint8) (20 + x + 2 * y);
+    g_assert_true (vp_cv_gray_set_zoomed (full, &v, zoom, NULL, &error));
+    g_assert_no_error (error);
+    g_assert_cmpint (vp_cv_gray_width (full), ==, zoom * W);
+    g_assert_cmpint (vp_cv_gray_height (full), ==, zoom * H);
+    pf = vp_cv_gray_data (full, &sf);
+    for (gint Y = 2 * zoom; Y < zoom * (H - 2); Y++) {
+      for (gint X = 2 * zoom; X < zoom * (W - 2); X++) {
+        double x = (X - 0.5 * (zoom - 1)) / zoom, y = (Y - 0.5 * (zoom - 1)) / zoom;
+
+        g_assert_cmpfloat (fabs (pf[Y * sf + X] - (20 + x + 2 * y)), <=, 0.51);
+      }
+    }
+    /* texture: regions against the whole */
+    for (gint i = 0; i < W * H; i++)
+      px[i] = (guint8) g_rand_int_range (rand, 0, 256);
+    g_assert_true (vp_cv_gray_set_zoomed (full, &v, zoom, NULL, &error));
+    pf = vp_cv_gray_data (full, &sf);
+    for (guint r = 0; r < G_N_ELEMENTS (rois); r++) {
+      const VpCvRect *q = &rois[r];
+
+      g_assert_true (vp_cv_gray_set_zoomed (part, &v, zoom, q, &error));
+      g_assert_no_error (error);
+      pp = vp_cv_gray_data (part, &sp);
+      for (gint Y = MAX (q->y, 0); Y < MIN (q->y + q->height, zoom * H); Y++)
+        for (gint X = MAX (q->x, 0); X < MIN (q->x + q->width, zoom * W); X++)
+          g_assert_cmpint (pp[Y * sp + X], ==, pf[Y * sf + X]);
+    }
+    vp_cv_gray_free (full);
+    vp_cv_gray_free (part);
+  }
+}
+
 static void
 test_flow_previous (void)
 {
@@ -1083,6 +1191,8 @@ main (int argc, char **argv)
   g_test_add_func ("/face/tracker/errors", test_errors);
   g_test_add_func ("/face/tracker/flow-previous", test_flow_previous);
   g_test_add_func ("/face/tracker/mouth-amplitude", test_mouth_amplitude);
+  g_test_add_func ("/face/tracker/small-face", test_small_face);
+  g_test_add_func ("/face/tracker/zoomed-grey", test_zoomed_grey);
   ret = g_test_run ();
   vp_cv_shape_model_unref (model);
   vp_test_image_free (astro);
