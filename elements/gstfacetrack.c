@@ -64,6 +64,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_face_track_debug);
 #define DEFAULT_FACE_INDEX     -1
 #define DEFAULT_MIN_FACE_SIZE  0
 #define DEFAULT_MIN_CONFIDENCE 0.4
+#define DEFAULT_MAX_ZOOM       VP_TRACKER_MAX_ZOOM
 #define DEFAULT_REFINE         TRUE
 #define DEFAULT_DRAW           FALSE
 #define DEFAULT_MESSAGE        FALSE
@@ -79,6 +80,7 @@ enum {
   PROP_FACE_INDEX,
   PROP_MIN_FACE_SIZE,
   PROP_MIN_CONFIDENCE,
+  PROP_MAX_ZOOM,
   PROP_REFINE,
   PROP_DRAW,
   PROP_MESSAGE,
@@ -232,6 +234,12 @@ gst_face_track_class_init (GstFaceTrackClass *klass)
           "Search for the face again when the tracking confidence falls below this",
           0.0, 1.0, DEFAULT_MIN_CONFIDENCE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_MAX_ZOOM,
+      g_param_spec_uint ("max-zoom", "Maximum zoom",
+          "Track a face with fewer than about 50 pixels between the eyes on the frame enlarged "
+          "up to this many times (the lips follow much better; 1: never enlarge)",
+          1, VP_TRACKER_MAX_ZOOM, DEFAULT_MAX_ZOOM,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_REFINE,
       g_param_spec_boolean ("refine", "Refine",
           "Combine the shape predictor with the point trackers (every fourth frame; "
@@ -288,6 +296,7 @@ gst_face_track_init (GstFaceTrack *self)
   self->layout = g_strdup (DEFAULT_LAYOUT);
   self->face_index = DEFAULT_FACE_INDEX;
   self->min_face_size = DEFAULT_MIN_FACE_SIZE;
+  self->max_zoom = DEFAULT_MAX_ZOOM;
   self->min_confidence = DEFAULT_MIN_CONFIDENCE;
   self->refine = DEFAULT_REFINE;
   self->draw = DEFAULT_DRAW;
@@ -353,6 +362,9 @@ gst_face_track_set_property (GObject *object, guint prop_id, const GValue *value
     case PROP_MIN_CONFIDENCE:
       self->min_confidence = g_value_get_double (value);
       break;
+    case PROP_MAX_ZOOM:
+      self->max_zoom = g_value_get_uint (value);
+      break;
     case PROP_REFINE:
       self->refine = g_value_get_boolean (value);
       break;
@@ -396,6 +408,9 @@ gst_face_track_get_property (GObject *object, guint prop_id, GValue *value, GPar
       break;
     case PROP_MIN_CONFIDENCE:
       g_value_set_double (value, self->min_confidence);
+      break;
+    case PROP_MAX_ZOOM:
+      g_value_set_uint (value, self->max_zoom);
       break;
     case PROP_REFINE:
       g_value_set_boolean (value, self->refine);
@@ -441,6 +456,7 @@ gst_face_track_open (GstFaceTrack *self)
   cfg.face_index = self->face_index;
   cfg.min_face_size = self->min_face_size;
   cfg.min_confidence = self->min_confidence;
+  cfg.max_zoom = self->max_zoom;
   cfg.use_predictor = self->refine;
   GST_OBJECT_UNLOCK (self);
 

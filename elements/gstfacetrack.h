@@ -28,6 +28,7 @@ struct _GstFaceTrack {
   gint     face_index;
   gint     min_face_size;
   gdouble  min_confidence;
+  guint    max_zoom;
   gboolean refine;
   gboolean draw;
   gboolean post_messages;

@@ -16,7 +16,7 @@
  * jitter on a static face with noise σ = 2 (px standard deviation).
  *
  * Usage: bench-facetrack [--frames N] [--static N] [--sizes 640x480,1280x720]
- *                        [--runs R] [--no-facedetect] [--no-dlib] [--no-element]
+ *                        [--runs R] [--max-zoom Z] [--no-facedetect] [--no-dlib] [--no-element]
  * OpenBLAS runs single-threaded, as the plugin sets it.
  * Needs the build's plugin (found through VP_PLUGIN_DIR) and, for the
  * facedetect row, gstreamer1.0-opencv. */
@@ -44,6 +44,7 @@ static gint opt_frames = 120, opt_static = 40, opt_runs = 3, opt_base_runs = 1;
 static gchar *opt_sizes = NULL;
 static gboolean opt_no_facedetect = FALSE, opt_no_dlib = FALSE, opt_no_element = FALSE;
 static gboolean opt_digest = FALSE;
+static gint opt_max_zoom = 0;
 
 static GOptionEntry entries[] = {
   { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the moving sequence", "N" },
@@ -52,6 +53,8 @@ static GOptionEntry entries[] = {
   { "baseline-runs", 0, 0, G_OPTION_ARG_INT, &opt_base_runs,
     "timed runs of facedetect and dlib (slow; best is reported)", "R" },
   { "sizes", 0, 0, G_OPTION_ARG_STRING, &opt_sizes, "frame sizes, e.g. 640x480,1280x720", "LIST" },
+  { "max-zoom", 0, 0, G_OPTION_ARG_INT, &opt_max_zoom, "facetrack's max-zoom (default: the "
+    "tracker's; 1: small faces are not enlarged)", "Z" },
   { "no-facedetect", 0, 0, G_OPTION_ARG_NONE, &opt_no_facedetect, "skip facedetect", NULL },
   { "no-dlib", 0, 0, G_OPTION_ARG_NONE, &opt_no_dlib, "skip per-frame dlib", NULL },
   { "no-element", 0, 0, G_OPTION_ARG_NONE, &opt_no_element, "skip the facetrack element (core only, "
@@ -93,6 +96,7 @@ find_landmarks (void)
   vp_tracker_config_init (&cfg);
   cfg.cascade = VP_TEST_CASCADE;
   cfg.shape_model = model;
+  cfg.max_zoom = (guint) MAX (opt_max_zoom, 0);
   t = vp_tracker_new (&cfg, NULL);
   g_assert (t != NULL);
   place (&mo, 640, 480, 1, 0, 0, 0);
@@ -252,6 +256,8 @@ run_element (const char *name, const Sequence &seq, std::vector<std::vector<doub
      * on stderr when created) */
     if (g_object_class_find_property (G_OBJECT_GET_CLASS (e), "display"))
       g_object_set (e, "display", FALSE, NULL);
+    if (opt_max_zoom > 0 && g_object_class_find_property (G_OBJECT_GET_CLASS (e), "max-zoom"))
+      g_object_set (e, "max-zoom", (guint) opt_max_zoom, NULL);
     h = gst_harness_new_with_element (e, "sink", "src");
     gst_object_unref (e);
     gst_harness_set_src_caps_str (h, caps);
@@ -306,6 +312,7 @@ run_core (const Sequence &seq, double *cpu_fps)
     vp_tracker_config_init (&cfg);
     cfg.cascade = VP_TEST_CASCADE;
     cfg.shape_model = model;
+    cfg.max_zoom = (guint) MAX (opt_max_zoom, 0);
     t = vp_tracker_new (&cfg, NULL);
     GChecksum *sum = g_checksum_new (G_CHECKSUM_SHA256);
     for (size_t k = 0; k < seq.frames.size (); k++) {
