@@ -225,6 +225,56 @@ GST_START_TEST (test_passthrough_and_meta)
 }
 GST_END_TEST;
 
+/* max-zoom: this scene's 36 px face is tracked enlarged by default; with
+ * max-zoom=1 it is not — the points differ, both follow the face. */
+GST_START_TEST (test_max_zoom)
+{
+  g_autofree gchar *caps = caps_string (GST_VIDEO_FORMAT_RGB, W, H);
+  g_autoptr (VpTestImage) im = vp_test_image_new (W, H, 0);
+  const guint T = 4;
+  double pts[2][T][136], err[2] = { 0 }, diff = 0;
+  guint zoom = 0;
+
+  {
+    GstElement *e = gst_element_factory_make ("facetrack", NULL);
+
+    g_object_get (e, "max-zoom", &zoom, NULL);
+    fail_unless_equals_int (zoom, VP_TRACKER_MAX_ZOOM);
+    gst_object_unref (e);
+  }
+  for (guint z = 0; z < 2; z++) {
+    GstHarness *h = z == 0 ? new_harness ("max-zoom", 1u, NULL) : new_harness (NULL, NULL);
+
+    gst_harness_set_src_caps_str (h, caps);
+    for (guint k = 0; k < T; k++) {
+      double truth[136];
+      VpFaceMetaInfo info;
+      GstBuffer *out;
+
+      render (im, k, FALSE, truth);
+      fail_unless_equals_int (gst_harness_push (h, frame_buffer (im, GST_VIDEO_FORMAT_RGB, k)),
+          GST_FLOW_OK);
+      out = gst_harness_pull (h);
+      fail_unless (vp_face_meta_get (out, &info));
+      fail_unless (info.header.flags & VP_FACE_FLAG_FOUND);
+      for (guint i = 0; i < 136; i++)
+        pts[z][k][i] = info.image_points[i];
+      err[z] = MAX (err[z], meta_error (out, truth) / iod);
+      gst_buffer_unref (out);
+    }
+    gst_harness_teardown (h);
+  }
+  for (guint k = 0; k < T; k++)
+    for (guint i = 0; i < 136; i++)
+      diff = MAX (diff, fabs (pts[0][k][i] - pts[1][k][i]));
+  GST_INFO ("worst frame error %.2f%% / %.2f%% IOD, points up to %.2f px apart", 100 * err[0],
+      100 * err[1], diff);
+  fail_unless (err[0] < 0.02 && err[1] < 0.02, "errors %.2f%%, %.2f%% IOD", 100 * err[0],
+      100 * err[1]);
+  fail_unless (diff > 0.01, "max-zoom changed nothing (%.3f px)", diff);
+}
+GST_END_TEST;
+
 /* The face pad: one buffer per video frame with its timestamps; GAP and
  * the found flag cleared while the face is away; back afterwards. */
 GST_START_TEST (test_face_pad_gaps_recovery)
@@ -650,6 +700,7 @@ facetrack_suite (void)
   suite_add_tcase (s, tc);
   tcase_set_timeout (tc, 600);
   tcase_add_test (tc, test_passthrough_and_meta);
+  tcase_add_test (tc, test_max_zoom);
   tcase_add_test (tc, test_face_pad_gaps_recovery);
   tcase_add_test (tc, test_odd_width);
   tcase_add_test (tc, test_formats);
