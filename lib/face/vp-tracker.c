@@ -1130,6 +1130,23 @@ set_zoom (VpTracker *t, gint zoom, const VpCvView *frame, GError **error)
   return vp_cv_gray_set_zoomed (t->gray, frame, zoom, NULL, error);
 }
 
+/* A tracked face whose keyframe was just renewed, at another zoom: its
+ * points carried over, this frame converted again and made the keyframe
+ * (the previous frame's pyramid is of the old zoom: not tracked from). */
+static gboolean
+rezoom_tracking (VpTracker *t, gint zoom, const VpCvView *frame, GError **error)
+{
+  to_source (t, t->x, t->n, t->tmp);
+  zoom_to (t, zoom);
+  to_work (t, t->tmp, t->n, t->x);
+  t->roi_w = t->roi_h = 0;
+  t->target_now = FALSE;
+  t->gray_full = TRUE;
+  if (!vp_cv_gray_set_zoomed (t->gray, frame, zoom, NULL, error))
+    return FALSE;
+  return set_keyframe (t, NULL, error);
+}
+
 gboolean
 vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GError **error)
 {
@@ -1184,6 +1201,14 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
     if (c >= t->min_confidence && c > 0) {
       flags = VP_TRACK_FOUND | VP_TRACK_TRACKED;
       confidence = c;
+      /* the face has grown or shrunk (a keyframe for its new scale): the
+       * zoom it wants now */
+      if (t->new_key) {
+        gint z = wanted_zoom (t);
+
+        if (z != t->zoom && !rezoom_tracking (t, z, frame, error))
+          return FALSE;
+      }
     } else {
       /* lost it: look again round the last position, then everywhere */
       double x0, y0, x1, y1, w, h;

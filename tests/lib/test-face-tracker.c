@@ -1015,6 +1015,52 @@ test_small_face (void)
   g_assert_cmpfloat (err[1], <, 5.0);
 }
 
+/* A face that grows from 25 to 70 px between the eyes and back while being
+ * tracked: the zoom follows it (2 → 1 → 2, chosen again at the keyframes its
+ * scale brings), and every frame stays accurate. */
+static void
+test_zoom_follows (void)
+{
+  const Scene saved = scene;
+  const guint T = vp_test_light () ? 40 : 80;
+  g_autoptr (VpTracker) t = new_tracker (NULL);
+  g_autoptr (VpTestImage) im = NULL;
+  double worst = 0;
+  gint zooms[3] = { 0 };
+
+  scene.width = 320;
+  scene.height = 240;
+  scene.s0 = 0.415;
+  scene.iod = saved.iod * scene.s0 / saved.s0;
+  im = vp_test_image_new (scene.width, scene.height, 0);
+  for (guint k = 0; k < T; k++) {
+    double ph = (double) k / (T - 1), ds = 1.0 + 1.8 * (0.5 - 0.5 * cos (2 * G_PI * ph));
+    double truth[136];
+    VpTestMotion mo;
+    VpTrackResult res;
+
+    place (&mo, ds, 0, 0, 0);
+    vp_test_motion_forward (&mo, scene.src68, NULL, 68, truth);
+    vp_test_render (astro, &mo, 1, im);
+    process (t, im, VP_CV_PIXELS_RGB, &res);
+    g_assert_true (res.flags & VP_TRACK_FOUND);
+    worst = MAX (worst, vp_test_mean_error (res.image_points, truth, 68) / (scene.iod * ds));
+    if (k == 0)
+      zooms[0] = vp_tracker_zoom (t);
+    if (k == T / 2)
+      zooms[1] = vp_tracker_zoom (t);
+    if (k == T - 1)
+      zooms[2] = vp_tracker_zoom (t);
+  }
+  scene = saved;
+  g_test_message ("a face growing from 25 to 70 px and back: zoom %d → %d → %d, worst frame "
+      "%.2f %% of its IOD", zooms[0], zooms[1], zooms[2], 100 * worst);
+  g_assert_cmpint (zooms[0], ==, 2);
+  g_assert_cmpint (zooms[1], ==, 1);
+  g_assert_cmpint (zooms[2], ==, 2);
+  g_assert_cmpfloat (worst, <, 0.02);
+}
+
 /* The enlarged grey frame: a region converted alone has exactly the whole
  * enlarged frame's pixels, and the source pixel centre x lands on
  * zoom·x + (zoom − 1)/2 (a linear ramp is reproduced by the bicubic). */
@@ -1193,6 +1239,7 @@ main (int argc, char **argv)
   g_test_add_func ("/face/tracker/mouth-amplitude", test_mouth_amplitude);
   g_test_add_func ("/face/tracker/small-face", test_small_face);
   g_test_add_func ("/face/tracker/zoomed-grey", test_zoomed_grey);
+  g_test_add_func ("/face/tracker/zoom-follows", test_zoom_follows);
   ret = g_test_run ();
   vp_cv_shape_model_unref (model);
   vp_test_image_free (astro);
