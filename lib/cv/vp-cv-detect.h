@@ -55,8 +55,10 @@ gboolean  vp_cv_gray_set_region (VpCvGray *gray, const VpCvView *view, const VpC
 /* Converts the view enlarged zoom times (bicubic; zoom ≥ 1; 1 is
  * vp_cv_gray_set / _set_region). The source pixel centre x lands on
  * zoom·x + (zoom − 1)/2. roi, in the enlarged frame's coordinates, or NULL
- * for all of it: only that region is converted, its pixels exactly those of
- * the whole enlarged frame; the rest of gray keeps what it held. */
+ * for all of it: only that region is converted; the rest of gray keeps what
+ * it held. A region's pixels are those of the whole enlarged frame: exactly
+ * at zoom 2, within one grey level at zoom 3 (cv::resize's single-precision
+ * source positions round differently far from the region's origin). */
 gboolean  vp_cv_gray_set_zoomed (VpCvGray *gray, const VpCvView *view, gint zoom,
                                  const VpCvRect *roi, GError **error);
 gint      vp_cv_gray_width (const VpCvGray *gray);

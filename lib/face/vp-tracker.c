@@ -39,8 +39,8 @@
 #define KEY_MIN_NCC      0.80
 #define BOX_ITERATIONS   4
 /* Small faces are tracked on the frame enlarged (bicubic) until the face
- * has at least ZOOM_SCALE pixels per face unit (≈ 50 px between the eye
- * centres; the constants above were tuned at 36–60 px). On the corpus's
+ * has at least ZOOM_SCALE pixels per face unit (≈ 50 px between the outer
+ * eye corners; the constants above were tuned at 36–60 px). On the corpus's
  * 28 px faces this took the inner-lip slope from 0.38 to 0.63 and the
  * product trained through facetrack from 0.453 to 0.380 (docs/facetrack.md,
  * "Small faces"). */
@@ -51,6 +51,7 @@ struct _VpTracker {
   /* configuration */
   gint     face_index, min_face_size;
   gint     max_zoom;
+  double   face_spread;     /* the whole face's RMS radius over the tracked points' */
   double   min_confidence;
   gboolean use_predictor;
   guint    detect_interval;
@@ -320,6 +321,25 @@ vp_tracker_new (const VpTrackerConfig *c, GError **error)
           "(init-points)");
     return NULL;
   }
+  /* the zoom is chosen from the size of the face: for a subset of the 68
+   * points (init points of a layout) their spread is scaled to the whole
+   * face's; custom points say nothing of a face's size and are not zoomed */
+  if (t->model_ids != NULL) {
+    const double *mean = vp_layout_ibug68_mean ();
+    g_autofree double *sub = g_new (double, 2 * t->n);
+    VpPose p_all, p_sub;
+
+    for (guint i = 0; i < t->n; i++) {
+      sub[2 * i] = mean[2 * t->model_ids[i]];
+      sub[2 * i + 1] = mean[2 * t->model_ids[i] + 1];
+    }
+    t->face_spread = vp_shape_pose (mean, vp_layout_ibug68_mean (), VP_IBUG68_N_POINTS, &p_all, NULL)
+        && vp_shape_pose (sub, t->mean_all, t->n, &p_sub, NULL) && p_sub.scale > 0
+        ? p_all.scale / p_sub.scale : 1.0;
+  } else {
+    t->face_spread = 1.0;
+    t->max_zoom = 1;
+  }
   build_mesh (t);
   return g_steal_pointer (&t);
 }
@@ -454,6 +474,11 @@ auto_min_face (const VpTracker *t)
 static void
 zoom_to (VpTracker *t, gint zoom)
 {
+  if (zoom != t->zoom) {
+    /* the flow's pyramids and the region's size are of the old zoom */
+    t->target_now = t->target_prev = FALSE;
+    t->roi_w = t->roi_h = 0;
+  }
   t->zoom = zoom;
   t->width = t->frame_w * zoom;
   t->height = t->frame_h * zoom;
@@ -1073,15 +1098,29 @@ observe_springs (VpTracker *t)
 /* Searches the frame for the face: round roi first when given, then all of
  * it. Starts tracking when found. Returns the faces seen, −1 on error. */
 static gint
-search (VpTracker *t, const VpCvRect *roi, GError **error)
+search (VpTracker *t, const VpCvView *frame, const VpCvRect *roi, GError **error)
 {
   VpCvRect face;
   gint n = 0;
 
-  if (roi)
+  if (roi) {
+    /* round the last position: at the zoom the face was tracked at */
+    if (!vp_cv_gray_set_zoomed (t->gray, frame, t->zoom, roi, error))
+      return -1;
     n = detect (t, roi, &face, error);
-  if (n == 0)
+  }
+  if (n == 0) {
+    /* everywhere: at the frame's own size (the zoom is chosen again when
+     * the face is found) */
+    if (t->zoom != 1)
+      zoom_to (t, 1);
+    if (!t->gray_full) {
+      if (!vp_cv_gray_set_zoomed (t->gray, frame, 1, NULL, error))
+        return -1;
+      t->gray_full = TRUE;
+    }
     n = detect (t, NULL, &face, error);
+  }
   if (n > 0 && t->face_index >= n)
     return n;
   if (n > 0 && !init_from_box (t, &face, error))
@@ -1096,7 +1135,8 @@ search (VpTracker *t, const VpCvRect *roi, GError **error)
 static gint
 wanted_zoom (const VpTracker *t)
 {
-  double s = t->key_pose.scale / t->zoom;     /* frame pixels per face unit */
+  /* frame pixels per face unit */
+  double s = t->key_pose.scale * t->face_spread / t->zoom;
   gint z;
 
   if (!(s > 0) || !isfinite (s))
@@ -1113,21 +1153,23 @@ wanted_zoom (const VpTracker *t)
 static gboolean
 set_zoom (VpTracker *t, gint zoom, const VpCvView *frame, GError **error)
 {
-  double b[4] = { t->face_box.x, t->face_box.y, t->face_box.x + t->face_box.width,
-                  t->face_box.y + t->face_box.height };
+  /* (pixel edges scale by the ratio: a frame pixel is zoom² work pixels) */
+  const double r = (double) zoom / t->zoom;
+  VpCvRect *b = &t->face_box, around;
 
-  to_source (t, b, 2, b);
   zoom_to (t, zoom);
-  to_work (t, b, 2, b);
-  t->face_box.x = (gint) lround (b[0]);
-  t->face_box.y = (gint) lround (b[1]);
-  t->face_box.width = MAX ((gint) lround (b[2] - b[0]), 1);
-  t->face_box.height = MAX ((gint) lround (b[3] - b[1]), 1);
+  b->x = (gint) lround (b->x * r);
+  b->y = (gint) lround (b->y * r);
+  b->width = MAX ((gint) lround (b->width * r), 1);
+  b->height = MAX ((gint) lround (b->height * r), 1);
   t->tracking = FALSE;
-  t->roi_w = t->roi_h = 0;
-  t->target_now = t->target_prev = FALSE;
-  t->gray_full = TRUE;
-  return vp_cv_gray_set_zoomed (t->gray, frame, zoom, NULL, error);
+  /* only round the face: the predictor and the keyframe look no further */
+  around.x = b->x - b->width - REGION_EXTRA;
+  around.y = b->y - b->height - REGION_EXTRA;
+  around.width = 3 * b->width + 2 * REGION_EXTRA;
+  around.height = 3 * b->height + 2 * REGION_EXTRA;
+  t->gray_full = FALSE;
+  return vp_cv_gray_set_zoomed (t->gray, frame, zoom, &around, error);
 }
 
 /* A tracked face whose keyframe was just renewed, at another zoom: its
@@ -1139,11 +1181,21 @@ rezoom_tracking (VpTracker *t, gint zoom, const VpCvView *frame, GError **error)
   to_source (t, t->x, t->n, t->tmp);
   zoom_to (t, zoom);
   to_work (t, t->tmp, t->n, t->x);
-  t->roi_w = t->roi_h = 0;
-  t->target_now = FALSE;
-  t->gray_full = TRUE;
-  if (!vp_cv_gray_set_zoomed (t->gray, frame, zoom, NULL, error))
-    return FALSE;
+  {
+    double x0, y0, x1, y1, w, h;
+    VpCvRect around;
+
+    bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
+    w = x1 - x0;
+    h = y1 - y0;
+    around.x = (gint) floor (x0 - w) - REGION_EXTRA;
+    around.y = (gint) floor (y0 - h) - REGION_EXTRA;
+    around.width = (gint) ceil (3 * w) + 2 * REGION_EXTRA;
+    around.height = (gint) ceil (3 * h) + 2 * REGION_EXTRA;
+    t->gray_full = FALSE;
+    if (!vp_cv_gray_set_zoomed (t->gray, frame, zoom, &around, error))
+      return FALSE;
+  }
   return set_keyframe (t, NULL, error);
 }
 
@@ -1215,9 +1267,6 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
       VpCvRect roi;
 
       t->tracking = FALSE;
-      if (!t->gray_full && !vp_cv_gray_set_zoomed (t->gray, frame, t->zoom, NULL, error))
-        return FALSE;
-      t->gray_full = TRUE;
       bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
       w = x1 - x0;
       h = y1 - y0;
@@ -1225,7 +1274,7 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
       roi.y = (gint) (y0 - 1.5 * h);
       roi.width = (gint) (3 * w);
       roi.height = (gint) (3.5 * h);
-      res->n_faces = search (t, &roi, error);
+      res->n_faces = search (t, frame, &roi, error);
       if (res->n_faces < 0)
         return FALSE;
     }
@@ -1237,7 +1286,7 @@ vp_tracker_process (VpTracker *t, const VpCvView *frame, VpTrackResult *res, GEr
       return FALSE;
     res->n_faces = n;
   } else if (t->lost_frames % t->detect_interval == 0 && (t->lm || t->have_rel)) {
-    res->n_faces = search (t, NULL, error);
+    res->n_faces = search (t, frame, NULL, error);
     if (res->n_faces < 0)
       return FALSE;
   }

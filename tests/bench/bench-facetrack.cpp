@@ -527,6 +527,10 @@ main (int argc, char **argv)
     return 2;
   }
   g_option_context_free (ctx);
+  if (opt_max_zoom < 0 || opt_max_zoom > VP_TRACKER_MAX_ZOOM) {
+    g_printerr ("--max-zoom takes 1 to %d (0: the tracker's default)\n", VP_TRACKER_MAX_ZOOM);
+    return 2;
+  }
 #ifdef VP_PLUGIN_DIR
   if (g_getenv ("GST_PLUGIN_PATH_1_0") == NULL && g_file_test (VP_PLUGIN_DIR, G_FILE_TEST_IS_DIR)) {
     g_setenv ("GST_PLUGIN_PATH_1_0", VP_PLUGIN_DIR, TRUE);

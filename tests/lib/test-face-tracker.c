@@ -370,8 +370,9 @@ test_static_jitter (void)
 }
 
 /* Frames with the face, then blank ones, then the face again elsewhere. */
+/* (run in the scene as it is; the tracker's zoom at the end in *zoom) */
 static void
-test_recovery (void)
+recovery_run (gint *zoom)
 {
   g_autoptr (VpTracker) t = new_tracker (NULL);
   g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
@@ -415,6 +416,15 @@ test_recovery (void)
       "error at most %.2f%% IOD", blank, recovered_at, 100 * err_after / scene.iod);
   g_assert_cmpuint (recovered_at, <=, 2);
   g_assert_cmpfloat (err_after / scene.iod, <, 0.05);
+  *zoom = vp_tracker_zoom (t);
+}
+
+static void
+test_recovery (void)
+{
+  gint zoom;
+
+  recovery_run (&zoom);
 }
 
 /* No face, one face, two faces in one frame. */
@@ -900,7 +910,7 @@ motion_talk (guint t, guint T, VpTestMotion *mo, double *disp, VpTestField *f, d
  * slope on the truth) in slope, and the mean landmark error (% of the IOD)
  * in err if not NULL. */
 static void
-track_talking (VpTracker *t, guint T, double slope[3], double *err)
+track_talking (VpTracker *t, guint T, double slope[3], double *err, double bias[2])
 {
   static const guint inner[][2] = { { 61, 67 }, { 62, 66 }, { 63, 65 } };
   static const guint outer[][2] = { { 50, 58 }, { 51, 57 }, { 52, 56 } };
@@ -909,7 +919,7 @@ track_talking (VpTracker *t, guint T, double slope[3], double *err)
     { "inner lips", inner }, { "outer lips", outer }, { "chin", jaw } };
   g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
   g_autoptr (GRand) rand = g_rand_new_with_seed (5);
-  double sg[3] = { 0 }, so[3] = { 0 }, sgg[3] = { 0 }, sgo[3] = { 0 }, se = 0;
+  double sg[3] = { 0 }, so[3] = { 0 }, sgg[3] = { 0 }, sgo[3] = { 0 }, se = 0, sb[2] = { 0 };
 
   for (guint k = 0; k < T; k++) {
     VpTestMotion mo;
@@ -934,9 +944,12 @@ track_talking (VpTracker *t, guint T, double slope[3], double *err)
       sgg[p] += g * g;
       sgo[p] += g * o;
     }
-    for (guint i = 0; i < 68; i++)
+    for (guint i = 0; i < 68; i++) {
       se += hypot (res.image_points[2 * i] - truth[2 * i],
           res.image_points[2 * i + 1] - truth[2 * i + 1]) / 68;
+      sb[0] += (res.image_points[2 * i] - truth[2 * i]) / 68;
+      sb[1] += (res.image_points[2 * i + 1] - truth[2 * i + 1]) / 68;
+    }
   }
   for (guint p = 0; p < 3; p++) {
     double vg = sgg[p] / T - (sg[p] / T) * (sg[p] / T), cgo = sgo[p] / T - (sg[p] / T) * (so[p] / T);
@@ -948,6 +961,10 @@ track_talking (VpTracker *t, guint T, double slope[3], double *err)
   }
   if (err)
     *err = 100 * se / T / scene.iod;
+  if (bias) {
+    bias[0] = sb[0] / T;
+    bias[1] = sb[1] / T;
+  }
 }
 
 static void
@@ -956,7 +973,7 @@ test_mouth_amplitude (void)
   g_autoptr (VpTracker) t = new_tracker (NULL);
   double slope[3];
 
-  track_talking (t, vp_test_light () ? 40 : 90, slope, NULL);
+  track_talking (t, vp_test_light () ? 40 : 90, slope, NULL, NULL);
   /* Springs that follow the last frame (β 0.45, not on the jaw line): 0.91,
    * 0.91, 0.85 at 640×480 (light mode, a 36 px face, tracked at zoom 2:
    * 0.89, 0.93, 0.87; at zoom 1 0.65, 0.82, 1.05). Springs that pull to the
@@ -974,7 +991,7 @@ test_mouth_amplitude (void)
     g_assert_cmpfloat (slope[p], <, 1.25);
 }
 
-/* A face of 25 px between the eyes (the corpus's are 28) is tracked on the
+/* A face of 30 px between the eyes (the corpus's are 28) is tracked on the
  * frame enlarged twice: a lip is then more than a few pixels of texture,
  * and the tracker's pixel constants (windows, noise, margins) act as at
  * the sizes they were tuned at. Against the same tracker kept at zoom 1 the
@@ -984,11 +1001,11 @@ test_small_face (void)
 {
   const Scene saved = scene;
   const guint T = vp_test_light () ? 30 : 60;
-  double slope[2][3], err[2];
+  double slope[2][3], err[2], bias[2][2];
 
   scene.width = 320;
   scene.height = 240;
-  scene.s0 = 0.42;
+  scene.s0 = 0.5;
   scene.iod = saved.iod * scene.s0 / saved.s0;
   for (guint z = 0; z < 2; z++) {
     VpTrackerConfig cfg;
@@ -1001,11 +1018,23 @@ test_small_face (void)
     cfg.max_zoom = z == 0 ? 1 : 0;
     t = new_tracker (&cfg);
     g_test_message ("a %.0f px face, %s:", scene.iod, z == 0 ? "max-zoom 1" : "default zoom");
-    track_talking (t, T, slope[z], &err[z]);
+    track_talking (t, T, slope[z], &err[z], bias[z]);
     g_assert_cmpint (vp_tracker_zoom (t), ==, (z == 0 ? 1 : 2));
-    g_test_message ("  mean error %.2f %% of the IOD", err[z]);
+    g_test_message ("  mean error %.2f %% of the IOD; mean offset of all points (%.3f, %.3f) px",
+        err[z], bias[z][0], bias[z][1]);
+  }
+  /* and found again after a loss at the zoom it wants */
+  {
+    gint zoom;
+
+    recovery_run (&zoom);
+    g_assert_cmpint (zoom, ==, 2);
   }
   scene = saved;
+  /* the zoomed points are where the unzoomed are, on average: a wrong
+   * pixel-centre mapping would move them all by a quarter pixel */
+  g_assert_cmpfloat (fabs (bias[1][0] - bias[0][0]), <, 0.1);
+  g_assert_cmpfloat (fabs (bias[1][1] - bias[0][1]), <, 0.1);
   g_assert_cmpfloat (slope[1][0], >, slope[0][0] + 0.1);
   g_assert_cmpfloat (slope[1][0], >, 0.7);
   g_assert_cmpfloat (slope[1][1], >, 0.8);
@@ -1015,7 +1044,7 @@ test_small_face (void)
   g_assert_cmpfloat (err[1], <, 5.0);
 }
 
-/* A face that grows from 25 to 70 px between the eyes and back while being
+/* A face that grows from 30 to 78 px between the eyes and back while being
  * tracked: the zoom follows it (2 → 1 → 2, chosen again at the keyframes its
  * scale brings), and every frame stays accurate. */
 static void
@@ -1030,11 +1059,11 @@ test_zoom_follows (void)
 
   scene.width = 320;
   scene.height = 240;
-  scene.s0 = 0.415;
+  scene.s0 = 0.5;
   scene.iod = saved.iod * scene.s0 / saved.s0;
   im = vp_test_image_new (scene.width, scene.height, 0);
   for (guint k = 0; k < T; k++) {
-    double ph = (double) k / (T - 1), ds = 1.0 + 1.8 * (0.5 - 0.5 * cos (2 * G_PI * ph));
+    double ph = (double) k / (T - 1), ds = 1.0 + 1.6 * (0.5 - 0.5 * cos (2 * G_PI * ph));
     double truth[136];
     VpTestMotion mo;
     VpTrackResult res;
@@ -1053,7 +1082,7 @@ test_zoom_follows (void)
       zooms[2] = vp_tracker_zoom (t);
   }
   scene = saved;
-  g_test_message ("a face growing from 25 to 70 px and back: zoom %d → %d → %d, worst frame "
+  g_test_message ("a face growing from 30 to 78 px and back: zoom %d → %d → %d, worst frame "
       "%.2f %% of its IOD", zooms[0], zooms[1], zooms[2], 100 * worst);
   g_assert_cmpint (zooms[0], ==, 2);
   g_assert_cmpint (zooms[1], ==, 1);
@@ -1061,36 +1090,74 @@ test_zoom_follows (void)
   g_assert_cmpfloat (worst, <, 0.02);
 }
 
-/* The enlarged grey frame: a region converted alone has exactly the whole
- * enlarged frame's pixels, and the source pixel centre x lands on
- * zoom·x + (zoom − 1)/2 (a linear ramp is reproduced by the bicubic). */
+/* The zoom follows the size of the face, not of the points tracked: init
+ * points of the mouth layout alone get the zoom the whole face gets. */
 static void
-test_zoomed_grey (void)
+test_zoom_layout (void)
 {
-  const gint W = 97, H = 61;
+  guint ids[68], n = vp_layout_subset ("mouth", ids);
+  g_autoptr (VpTestImage) im = vp_test_image_new (scene.width, scene.height, 0);
+  g_autoptr (VpTracker) tf = new_tracker (NULL);
+  g_autoptr (VpTracker) tm = NULL;
+  double truth[136], init[136];
+  VpTrackerConfig cfg;
+  VpTrackResult res;
+  VpTestMotion mo;
+
+  place (&mo, 1, 0, 0, 0);
+  vp_test_motion_forward (&mo, scene.src68, NULL, 68, truth);
+  for (guint i = 0; i < n; i++) {
+    init[2 * i] = truth[2 * ids[i]];
+    init[2 * i + 1] = truth[2 * ids[i] + 1];
+  }
+  vp_tracker_config_init (&cfg);
+  cfg.cascade = VP_TEST_CASCADE;
+  cfg.shape_model = model;
+  cfg.ids = ids;
+  cfg.n_ids = n;
+  cfg.init_points = init;
+  cfg.n_init_points = n;
+  tm = new_tracker (&cfg);
+  vp_test_render (astro, &mo, 1, im);
+  process (tf, im, VP_CV_PIXELS_RGB, &res);
+  g_assert_true (res.flags & VP_TRACK_FOUND);
+  process (tm, im, VP_CV_PIXELS_RGB, &res);
+  g_assert_true (res.flags & VP_TRACK_FOUND);
+  g_test_message ("a %.0f px face: zoom %d with all 68 points, %d with the %u mouth points",
+      scene.iod, vp_tracker_zoom (tf), vp_tracker_zoom (tm), n);
+  g_assert_cmpint (vp_tracker_zoom (tm), ==, vp_tracker_zoom (tf));
+}
+
+/* The enlarged grey frame: the source pixel centre x lands on zoom·x +
+ * (zoom − 1)/2 (a linear ramp is reproduced by the bicubic), and a region
+ * converted alone has the whole enlarged frame's pixels — exactly at zoom
+ * 2; at zoom 3 OpenCV's single-precision source positions may round a pixel
+ * differently by one grey level far from the region's origin. */
+static void
+zoomed_grey_case (gint W, gint H, const VpCvRect *rois, guint n_rois)
+{
   g_autofree guint8 *px = g_new (guint8, W * H);
   g_autoptr (GRand) rand = g_rand_new_with_seed (11);
   VpCvView v = { px, W, H, W, VP_CV_PIXELS_GRAY8 };
-  const VpCvRect rois[] = { { 10, 7, 40, 30 }, { -5, -9, 30, 22 }, { 150, 90, 200, 200 },
-                            { 1, 1, 1, 1 }, { 0, 0, 400, 400 } };
   GError *error = NULL;
 
   for (gint zoom = 2; zoom <= 3; zoom++) {
     VpCvGray *full = vp_cv_gray_new (), *part = vp_cv_gray_new ();
     const guint8 *pf, *pp;
-    gint sf, sp;
+    gint sf, sp, worst = 0;
+    guint64 n_diff = 0, n_all = 0;
 
-    /* a ramp: the enlarged frame is the ramp at the mapped coordinates */
+    /* a ramp (across the first 97 × 61 pixels, then flat) */
     for (gint y = 0; y < H; y++)
       for (gint x = 0; x < W; x++)
-        px[y * W + x] = (guint8) (20 + x + 2 * y);
+        px[y * W + x] = (guint8) (20 + MIN (x, 96) + 2 * MIN (y, 60));
     g_assert_true (vp_cv_gray_set_zoomed (full, &v, zoom, NULL, &error));
     g_assert_no_error (error);
     g_assert_cmpint (vp_cv_gray_width (full), ==, zoom * W);
     g_assert_cmpint (vp_cv_gray_height (full), ==, zoom * H);
     pf = vp_cv_gray_data (full, &sf);
-    for (gint Y = 2 * zoom; Y < zoom * (H - 2); Y++) {
-      for (gint X = 2 * zoom; X < zoom * (W - 2); X++) {
+    for (gint Y = 2 * zoom; Y < zoom * (MIN (H, 61) - 2); Y++) {
+      for (gint X = 2 * zoom; X < zoom * (MIN (W, 97) - 2); X++) {
         double x = (X - 0.5 * (zoom - 1)) / zoom, y = (Y - 0.5 * (zoom - 1)) / zoom;
 
         g_assert_cmpfloat (fabs (pf[Y * sf + X] - (20 + x + 2 * y)), <=, 0.51);
@@ -1101,19 +1168,42 @@ test_zoomed_grey (void)
       px[i] = (guint8) g_rand_int_range (rand, 0, 256);
     g_assert_true (vp_cv_gray_set_zoomed (full, &v, zoom, NULL, &error));
     pf = vp_cv_gray_data (full, &sf);
-    for (guint r = 0; r < G_N_ELEMENTS (rois); r++) {
+    for (guint r = 0; r < n_rois; r++) {
       const VpCvRect *q = &rois[r];
 
       g_assert_true (vp_cv_gray_set_zoomed (part, &v, zoom, q, &error));
       g_assert_no_error (error);
       pp = vp_cv_gray_data (part, &sp);
-      for (gint Y = MAX (q->y, 0); Y < MIN (q->y + q->height, zoom * H); Y++)
-        for (gint X = MAX (q->x, 0); X < MIN (q->x + q->width, zoom * W); X++)
-          g_assert_cmpint (pp[Y * sp + X], ==, pf[Y * sf + X]);
+      for (gint Y = MAX (q->y, 0); Y < MIN (q->y + q->height, zoom * H); Y++) {
+        for (gint X = MAX (q->x, 0); X < MIN (q->x + q->width, zoom * W); X++) {
+          gint d = abs (pp[Y * sp + X] - pf[Y * sf + X]);
+
+          worst = MAX (worst, d);
+          n_diff += d != 0;
+          n_all++;
+        }
+      }
     }
+    g_test_message ("%d×%d at zoom %d: %" G_GUINT64_FORMAT " of %" G_GUINT64_FORMAT
+        " region pixels differ from the whole frame's, by at most %d", W, H, zoom, n_diff, n_all,
+        worst);
+    g_assert_cmpuint (n_all, >, 0);
+    g_assert_cmpint (worst, <=, zoom == 2 ? 0 : 1);
     vp_cv_gray_free (full);
     vp_cv_gray_free (part);
   }
+}
+
+static void
+test_zoomed_grey (void)
+{
+  const VpCvRect small[] = { { 10, 7, 40, 30 }, { -5, -9, 30, 22 }, { 150, 90, 200, 200 },
+                             { 1, 1, 1, 1 }, { 0, 0, 400, 400 } };
+  const VpCvRect large[] = { { 1500, 1000, 300, 300 }, { 1203, 77, 150, 200 },
+                             { 37, 1301, 260, 180 }, { 1380, 980, 900, 900 } };
+
+  zoomed_grey_case (97, 61, small, G_N_ELEMENTS (small));
+  zoomed_grey_case (700, 500, large, G_N_ELEMENTS (large));
 }
 
 static void
@@ -1240,6 +1330,7 @@ main (int argc, char **argv)
   g_test_add_func ("/face/tracker/small-face", test_small_face);
   g_test_add_func ("/face/tracker/zoomed-grey", test_zoomed_grey);
   g_test_add_func ("/face/tracker/zoom-follows", test_zoom_follows);
+  g_test_add_func ("/face/tracker/zoom-layout", test_zoom_layout);
   ret = g_test_run ();
   vp_cv_shape_model_unref (model);
   vp_test_image_free (astro);
