@@ -1016,6 +1016,8 @@ gst_face_track_post (GstFaceTrack *self, GstBuffer *buf, const VpTrackResult *re
       "width", G_TYPE_INT, res->box.width, "height", G_TYPE_INT, res->box.height, NULL);
   if (res->n_faces >= 0)
     gst_structure_set (s, "faces", G_TYPE_INT, res->n_faces, NULL);
+  if (res->flags & VP_TRACK_FOUND)
+    gst_structure_set (s, "zoom", G_TYPE_INT, vp_tracker_zoom (self->tracker), NULL);
   gst_element_post_message (GST_ELEMENT (self), gst_message_new_element (GST_OBJECT (self), s));
 }
 

@@ -575,6 +575,7 @@ GST_START_TEST (test_messages)
     gboolean found;
     guint64 ts, rt;
     gdouble scale;
+    gint zoom;
 
     if (gst_structure_has_name (s, "facetrack")) {
       fail_unless (gst_structure_get_boolean (s, "found", &found));
@@ -585,6 +586,10 @@ GST_START_TEST (test_messages)
       fail_unless (found == (n != 2));
       if (found)
         fail_unless (scale > 5);
+      /* this scene's 36 px face is tracked at zoom 2 (said only while found) */
+      fail_unless_equals_int (gst_structure_get_int (s, "zoom", &zoom), found);
+      if (found)
+        fail_unless_equals_int (zoom, 2);
       n++;
     }
     gst_message_unref (msg);
