@@ -696,6 +696,7 @@ cmd_track (int argc, char **argv)
   const char *cmd = "track";
   g_auto (GStrv) outputs = NULL;
   g_autofree gchar *coords = NULL, *layout = NULL, *init_points = NULL, *draw = NULL;
+  gint max_zoom = 0;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
     { "output", 'o', 0, G_OPTION_ARG_FILENAME_ARRAY, &outputs, "Landmarks to write, repeatable: .csv or .json", "FILE" },
@@ -703,6 +704,7 @@ cmd_track (int argc, char **argv)
     { "layout", 0, 0, G_OPTION_ARG_STRING, &layout, "Point layout (default ibug68)", "NAME" },
     { "init-points", 0, 0, G_OPTION_ARG_FILENAME, &init_points, "Landmarks of the first frame (for faces the detector does not know)", "FILE" },
     { "draw", 0, 0, G_OPTION_ARG_FILENAME, &draw, "Also write the video with the landmarks drawn on it", "VIDEO" },
+    { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, "Track faces smaller than ~50 px between the eyes on the frame enlarged up to Z times (default 3; 1: never)", "Z" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("VIDEO - facial landmarks and head pose of a video");
@@ -745,6 +747,8 @@ cmd_track (int argc, char **argv)
   }
   if (draw != NULL && !video_output_known (cmd, draw))
     return VP_EXIT_USAGE;
+  if (max_zoom != 0 && (max_zoom < 1 || max_zoom > 3))
+    return vp_cli_usage_error (cmd, "--max-zoom takes 1, 2 or 3");
   if (!vp_cli_require (cmd, (const char *const[]) { "facetrack", NULL }))
     return VP_EXIT_FAILURE;
   if (draw != NULL && (rc = encoding_for (cmd, draw, FALSE, &venc, &aenc, &mux)) != VP_EXIT_OK)
@@ -755,7 +759,9 @@ cmd_track (int argc, char **argv)
   track = g_string_new ("facetrack name=track");
   if ((layout && !add_prop (track, cmd, "facetrack", "layout", layout, "--layout"))
       || (init_points && !add_prop (track, cmd, "facetrack", "init-points", init_points, "--init-points"))
-      || (draw && !add_prop (track, cmd, "facetrack", "draw", "true", "--draw"))) {
+      || (draw && !add_prop (track, cmd, "facetrack", "draw", "true", "--draw"))
+      || (max_zoom != 0 && !add_prop (track, cmd, "facetrack", "max-zoom",
+              (const char[]) { (char) ('0' + max_zoom), '\0' }, "--max-zoom"))) {
     g_string_free (track, TRUE);
     return VP_EXIT_USAGE;
   }

@@ -108,6 +108,22 @@ assert j["coordinates"] == "image" and len(j["frames"]) == want
 assert j["frames"][5]["tracked"] is True
 EOF
 "$vp" track film.mkv -o lmn.csv -q
+# --max-zoom 1: this film's small face is tracked unenlarged — other points, as many found
+"$vp" track film.mkv -o lm1.csv --coords image --max-zoom 1 -q
+$PY - "$dir" <<'EOF'
+import csv, sys
+d = sys.argv[1]
+a = list(csv.reader(open(d + "/lm.csv")))[1:]
+b = list(csv.reader(open(d + "/lm1.csv")))[1:]
+assert len(a) == len(b), (len(a), len(b))
+fb = sum(r[2] == "1" for r in b)
+assert fb >= 0.9 * len(b), (fb, len(b))
+diff = max(abs(float(x) - float(y)) for r, q in zip(a, b) if r[2] == q[2] == "1"
+           for x, y in zip(r[8:], q[8:]))
+assert diff > 0.05, diff
+EOF
+if "$vp" track film.mkv -o bad.csv --max-zoom 4 2> err.txt; then fail "--max-zoom 4 accepted"; fi
+grep -q -- "--max-zoom" err.txt || fail "--max-zoom 4: no message"
 # H.264 in MP4 decodes into the tracker too (the face is found in most frames)
 "$vp" track anim.mp4 -o mp4.csv -q
 nm=$(awk -F, 'NR > 1 && $3 == 1' mp4.csv | wc -l)
