@@ -124,8 +124,11 @@ echo "ok: vpviterbi's guide steers vpgeodesic (guide-weight=0 = guide=false, the
 # the portrait deformed by the true face, tracked by the project's tracker
 # and mapped back (calibrated on the portrait at rest); the tracked face
 # must follow the truth: every frame, RMSE well under the motion's own size
-# (the mean face scores about 0.04 face units), and the lip opening
-# following the true one
+# (the mean face scores about 0.04 face units), and the inner lips' opening
+# following the true one closely (r > 0.97) and with more than 0.45 of its
+# amplitude (regression slope). These 28 px faces are tracked at zoom 2:
+# r 0.99, slope 0.55–0.59; unzoomed (max-zoom 1) r is 0.94–0.96 and the
+# slope 0.30–0.35, and both bounds fail (docs/facetrack.md, "Small faces").
 [ -n "$untrack_bin" ] && [ -n "$cli_bin" ] || { echo "FAILED: no vp-untrack / voicepuppet given"; exit 1; }
 "$corpus_bin" -o "$dir/v" --seed 3 --voices 1 --sentences 2 --test-sentences 0 --test-voices 0 \
   --video > /dev/null
@@ -141,10 +144,11 @@ for id in v0_s00 v0_s01; do
       g1 = t[FNR, 140] - t[FNR, 132]; g2 = $140 - $132   # y66 - y62: inner-lip opening
       a += g1; b += g2; aa += g1 * g1; bb += g2 * g2; ab += g1 * g2; n++ }
     END { r = (ab - a * b / n) / sqrt((aa - a * a / n) * (bb - b * b / n))
-      printf "%d %d %.4f %.3f\n", nt, n, sqrt(s / (n * 68)), r }' "$dir/v/$id.csv" "$dir/vu/$id.csv")
+      printf "%d %d %.4f %.3f %.3f\n", nt, n, sqrt(s / (n * 68)), r, (ab - a * b / n) / (aa - a * a / n) }' \
+      "$dir/v/$id.csv" "$dir/vu/$id.csv")
   set -- $line
   [ "$1" -gt 0 ] && [ "$1" = "$2" ] || { echo "FAILED: $id: $2 tracked frames for $1 true ones"; exit 1; }
-  awk -v e="$3" -v r="$4" 'BEGIN { exit !(e < 0.05 && r > 0.7) }' \
-    || { echo "FAILED: $id tracked through video: RMSE $3 face units, lip r $4"; exit 1; }
-  echo "ok: $id tracked through rendered video: $1 frames, RMSE $3 face units, lip r $4"
+  awk -v e="$3" -v r="$4" -v k="$5" 'BEGIN { exit !(e < 0.05 && r > 0.97 && k > 0.45) }' \
+    || { echo "FAILED: $id tracked through video: RMSE $3 face units, lip r $4, lip slope $5"; exit 1; }
+  echo "ok: $id tracked through rendered video: $1 frames, RMSE $3 face units, lip r $4, lip slope $5"
 done
