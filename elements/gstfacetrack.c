@@ -236,7 +236,7 @@ gst_face_track_class_init (GstFaceTrackClass *klass)
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_MAX_ZOOM,
       g_param_spec_uint ("max-zoom", "Maximum zoom",
-          "Track a face with fewer than about 50 pixels between the outer eye corners on the frame enlarged "
+          "Track a face with fewer than about 40 pixels between the outer eye corners on the frame enlarged "
           "up to this many times (the lips follow much better; 1: never enlarge)",
           1, VP_TRACKER_MAX_ZOOM, DEFAULT_MAX_ZOOM,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));

@@ -704,7 +704,7 @@ cmd_track (int argc, char **argv)
     { "layout", 0, 0, G_OPTION_ARG_STRING, &layout, "Point layout (default ibug68)", "NAME" },
     { "init-points", 0, 0, G_OPTION_ARG_FILENAME, &init_points, "Landmarks of the first frame (for faces the detector does not know)", "FILE" },
     { "draw", 0, 0, G_OPTION_ARG_FILENAME, &draw, "Also write the video with the landmarks drawn on it", "VIDEO" },
-    { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, "Track faces smaller than ~50 px between the eyes on the frame enlarged up to Z times (default 3; 1: never)", "Z" },
+    { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, "Track faces smaller than ~40 px between the eyes on the frame enlarged up to Z times (default 3; 1: never)", "Z" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("VIDEO - facial landmarks and head pose of a video");

@@ -39,12 +39,13 @@
 #define KEY_MIN_NCC      0.80
 #define BOX_ITERATIONS   4
 /* Small faces are tracked on the frame enlarged (bicubic) until the face
- * has at least ZOOM_SCALE pixels per face unit (≈ 50 px between the outer
+ * has at least ZOOM_SCALE pixels per face unit (≈ 40 px between the outer
  * eye corners; the constants above were tuned at 36–60 px). On the corpus's
- * 28 px faces this took the inner-lip slope from 0.38 to 0.63 and the
- * product trained through facetrack from 0.453 to 0.380 (docs/facetrack.md,
- * "Small faces"). */
-#define ZOOM_SCALE       32.0
+ * 28 px faces this took the inner-lip slope from 0.38 to 0.62 and the
+ * product trained through facetrack from 0.453 to 0.385 (docs/facetrack.md,
+ * "Small faces"). Not higher: a 47 px face moving fast across a 1080p frame
+ * tracked worse at zoom 2 than at 1 (and was lost in 19 of 120 frames). */
+#define ZOOM_SCALE       26.0
 #define ZOOM_HYSTERESIS  0.9    /* keep the zoom while the face is within this of it */
 
 struct _VpTracker {

@@ -57,7 +57,7 @@ typedef struct {
   double        min_confidence; /* re-detect below this, 0…1 */
   gboolean      use_predictor;  /* combine the predictor while tracking (if loaded) */
   guint         detect_interval;/* while no face is found, detect on every n-th frame */
-  /* Faces with fewer than about 50 px between the outer eye corners are
+  /* Faces with fewer than about 40 px between the outer eye corners are
    * tracked on the frame enlarged up to this many times (0:
    * VP_TRACKER_MAX_ZOOM; 1: never); the zoom is chosen whenever a face is
    * found and at keyframes its scale brings. Custom points are not zoomed. */

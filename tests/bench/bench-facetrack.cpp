@@ -45,6 +45,7 @@ static gchar *opt_sizes = NULL;
 static gboolean opt_no_facedetect = FALSE, opt_no_dlib = FALSE, opt_no_element = FALSE;
 static gboolean opt_digest = FALSE;
 static gint opt_max_zoom = 0;
+static gdouble opt_face_scale = 1.0;
 
 static GOptionEntry entries[] = {
   { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the moving sequence", "N" },
@@ -53,6 +54,8 @@ static GOptionEntry entries[] = {
   { "baseline-runs", 0, 0, G_OPTION_ARG_INT, &opt_base_runs,
     "timed runs of facedetect and dlib (slow; best is reported)", "R" },
   { "sizes", 0, 0, G_OPTION_ARG_STRING, &opt_sizes, "frame sizes, e.g. 640x480,1280x720", "LIST" },
+  { "face-scale", 0, 0, G_OPTION_ARG_DOUBLE, &opt_face_scale, "the face's size relative to the "
+    "default (60 px between the outer eye corners per 480 rows); e.g. 0.25 for a wide shot", "F" },
   { "max-zoom", 0, 0, G_OPTION_ARG_INT, &opt_max_zoom, "facetrack's max-zoom (default: the "
     "tracker's; 1: small faces are not enlarged)", "Z" },
   { "no-facedetect", 0, 0, G_OPTION_ARG_NONE, &opt_no_facedetect, "skip facedetect", NULL },
@@ -135,7 +138,7 @@ render_sequence (gint w, gint h, guint T, gboolean moving)
   Sequence seq;
   VpTestImage *im = vp_test_image_new (w, h, 0);
   GRand *rand = g_rand_new_with_seed (moving ? 1 : 2);
-  double s0 = h / 480.0, ctrl[2 * VP_TEST_MAX_CTRL], cd[2 * VP_TEST_MAX_CTRL];
+  double s0 = opt_face_scale * h / 480.0, ctrl[2 * VP_TEST_MAX_CTRL], cd[2 * VP_TEST_MAX_CTRL];
   const double face_centre[2] = { 224, 140 };
 
   seq.width = w;
@@ -527,6 +530,10 @@ main (int argc, char **argv)
     return 2;
   }
   g_option_context_free (ctx);
+  if (!(opt_face_scale > 0.05 && opt_face_scale <= 4.0)) {
+    g_printerr ("--face-scale takes 0.05 to 4\n");
+    return 2;
+  }
   if (opt_max_zoom < 0 || opt_max_zoom > VP_TRACKER_MAX_ZOOM) {
     g_printerr ("--max-zoom takes 1 to %d (0: the tracker's default)\n", VP_TRACKER_MAX_ZOOM);
     return 2;
