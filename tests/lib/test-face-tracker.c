@@ -1102,7 +1102,7 @@ test_zoom_layout (void)
   const Scene saved = scene;
   guint ids[68], n = vp_layout_subset ("mouth", ids);
 
-  for (guint c = 0; c < 1; c++) {
+  {
     g_autoptr (VpTestImage) im = NULL;
     g_autoptr (VpTracker) tf = new_tracker (NULL);
     g_autoptr (VpTracker) tm = NULL;
@@ -1111,9 +1111,9 @@ test_zoom_layout (void)
     VpTrackResult res;
     VpTestMotion mo;
 
-    scene.width = c == 0 ? 640 : 320;
-    scene.height = c == 0 ? 480 : 240;
-    scene.s0 = c == 0 ? 1.0 : 0.5;
+    scene.width = 640;
+    scene.height = 480;
+    scene.s0 = 1.0;
     scene.iod = saved.iod * scene.s0 / saved.s0;
     im = vp_test_image_new (scene.width, scene.height, 0);
     place (&mo, 1, 0, 0, 0);
@@ -1137,7 +1137,7 @@ test_zoom_layout (void)
     g_assert_true (res.flags & VP_TRACK_FOUND);
     g_test_message ("a %.0f px face: zoom %d with all 68 points, %d with the %u mouth points",
         scene.iod, vp_tracker_zoom (tf), vp_tracker_zoom (tm), n);
-    g_assert_cmpint (vp_tracker_zoom (tf), ==, (c == 0 ? 1 : 2));
+    g_assert_cmpint (vp_tracker_zoom (tf), ==, 1);
     g_assert_cmpint (vp_tracker_zoom (tm), ==, vp_tracker_zoom (tf));
   }
   scene = saved;
