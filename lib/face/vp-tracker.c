@@ -1179,24 +1179,20 @@ set_zoom (VpTracker *t, gint zoom, const VpCvView *frame, GError **error)
 static gboolean
 rezoom_tracking (VpTracker *t, gint zoom, const VpCvView *frame, GError **error)
 {
+  VpCvRect r;
+
   to_source (t, t->x, t->n, t->tmp);
   zoom_to (t, zoom);
   to_work (t, t->tmp, t->n, t->x);
-  {
-    double x0, y0, x1, y1, w, h;
-    VpCvRect around;
-
-    bounds_of (t->x, t->n, &x0, &y0, &x1, &y1);
-    w = x1 - x0;
-    h = y1 - y0;
-    around.x = (gint) floor (x0 - w) - REGION_EXTRA;
-    around.y = (gint) floor (y0 - h) - REGION_EXTRA;
-    around.width = (gint) ceil (3 * w) + 2 * REGION_EXTRA;
-    around.height = (gint) ceil (3 * h) + 2 * REGION_EXTRA;
-    t->gray_full = FALSE;
-    if (!vp_cv_gray_set_zoomed (t->gray, frame, zoom, &around, error))
-      return FALSE;
-  }
+  /* the pixels the next frame's tracking looks at, as every frame does */
+  track_region (t, &r);
+  r.x -= REGION_EXTRA;
+  r.y -= REGION_EXTRA;
+  r.width += 2 * REGION_EXTRA;
+  r.height += 2 * REGION_EXTRA;
+  t->gray_full = FALSE;
+  if (!vp_cv_gray_set_zoomed (t->gray, frame, zoom, &r, error))
+    return FALSE;
   return set_keyframe (t, NULL, error);
 }
 
