@@ -43,8 +43,8 @@
  * eye corners; the constants above were tuned at 36–60 px). On the corpus's
  * 28 px faces this took the inner-lip slope from 0.38 to 0.62 and the
  * product trained through facetrack from 0.453 to 0.385 (docs/facetrack.md,
- * "Small faces"). Not higher: a 47 px face moving fast across a 1080p frame
- * tracked worse at zoom 2 than at 1 (and was lost in 19 of 120 frames). */
+ * "Small faces"). Not higher: over eight sequences 47 px faces gained only
+ * 1–5 % from zoom 2, for 10–40 % of the speed and twice the jitter. */
 #define ZOOM_SCALE       26.0
 #define ZOOM_HYSTERESIS  0.9    /* keep the zoom while the face is within this of it */
 

@@ -16,7 +16,8 @@
  * jitter on a static face with noise σ = 2 (px standard deviation).
  *
  * Usage: bench-facetrack [--frames N] [--static N] [--sizes 640x480,1280x720]
- *                        [--runs R] [--max-zoom Z] [--no-facedetect] [--no-dlib] [--no-element]
+ *                        [--runs R] [--max-zoom Z] [--face-scale F] [--seed S]
+ *                        [--no-facedetect] [--no-dlib] [--no-element] [--digest]
  * OpenBLAS runs single-threaded, as the plugin sets it.
  * Needs the build's plugin (found through VP_PLUGIN_DIR) and, for the
  * facedetect row, gstreamer1.0-opencv. */
@@ -46,6 +47,7 @@ static gboolean opt_no_facedetect = FALSE, opt_no_dlib = FALSE, opt_no_element =
 static gboolean opt_digest = FALSE;
 static gint opt_max_zoom = 0;
 static gdouble opt_face_scale = 1.0;
+static gint opt_seed = 0;
 
 static GOptionEntry entries[] = {
   { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the moving sequence", "N" },
@@ -56,6 +58,8 @@ static GOptionEntry entries[] = {
   { "sizes", 0, 0, G_OPTION_ARG_STRING, &opt_sizes, "frame sizes, e.g. 640x480,1280x720", "LIST" },
   { "face-scale", 0, 0, G_OPTION_ARG_DOUBLE, &opt_face_scale, "the face's size relative to the "
     "default (60 px between the outer eye corners per 480 rows); e.g. 0.25 for a wide shot", "F" },
+  { "seed", 0, 0, G_OPTION_ARG_INT, &opt_seed, "another moving sequence: its motion's phases and "
+    "amplitudes and the noise drawn from this seed (default 0: the documented sequence)", "S" },
   { "max-zoom", 0, 0, G_OPTION_ARG_INT, &opt_max_zoom, "facetrack's max-zoom (default: the "
     "tracker's; 1: small faces are not enlarged)", "Z" },
   { "no-facedetect", 0, 0, G_OPTION_ARG_NONE, &opt_no_facedetect, "skip facedetect", NULL },
@@ -137,9 +141,22 @@ render_sequence (gint w, gint h, guint T, gboolean moving)
 {
   Sequence seq;
   VpTestImage *im = vp_test_image_new (w, h, 0);
-  GRand *rand = g_rand_new_with_seed (moving ? 1 : 2);
+  GRand *rand = g_rand_new_with_seed ((moving ? 1 : 2) + 1000 * (guint32) opt_seed);
   double s0 = opt_face_scale * h / 480.0, ctrl[2 * VP_TEST_MAX_CTRL], cd[2 * VP_TEST_MAX_CTRL];
   const double face_centre[2] = { 224, 140 };
+  /* --seed S ≠ 0: per motion component a phase and an amplitude of 0.6–1.4
+   * times seed 0's, so that results can be averaged over sequences */
+  double phase[6] = { 0 }, amp[6] = { 1, 1, 1, 1, 1, 1 };
+
+  if (opt_seed != 0) {
+    GRand *mr = g_rand_new_with_seed (7919 * (guint32) opt_seed);
+
+    for (guint i = 0; i < 6; i++) {
+      phase[i] = g_rand_double_range (mr, 0, 2 * G_PI);
+      amp[i] = g_rand_double_range (mr, 0.6, 1.4);
+    }
+    g_rand_free (mr);
+  }
 
   seq.width = w;
   seq.height = h;
@@ -151,11 +168,14 @@ render_sequence (gint w, gint h, guint T, gboolean moving)
 
     memset (&field, 0, sizeof field);
     if (moving) {
-      double open = 0.5 - 0.5 * cos (4 * G_PI * ph), raise = 0.5 - 0.5 * cos (6 * G_PI * ph);
+      double open = 0.5 - 0.5 * cos (4 * G_PI * ph + phase[0]);
+      double raise = 0.5 - 0.5 * cos (6 * G_PI * ph + phase[1]);
       guint n = vp_test_expression (src68, open, raise, ctrl, cd);
 
-      place (&mo, w, h, s0 * (1 + 0.08 * sin (2 * G_PI * ph)), 6 * G_PI / 180 * sin (4 * G_PI * ph),
-          0.06 * w * sin (2 * G_PI * ph), 0.03 * h * sin (6 * G_PI * ph));
+      place (&mo, w, h, s0 * (1 + amp[2] * 0.08 * sin (2 * G_PI * ph + phase[2])),
+          amp[3] * 6 * G_PI / 180 * sin (4 * G_PI * ph + phase[3]),
+          amp[4] * 0.06 * w * sin (2 * G_PI * ph + phase[4]),
+          amp[5] * 0.03 * h * sin (6 * G_PI * ph + phase[5]));
       memcpy (disp, cd, sizeof disp);
       vp_test_field_init (&field, ctrl, cd, n, face_centre, 2.2 * vp_test_iod (src68), 3);
       mo.field = &field;
