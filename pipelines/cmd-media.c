@@ -61,6 +61,28 @@ add_prop (GString *s, const char *cmd, const char *factory, const char *prop, co
   return TRUE;
 }
 
+/* --max-zoom of train, dub and track: facetrack's max-zoom (0: not given). */
+#define MAX_ZOOM_HELP "Track faces smaller than ~40 px between the outer eye corners on the frame enlarged up to Z times (default 3; 1: never)"
+
+static gboolean
+max_zoom_valid (const char *cmd, gint max_zoom)
+{
+  if (max_zoom != 0 && (max_zoom < 1 || max_zoom > 3)) {
+    vp_cli_usage_error (cmd, "--max-zoom takes 1, 2 or 3");
+    return FALSE;
+  }
+  return TRUE;
+}
+
+/* Appends facetrack's max-zoom when one was given. */
+static gboolean
+add_max_zoom (GString *s, const char *cmd, gint max_zoom)
+{
+  const char value[2] = { (char) ('0' + max_zoom), '\0' };
+
+  return max_zoom == 0 || add_prop (s, cmd, "facetrack", "max-zoom", value, "--max-zoom");
+}
+
 typedef struct {
   const char *exts;          /* ",mp4,m4v," */
   const char *video[4];      /* encoder candidates (first word is the factory) */
@@ -282,7 +304,7 @@ cmd_train (int argc, char **argv)
   g_autofree gchar *output = NULL, *prior = NULL, *kinds = NULL, *rate = NULL;
   g_autofree gchar *landmarks = NULL, *layout = NULL, *context = NULL;
   gint states = -1, seed = -1, max_it = -1, pca = -1, lpc_order = 0, context_dims = -1;
-  gint network = -1;
+  gint network = -1, max_zoom = 0;
   gdouble pca_var = -1;
   gboolean split = FALSE, pose = FALSE, anneal = FALSE, no_context = FALSE, no_network = FALSE;
   VpCliCommon common = { 0 };
@@ -306,6 +328,7 @@ cmd_train (int argc, char **argv)
     { "kinds", 'k', 0, G_OPTION_ARG_STRING, &kinds, "Voice feature groups (default: vpfeatures' default)", "LIST" },
     { "lpc-order", 0, 0, G_OPTION_ARG_INT, &lpc_order, "LPC order of the voice features (default 18)", "N" },
     { "layout", 0, 0, G_OPTION_ARG_STRING, &layout, "facetrack's point layout (default ibug68)", "NAME" },
+    { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, MAX_ZOOM_HELP, "Z" },
     { "landmarks", 0, 0, G_OPTION_ARG_FILENAME, &landmarks, "Train from a landmark CSV (voicepuppet track, or any tracker in that format) and one sound file instead of video", "CSV" },
     { NULL }
   };
@@ -346,6 +369,10 @@ cmd_train (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--states, --max-iterations and --pca-components must be positive and --pca-variance in (0, 1]");
   if (lpc_order < 0 || lpc_order > 64)
     return vp_cli_usage_error (cmd, "--lpc-order must be between 0 and 64");
+  if (!max_zoom_valid (cmd, max_zoom))
+    return VP_EXIT_USAGE;
+  if (landmarks != NULL && (layout != NULL || max_zoom != 0))
+    return vp_cli_usage_error (cmd, "--layout and --max-zoom are facetrack's: they do not apply to --landmarks");
   if (no_context && (context != NULL || context_dims != -1))
     return vp_cli_usage_error (cmd, "--no-context cannot be combined with --context or --context-dims");
   if (context_dims == 0 || context_dims < -1)
@@ -448,24 +475,22 @@ cmd_train (int argc, char **argv)
     gst_object_unref (pipeline);
   } else {
     g_autofree gchar *layout_prop = NULL;
+    GString *lp = g_string_new (NULL);
 
-    if (layout != NULL) {
-      GString *lp = g_string_new (NULL);
-
-      if (!add_prop (lp, cmd, "facetrack", "layout", layout, "--layout")) {
-        g_string_free (lp, TRUE);
-        g_string_free (train, TRUE);
-        g_string_free (desc, TRUE);
-        return VP_EXIT_USAGE;
-      }
-      layout_prop = g_string_free (lp, FALSE);
+    if ((layout != NULL && !add_prop (lp, cmd, "facetrack", "layout", layout, "--layout"))
+        || !add_max_zoom (lp, cmd, max_zoom)) {
+      g_string_free (lp, TRUE);
+      g_string_free (train, TRUE);
+      g_string_free (desc, TRUE);
+      return VP_EXIT_USAGE;
     }
+    layout_prop = g_string_free (lp, FALSE);
     g_string_append_printf (desc,
         "concat name=video ! queue ! videoconvert ! videorate ! video/x-raw,framerate=%d/%d ! "
         "facetrack name=track%s ! fakesink sync=false  track.face ! queue ! train.face  "
         "concat name=audio ! queue ! audioconvert ! audioresample ! "
         "audio/x-raw,format=F32LE,layout=interleaved,channels=1 ! vpfeatures name=features %s ! "
-        "%s,framerate=%d/%d ! queue ! train.voice  %s", fn, fd, layout_prop ? layout_prop : "",
+        "%s,framerate=%d/%d ! queue ! train.voice  %s", fn, fd, layout_prop,
         props, VP_FEATURES_MEDIA_TYPE, fn, fd, train->str);
     g_string_free (train, TRUE);
     for (int i = 1; i < argc; i++) {
@@ -602,7 +627,7 @@ cmd_dub (int argc, char **argv)
   const char *cmd = "dub";
   g_autofree gchar *output = NULL, *regions = NULL;
   gdouble exaggeration = 1.0, guide_weight = -1;
-  gint latency = 0;
+  gint latency = 0, max_zoom = 0;
   gboolean head = FALSE, weighted = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
@@ -613,6 +638,7 @@ cmd_dub (int argc, char **argv)
     { "weighted", 0, 0, G_OPTION_ARG_NONE, &weighted, "Posterior-weighted synthesis: blend the states by their probability instead of following the single best path (smoother, closer to the truth in docs/results.md)", NULL },
     { "guide-weight", 0, 0, G_OPTION_ARG_DOUBLE, &guide_weight, "How closely the face follows the puppet's voice network next to its states (default: the puppet's, 8; 0: the states alone)", "W" },
     { "head-motion", 0, 0, G_OPTION_ARG_NONE, &head, "Also move the head with the puppet's predicted pose", NULL },
+    { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, MAX_ZOOM_HELP, "Z" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("PUPPET FILM AUDIO - re-animate the face in a video to match new audio");
@@ -620,7 +646,7 @@ cmd_dub (int argc, char **argv)
   g_autofree gchar *chain = NULL, *venc = NULL, *aenc = NULL, *mux = NULL, *film = NULL;
   g_autofree gchar *src = NULL, *uri = NULL;
   g_autoptr (GError) error = NULL;
-  GString *warp, *desc;
+  GString *warp, *track, *desc;
   int rc;
 
   g_option_context_add_main_entries (ctx, entries, NULL);
@@ -642,6 +668,8 @@ cmd_dub (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--guide-weight must be between 0 and 1000000");
   if (latency < 0 || latency > 60000)
     return vp_cli_usage_error (cmd, "--latency must be between 0 and 60000 ms");
+  if (!max_zoom_valid (cmd, max_zoom))
+    return VP_EXIT_USAGE;
   if (!video_output_known (cmd, output))
     return VP_EXIT_USAGE;
   if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
@@ -671,9 +699,16 @@ cmd_dub (int argc, char **argv)
     g_string_free (warp, TRUE);
     return VP_EXIT_USAGE;
   }
+  track = g_string_new ("facetrack name=track");
+  if (!add_max_zoom (track, cmd, max_zoom)) {
+    g_string_free (track, TRUE);
+    g_string_free (warp, TRUE);
+    return VP_EXIT_USAGE;
+  }
   desc = g_string_new (NULL);
   g_string_append_printf (desc, "uridecodebin uri=%s ! %s ! videoconvert ! "
-      "facetrack name=track ! queue ! warp.video  ", film, UNBOUNDED_QUEUE);
+      "%s ! queue ! warp.video  ", film, UNBOUNDED_QUEUE, track->str);
+  g_string_free (track, TRUE);
   if (aenc != NULL)
     g_string_append_printf (desc, "%s ! tee name=voice  voice. ! queue ! %s ! queue ! warp.face  "
         "%s ! %s  voice. ! %s ! %s  %s", src, chain, warp->str, venc, UNBOUNDED_QUEUE, aenc, mux);
@@ -704,7 +739,7 @@ cmd_track (int argc, char **argv)
     { "layout", 0, 0, G_OPTION_ARG_STRING, &layout, "Point layout (default ibug68)", "NAME" },
     { "init-points", 0, 0, G_OPTION_ARG_FILENAME, &init_points, "Landmarks of the first frame (for faces the detector does not know)", "FILE" },
     { "draw", 0, 0, G_OPTION_ARG_FILENAME, &draw, "Also write the video with the landmarks drawn on it", "VIDEO" },
-    { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, "Track faces smaller than ~40 px between the eyes on the frame enlarged up to Z times (default 3; 1: never)", "Z" },
+    { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, MAX_ZOOM_HELP, "Z" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("VIDEO - facial landmarks and head pose of a video");
@@ -747,8 +782,8 @@ cmd_track (int argc, char **argv)
   }
   if (draw != NULL && !video_output_known (cmd, draw))
     return VP_EXIT_USAGE;
-  if (max_zoom != 0 && (max_zoom < 1 || max_zoom > 3))
-    return vp_cli_usage_error (cmd, "--max-zoom takes 1, 2 or 3");
+  if (!max_zoom_valid (cmd, max_zoom))
+    return VP_EXIT_USAGE;
   if (!vp_cli_require (cmd, (const char *const[]) { "facetrack", NULL }))
     return VP_EXIT_FAILURE;
   if (draw != NULL && (rc = encoding_for (cmd, draw, FALSE, &venc, &aenc, &mux)) != VP_EXIT_OK)
@@ -760,8 +795,7 @@ cmd_track (int argc, char **argv)
   if ((layout && !add_prop (track, cmd, "facetrack", "layout", layout, "--layout"))
       || (init_points && !add_prop (track, cmd, "facetrack", "init-points", init_points, "--init-points"))
       || (draw && !add_prop (track, cmd, "facetrack", "draw", "true", "--draw"))
-      || (max_zoom != 0 && !add_prop (track, cmd, "facetrack", "max-zoom",
-              (const char[]) { (char) ('0' + max_zoom), '\0' }, "--max-zoom"))) {
+      || !add_max_zoom (track, cmd, max_zoom)) {
     g_string_free (track, TRUE);
     return VP_EXIT_USAGE;
   }

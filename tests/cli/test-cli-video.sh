@@ -132,17 +132,25 @@ nt=$(($(wc -l < mp4.csv) - 1))
 "$vp" export talk.puppet a.wav -e lmn.csv:5 -o withexpr.csv -q
 
 echo "# dub"
-"$vp" dub talk.puppet film.mkv b.wav -o dubbed.mkv --print-pipeline > log.txt 2> err.txt \
+"$vp" dub talk.puppet film.mkv b.wav -o dubbed.mkv --max-zoom 3 --print-pipeline > log.txt 2> err.txt \
   || { cat err.txt; fail "dub"; }
-grep -q "facetrack name=track" log.txt
+grep -q "facetrack name=track max-zoom=3 " log.txt || fail "dub --max-zoom: not in the pipeline"
+expect_status 2 "$vp" dub talk.puppet film.mkv b.wav -o bad.mkv --max-zoom 4
+grep -q -- "--max-zoom" err.txt || fail "dub --max-zoom 4: no message"
 grep -q "regions=lower" log.txt
 "$vp" track dubbed.mkv -o dubbed.csv -q
 [ $(($(wc -l < dubbed.csv) - 1)) -ge $((want / 2)) ] || fail "dubbed.mkv has too few frames"
 
 echo "# train from video"
-"$vp" train film.mkv film.mkv -o film.puppet --states 6 --max-iterations 8 --print-pipeline \
-  > log.txt 2> err.txt || { cat err.txt; fail "train"; }
+"$vp" train film.mkv film.mkv -o film.puppet --states 6 --max-iterations 8 --max-zoom 3 \
+  --print-pipeline > log.txt 2> err.txt || { cat err.txt; fail "train"; }
 grep -q "concat name=video" log.txt
+grep -q "facetrack name=track max-zoom=3 " log.txt || fail "train --max-zoom: not in the pipeline"
+expect_status 2 "$vp" train film.mkv -o bad.puppet --max-zoom 4
+grep -q -- "--max-zoom" err.txt || fail "train --max-zoom 4: no message"
+expect_status 2 "$vp" train --landmarks lmn.csv a.wav -o bad.puppet --max-zoom 2
+grep -q "do not apply to --landmarks" err.txt || fail "train --landmarks --max-zoom: no message"
+[ ! -e bad.puppet ] || fail "a refused train wrote a puppet"
 grep -q "uridecodebin uri=file://.*name=in2" log.txt
 "$vp" inspect film.puppet > summary.txt
 grep -q "source vptrain" summary.txt
