@@ -43,8 +43,9 @@
  * eye corners; the constants above were tuned at 36–60 px). On the corpus's
  * 28 px faces this took the inner-lip slope from 0.38 to 0.62 and the
  * product trained through facetrack from 0.453 to 0.385 (docs/facetrack.md,
- * "Small faces"). Not higher: over eight sequences 47 px faces gained only
- * 1–5 % from zoom 2, for 10–40 % of the speed and twice the jitter. */
+ * "Small faces"). Not higher: over eight sequences 47 px faces gained 0.7 %
+ * (720p) and 5 % (1080p) from zoom 2, for 9–37 % of the speed and about
+ * twice the jitter. */
 #define ZOOM_SCALE       26.0
 #define ZOOM_HYSTERESIS  0.9    /* keep the zoom while the face is within this of it */
 

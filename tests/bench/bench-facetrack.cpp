@@ -16,7 +16,7 @@
  * jitter on a static face with noise σ = 2 (px standard deviation).
  *
  * Usage: bench-facetrack [--frames N] [--static N] [--sizes 640x480,1280x720]
- *                        [--runs R] [--max-zoom Z] [--face-scale F] [--seed S]
+ *                        [--runs R] [--max-zoom Z] [--face-scale F] [--seed S | --seeds N]
  *                        [--no-facedetect] [--no-dlib] [--no-element] [--digest]
  * OpenBLAS runs single-threaded, as the plugin sets it.
  * Needs the build's plugin (found through VP_PLUGIN_DIR) and, for the
@@ -48,6 +48,7 @@ static gboolean opt_digest = FALSE;
 static gint opt_max_zoom = 0;
 static gdouble opt_face_scale = 1.0;
 static gint opt_seed = 0;
+static gint opt_seeds = 0;
 
 static GOptionEntry entries[] = {
   { "frames", 0, 0, G_OPTION_ARG_INT, &opt_frames, "frames of the moving sequence", "N" },
@@ -58,8 +59,10 @@ static GOptionEntry entries[] = {
   { "sizes", 0, 0, G_OPTION_ARG_STRING, &opt_sizes, "frame sizes, e.g. 640x480,1280x720", "LIST" },
   { "face-scale", 0, 0, G_OPTION_ARG_DOUBLE, &opt_face_scale, "the face's size relative to the "
     "default (60 px between the outer eye corners per 480 rows); e.g. 0.25 for a wide shot", "F" },
-  { "seed", 0, 0, G_OPTION_ARG_INT, &opt_seed, "another moving sequence: its motion's phases and "
-    "amplitudes and the noise drawn from this seed (default 0: the documented sequence)", "S" },
+  { "seed", 0, 0, G_OPTION_ARG_INT, &opt_seed, "other sequences: the moving one's phases and "
+    "amplitudes, and both sequences' noise, drawn from S (default 0: the documented ones)", "S" },
+  { "seeds", 0, 0, G_OPTION_ARG_INT, &opt_seeds, "accuracy only: facetrack's error on the moving "
+    "sequences of seeds 1..N, per seed and their mean (one run each, nothing timed)", "N" },
   { "max-zoom", 0, 0, G_OPTION_ARG_INT, &opt_max_zoom, "facetrack's max-zoom (default: the "
     "tracker's; 1: small faces are not enlarged)", "Z" },
   { "no-facedetect", 0, 0, G_OPTION_ARG_NONE, &opt_no_facedetect, "skip facedetect", NULL },
@@ -554,6 +557,10 @@ main (int argc, char **argv)
     g_printerr ("--face-scale takes 0.05 to 4\n");
     return 2;
   }
+  if (opt_seeds < 0 || opt_seeds > 1000 || (opt_seeds > 0 && opt_seed != 0)) {
+    g_printerr ("--seeds takes 1 to 1000, and not with --seed\n");
+    return 2;
+  }
   if (opt_max_zoom < 0 || opt_max_zoom > VP_TRACKER_MAX_ZOOM) {
     g_printerr ("--max-zoom takes 1 to %d (0: the tracker's default)\n", VP_TRACKER_MAX_ZOOM);
     return 2;
@@ -587,6 +594,41 @@ main (int argc, char **argv)
 
     check_predictor (chk);
     free_sequence (chk);
+  }
+  if (opt_seeds > 0) {
+    /* one sequence decides little near a threshold (docs/facetrack.md,
+     * "Small faces"): the error over several */
+    opt_runs = 1;
+    g_print ("| size | seed | landmark error (%% IOD) | frames with a face |\n|---|---:|---:|---:|\n");
+    for (gchar **sz = sizes; *sz; sz++) {
+      gint w = 0, h = 0;
+      double sum = 0;
+      guint lost = 0;
+
+      if (sscanf (*sz, "%dx%d", &w, &h) != 2 || w < 64 || h < 64)
+        continue;
+      for (gint seed = 1; seed <= opt_seeds; seed++) {
+        std::vector<std::vector<double>> pts;
+        Sequence mov;
+        guint found;
+        double err;
+
+        opt_seed = seed;
+        mov = render_sequence (w, h, opt_frames, TRUE);
+        run_element ("facetrack", mov, &pts, NULL);
+        err = mean_error (pts, mov, &found);
+        g_print ("| %dx%d | %d | %.3f | %u/%d |\n", w, h, seed, err, found, opt_frames);
+        sum += err;
+        lost += (guint) opt_frames - found;
+        free_sequence (mov);
+      }
+      g_print ("| %dx%d | **mean of %d** | **%.3f** | %u frames without a face |\n", w, h,
+          opt_seeds, sum / opt_seeds, lost);
+    }
+    g_strfreev (sizes);
+    vp_cv_shape_model_unref (model);
+    vp_test_image_free (astro);
+    return 0;
   }
   g_print ("| size | method | fps (wall) | fps (per CPU second) | landmark error (%% IOD) | "
       "static jitter (px) | frames with a face |\n");

@@ -16,12 +16,12 @@ cd "$dir"
 
 fail () { echo "FAIL: $*" >&2; exit 1; }
 expect_status () {
-  want=$1; shift
+  want_rc=$1; shift
   set +e
   "$@" > out.txt 2> err.txt
   got=$?
   set -e
-  [ "$got" -eq "$want" ] || { cat out.txt err.txt >&2; fail "'$*' exited $got, expected $want"; }
+  [ "$got" -eq "$want_rc" ] || { cat out.txt err.txt >&2; fail "'$*' exited $got, expected $want_rc"; }
 }
 have () { gst-inspect-1.0 --exists --atleast-version=0.0.0 "$1"; }
 
@@ -123,7 +123,7 @@ diff = max(abs(float(x) - float(y)) for r, q in zip(a, b) if r[2] == q[2] == "1"
 assert diff > 0.05, diff
 EOF
 if "$vp" track film.mkv -o bad.csv --max-zoom 4 2> err.txt; then fail "--max-zoom 4 accepted"; fi
-grep -q -- "--max-zoom" err.txt || fail "--max-zoom 4: no message"
+grep -q -- "--max-zoom takes 1, 2 or 3" err.txt || fail "--max-zoom 4: no message"
 # H.264 in MP4 decodes into the tracker too (the face is found in most frames)
 "$vp" track anim.mp4 -o mp4.csv -q
 nm=$(awk -F, 'NR > 1 && $3 == 1' mp4.csv | wc -l)
@@ -136,7 +136,8 @@ echo "# dub"
   || { cat err.txt; fail "dub"; }
 grep -q "facetrack name=track max-zoom=3 " log.txt || fail "dub --max-zoom: not in the pipeline"
 expect_status 2 "$vp" dub talk.puppet film.mkv b.wav -o bad.mkv --max-zoom 4
-grep -q -- "--max-zoom" err.txt || fail "dub --max-zoom 4: no message"
+grep -q -- "--max-zoom takes 1, 2 or 3" err.txt || fail "dub --max-zoom 4: no message"
+[ ! -e bad.mkv ] || fail "a refused dub wrote a video"
 grep -q "regions=lower" log.txt
 "$vp" track dubbed.mkv -o dubbed.csv -q
 [ $(($(wc -l < dubbed.csv) - 1)) -ge $((want / 2)) ] || fail "dubbed.mkv has too few frames"
@@ -147,9 +148,12 @@ echo "# train from video"
 grep -q "concat name=video" log.txt
 grep -q "facetrack name=track max-zoom=3 " log.txt || fail "train --max-zoom: not in the pipeline"
 expect_status 2 "$vp" train film.mkv -o bad.puppet --max-zoom 4
-grep -q -- "--max-zoom" err.txt || fail "train --max-zoom 4: no message"
-expect_status 2 "$vp" train --landmarks lmn.csv a.wav -o bad.puppet --max-zoom 2
-grep -q "do not apply to --landmarks" err.txt || fail "train --landmarks --max-zoom: no message"
+grep -q -- "--max-zoom takes 1, 2 or 3" err.txt || fail "train --max-zoom 4: no message"
+for o in "--max-zoom 2" "--layout ibug68"; do
+  # shellcheck disable=SC2086
+  expect_status 2 "$vp" train --landmarks lmn.csv a.wav -o bad.puppet $o
+  grep -q "do not apply to --landmarks" err.txt || fail "train --landmarks $o: no message"
+done
 [ ! -e bad.puppet ] || fail "a refused train wrote a puppet"
 grep -q "uridecodebin uri=file://.*name=in2" log.txt
 "$vp" inspect film.puppet > summary.txt
