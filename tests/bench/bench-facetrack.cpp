@@ -539,6 +539,46 @@ free_sequence (Sequence &seq)
   seq.frames.clear ();
 }
 
+/* --seeds N: facetrack's error on the moving sequences of seeds 1..N and
+ * their mean (one sequence decides little near a threshold:
+ * docs/facetrack.md, "Small faces"). A seed without a face in any frame
+ * has no error; it is counted, not averaged. */
+static void
+seeds_table (gchar **sizes)
+{
+  opt_runs = 1;
+  g_print ("| size | seed | landmark error (%% IOD) | frames with a face |\n|---|---:|---:|---:|\n");
+  for (gchar **sz = sizes; *sz; sz++) {
+    gint w = 0, h = 0, with_face = 0;
+    double sum = 0;
+    guint lost = 0;
+
+    if (sscanf (*sz, "%dx%d", &w, &h) != 2 || w < 64 || h < 64)
+      continue;
+    for (gint seed = 1; seed <= opt_seeds; seed++) {
+      std::vector<std::vector<double>> pts;
+      Sequence mov;
+      guint found;
+      double err;
+
+      opt_seed = seed;
+      mov = render_sequence (w, h, opt_frames, TRUE);
+      run_element ("facetrack", mov, &pts, NULL);
+      err = mean_error (pts, mov, &found);
+      g_print ("| %dx%d | %d | %.3f | %u/%d |\n", w, h, seed, err, found, opt_frames);
+      if (found > 0) {
+        sum += err;
+        with_face++;
+      }
+      lost += (guint) opt_frames - found;
+      free_sequence (mov);
+    }
+    g_print ("| %dx%d | **mean of %d** | **%.3f** | %u frames without a face |\n", w, h,
+        with_face, with_face ? sum / with_face : NAN, lost);
+  }
+  opt_seed = 0;
+}
+
 int
 main (int argc, char **argv)
 {
@@ -596,35 +636,7 @@ main (int argc, char **argv)
     free_sequence (chk);
   }
   if (opt_seeds > 0) {
-    /* one sequence decides little near a threshold (docs/facetrack.md,
-     * "Small faces"): the error over several */
-    opt_runs = 1;
-    g_print ("| size | seed | landmark error (%% IOD) | frames with a face |\n|---|---:|---:|---:|\n");
-    for (gchar **sz = sizes; *sz; sz++) {
-      gint w = 0, h = 0;
-      double sum = 0;
-      guint lost = 0;
-
-      if (sscanf (*sz, "%dx%d", &w, &h) != 2 || w < 64 || h < 64)
-        continue;
-      for (gint seed = 1; seed <= opt_seeds; seed++) {
-        std::vector<std::vector<double>> pts;
-        Sequence mov;
-        guint found;
-        double err;
-
-        opt_seed = seed;
-        mov = render_sequence (w, h, opt_frames, TRUE);
-        run_element ("facetrack", mov, &pts, NULL);
-        err = mean_error (pts, mov, &found);
-        g_print ("| %dx%d | %d | %.3f | %u/%d |\n", w, h, seed, err, found, opt_frames);
-        sum += err;
-        lost += (guint) opt_frames - found;
-        free_sequence (mov);
-      }
-      g_print ("| %dx%d | **mean of %d** | **%.3f** | %u frames without a face |\n", w, h,
-          opt_seeds, sum / opt_seeds, lost);
-    }
+    seeds_table (sizes);
     g_strfreev (sizes);
     vp_cv_shape_model_unref (model);
     vp_test_image_free (astro);
