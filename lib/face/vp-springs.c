@@ -2,6 +2,7 @@
 #include "vp-springs.h"
 
 #include <math.h>
+#include <lapacke.h>
 #include <string.h>
 
 #include "core/vp-linalg.h"
@@ -23,8 +24,13 @@ struct _VpSprings {
   GArray *edges;     /* Edge */
   double  prior_var, floor_var;
   guint   n_observed;
-  /* scratch for relax (n×n system) */
-  double *a, *b;
+  /* the relaxation's systems are banded once the points are renumbered
+   * (reverse Cuthill–McKee over the springs): rank[i] is point i's place,
+   * bw the largest |rank[i] − rank[j]| over the springs (17 for the iBUG
+   * mesh, against 53 in iBUG order) */
+  guint  *rank, bw;
+  /* scratch: LAPACK band storage (2 bw + 2 rows × 2n) and right-hand sides */
+  double *ab, *b;
 };
 
 static gboolean
@@ -37,6 +43,85 @@ has_edge (GArray *edges, guint i, guint j)
       return TRUE;
   }
   return FALSE;
+}
+
+/* Reverse Cuthill–McKee: breadth first from a least-connected point,
+ * neighbours by increasing degree, each component in turn, the order
+ * reversed. Fills rank (point → place) and returns the bandwidth. */
+static guint
+order_points (const GArray *edges, guint n, guint *rank)
+{
+  g_autofree guint *deg = g_new0 (guint, n), *start = g_new0 (guint, n + 1);
+  g_autofree guint *adj = g_new (guint, 2 * edges->len + 1), *fill = g_new0 (guint, n);
+  g_autofree guint *queue = g_new (guint, n);
+  g_autofree gboolean *seen = g_new0 (gboolean, n);
+  guint head = 0, tail = 0, bw = 0;
+
+  for (guint e = 0; e < edges->len; e++) {
+    const Edge *ed = &g_array_index (edges, Edge, e);
+
+    deg[ed->i]++;
+    deg[ed->j]++;
+  }
+  for (guint i = 0; i < n; i++)
+    start[i + 1] = start[i] + deg[i];
+  for (guint e = 0; e < edges->len; e++) {
+    const Edge *ed = &g_array_index (edges, Edge, e);
+
+    adj[start[ed->i] + fill[ed->i]++] = ed->j;
+    adj[start[ed->j] + fill[ed->j]++] = ed->i;
+  }
+  while (tail < n) {
+    guint root = n;
+
+    for (guint i = 0; i < n; i++)
+      if (!seen[i] && (root == n || deg[i] < deg[root]))
+        root = i;
+    seen[root] = TRUE;
+    queue[tail++] = root;
+    while (head < tail) {
+      guint p = queue[head++], first = tail;
+
+      for (guint a = start[p]; a < start[p + 1]; a++)
+        if (!seen[adj[a]]) {
+          seen[adj[a]] = TRUE;
+          queue[tail++] = adj[a];
+        }
+      /* this point's new neighbours by degree (insertion sort, stable) */
+      for (guint u = first + 1; u < tail; u++) {
+        guint v = queue[u], w = u;
+
+        while (w > first && deg[queue[w - 1]] > deg[v]) {
+          queue[w] = queue[w - 1];
+          w--;
+        }
+        queue[w] = v;
+      }
+    }
+  }
+  for (guint i = 0; i < n; i++)
+    rank[queue[i]] = n - 1 - i;
+  for (guint e = 0; e < edges->len; e++) {
+    const Edge *ed = &g_array_index (edges, Edge, e);
+    guint a = rank[ed->i], b = rank[ed->j];
+
+    bw = MAX (bw, a > b ? a - b : b - a);
+  }
+  return bw;
+}
+
+/* Adds v at (r, c) of the symmetric banded matrix (LAPACK lower band
+ * storage, column-major, ldab rows); (r, c) and (c, r) are one entry. */
+static inline void
+band_add (double *ab, guint ldab, guint r, guint c, double v)
+{
+  if (r < c) {
+    guint t = r;
+
+    r = c;
+    c = t;
+  }
+  ab[(r - c) + (gsize) c * ldab] += v;
 }
 
 static void
@@ -92,7 +177,9 @@ vp_springs_new (const double *shape, guint n, guint k, double prior_sigma, doubl
       }
     }
   }
-  s->a = g_new (double, (gsize) n * n);
+  s->rank = g_new (guint, n);
+  s->bw = order_points (s->edges, n, s->rank);
+  s->ab = g_new (double, (2 * (gsize) s->bw + 2) * 2 * n);
   s->b = g_new (double, 2 * (gsize) n);
   return s;
 }
@@ -103,7 +190,8 @@ vp_springs_free (VpSprings *s)
   if (s == NULL)
     return;
   g_array_unref (s->edges);
-  g_free (s->a);
+  g_free (s->rank);
+  g_free (s->ab);
   g_free (s->b);
   g_free (s);
 }
@@ -226,12 +314,36 @@ vp_springs_restart (VpSprings *s, const double *shape)
   s->n_observed = 0;
 }
 
+/* The target of edge e in the image, s R ((1 − β) r_e + β v_e). */
+static void
+edge_target (const Edge *ed, double c, double sn, double *vx, double *vy)
+{
+  double f = ed->has_last ? ed->follow : 0.0;
+  double r0 = f > 0 ? (1 - f) * ed->rest[0] + f * ed->last[0] : ed->rest[0];
+  double r1 = f > 0 ? (1 - f) * ed->rest[1] + f * ed->last[1] : ed->rest[1];
+
+  *vx = c * r0 - sn * r1;
+  *vy = sn * r0 + c * r1;
+}
+
+/* Solves the banded SPD system in ab (m unknowns, kd sub-diagonals) for
+ * nrhs right-hand sides in b (m each). */
+static gboolean
+band_solve (double *ab, guint m, guint kd, guint nrhs, double *b)
+{
+  if (!vp_all_finite (ab, (gsize) (kd + 1) * m) || !vp_all_finite (b, (gsize) m * nrhs))
+    return FALSE;
+  return LAPACKE_dpbsv_work (LAPACK_COL_MAJOR, 'L', (lapack_int) m, (lapack_int) kd,
+      (lapack_int) nrhs, ab, (lapack_int) (kd + 1), b, (lapack_int) m) == 0;
+}
+
 gboolean
 vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const double *w,
     double *x)
 {
-  const guint n = s->n;
-  double *a = s->a, *b = s->b;
+  const guint n = s->n, kd = s->bw, ld = kd + 1;
+  const guint *rk = s->rank;
+  double *ab = s->ab, *b = s->b;
   double c, sn, s2;
   gboolean any = FALSE;
 
@@ -240,17 +352,18 @@ vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const doubl
   c = pose->scale * cos (pose->rotation);
   sn = pose->scale * sin (pose->rotation);
   s2 = pose->scale * pose->scale;
-  memset (a, 0, sizeof (double) * n * n);
+  /* one system for both coordinates: columns x and y of b, in rank order */
+  memset (ab, 0, sizeof (double) * ld * n);
   memset (b, 0, sizeof (double) * 2 * n);
   for (guint i = 0; i < n; i++) {
     double wi = isfinite (w[i]) && w[i] > 0 ? w[i] : 0.0;
 
     if (wi > 0 && (!isfinite (z[2 * i]) || !isfinite (z[2 * i + 1])))
       wi = 0.0;
-    a[i * n + i] += wi;
     if (wi > 0) {
-      b[i] += wi * z[2 * i];
-      b[n + i] += wi * z[2 * i + 1];
+      band_add (ab, ld, rk[i], rk[i], wi);
+      b[rk[i]] += wi * z[2 * i];
+      b[n + rk[i]] += wi * z[2 * i + 1];
       any = TRUE;
     }
   }
@@ -258,30 +371,82 @@ vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const doubl
     return FALSE;
   for (guint e = 0; e < s->edges->len; e++) {
     const Edge *ed = &g_array_index (s->edges, Edge, e);
-    double k = 1.0 / (s2 * ed->var);
-    double f = ed->has_last ? ed->follow : 0.0;
-    double r0 = f > 0 ? (1 - f) * ed->rest[0] + f * ed->last[0] : ed->rest[0];
-    double r1 = f > 0 ? (1 - f) * ed->rest[1] + f * ed->last[1] : ed->rest[1];
-    /* the target vector in the image: s R r */
-    double vx = c * r0 - sn * r1, vy = sn * r0 + c * r1;
+    double k = 1.0 / (s2 * ed->var), vx, vy;
+    guint p = rk[ed->i], q = rk[ed->j];
 
-    a[ed->i * n + ed->i] += k;
-    a[ed->j * n + ed->j] += k;
-    a[ed->i * n + ed->j] -= k;
-    a[ed->j * n + ed->i] -= k;
-    b[ed->j] += k * vx;
-    b[ed->i] -= k * vx;
-    b[n + ed->j] += k * vy;
-    b[n + ed->i] -= k * vy;
+    edge_target (ed, c, sn, &vx, &vy);
+    band_add (ab, ld, p, p, k);
+    band_add (ab, ld, q, q, k);
+    band_add (ab, ld, p, q, -k);
+    b[q] += k * vx;
+    b[p] -= k * vx;
+    b[n + q] += k * vy;
+    b[n + p] -= k * vy;
   }
-  /* a is the same for both coordinates: one factorisation, two solves */
-  if (!vp_cholesky (a, n))
+  if (!band_solve (ab, n, kd, 2, b))
     return FALSE;
-  vp_cholesky_solve (a, n, b);
-  vp_cholesky_solve (a, n, b + n);
   for (guint i = 0; i < n; i++) {
-    x[2 * i] = b[i];
-    x[2 * i + 1] = b[n + i];
+    x[2 * i] = b[rk[i]];
+    x[2 * i + 1] = b[n + rk[i]];
+  }
+  return TRUE;
+}
+
+/* The same with a 2 × 2 information matrix per point (h: hxx, hxy, hyy,
+ * px⁻²): one system of 2n unknowns, x and y of each point side by side. */
+gboolean
+vp_springs_relax_info (VpSprings *s, const VpPose *pose, const double *z, const double *h,
+    double *x)
+{
+  const guint n = s->n, m = 2 * n, kd = MAX (2 * s->bw, 1), ld = kd + 1;
+  const guint *rk = s->rank;
+  double *ab = s->ab, *b = s->b;
+  double c, sn, s2;
+  gboolean any = FALSE;
+
+  if (!(pose->scale > 0) || !isfinite (pose->scale) || !isfinite (pose->rotation))
+    return FALSE;
+  c = pose->scale * cos (pose->rotation);
+  sn = pose->scale * sin (pose->rotation);
+  s2 = pose->scale * pose->scale;
+  memset (ab, 0, sizeof (double) * ld * m);
+  memset (b, 0, sizeof (double) * m);
+  for (guint i = 0; i < n; i++) {
+    double hxx = h[3 * i], hxy = h[3 * i + 1], hyy = h[3 * i + 2];
+    guint u = 2 * rk[i], v = u + 1;
+
+    if (!(isfinite (hxx) && isfinite (hxy) && isfinite (hyy)) || !(hxx > 0) || !(hyy > 0)
+        || !(hxx * hyy - hxy * hxy > 0) || !isfinite (z[2 * i]) || !isfinite (z[2 * i + 1]))
+      continue;
+    band_add (ab, ld, u, u, hxx);
+    band_add (ab, ld, v, u, hxy);
+    band_add (ab, ld, v, v, hyy);
+    b[u] += hxx * z[2 * i] + hxy * z[2 * i + 1];
+    b[v] += hxy * z[2 * i] + hyy * z[2 * i + 1];
+    any = TRUE;
+  }
+  if (!any)
+    return FALSE;
+  for (guint e = 0; e < s->edges->len; e++) {
+    const Edge *ed = &g_array_index (s->edges, Edge, e);
+    double k = 1.0 / (s2 * ed->var), t[2];
+
+    edge_target (ed, c, sn, &t[0], &t[1]);
+    for (guint d = 0; d < 2; d++) {
+      guint p = 2 * rk[ed->i] + d, q = 2 * rk[ed->j] + d;
+
+      band_add (ab, ld, p, p, k);
+      band_add (ab, ld, q, q, k);
+      band_add (ab, ld, p, q, -k);
+      b[q] += k * t[d];
+      b[p] -= k * t[d];
+    }
+  }
+  if (!band_solve (ab, m, kd, 1, b))
+    return FALSE;
+  for (guint i = 0; i < n; i++) {
+    x[2 * i] = b[2 * rk[i]];
+    x[2 * i + 1] = b[2 * rk[i] + 1];
   }
   return TRUE;
 }

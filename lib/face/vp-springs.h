@@ -84,6 +84,12 @@ void vp_springs_restart (VpSprings *springs, const double *shape);
  * is relaxed by one thread at a time. */
 gboolean vp_springs_relax (VpSprings *springs, const VpPose *pose, const double *z,
                            const double *w, double *x);
+/* The same with a 2 × 2 inverse covariance per point instead of w: h (3n)
+ * holds h_xx, h_xy, h_yy (px⁻², positive definite; a point whose matrix is
+ * not is unmeasured). A track along an edge is precise across it only:
+ * its matrix says so, and the springs place it along the edge. */
+gboolean vp_springs_relax_info (VpSprings *springs, const VpPose *pose, const double *z,
+                                const double *h, double *x);
 
 /* The spring energy of image points x under pose against the rest vectors
  * (t_e = r_e whatever the follow share), Σ_e |…|² / (s² σ_e²), divided by

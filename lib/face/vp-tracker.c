@@ -9,6 +9,7 @@
 #include "cv/vp-cv-track.h"
 #include "face/vp-layout.h"
 #include "face/vp-springs.h"
+#include "face/vp-warp.h"
 
 /* Tracker noise model (pixels) and the predictor's (normalised units). */
 #define MEAS_SIGMA       0.5    /* a well-correlated patch track */
@@ -17,6 +18,14 @@
 #define NCC_GOOD         0.9    /* above: full weight */
 #define FF_WEIGHT        0.25   /* previous-frame tracks count this much (they drift) */
 #define OUTLIER_SIGMAS   4.5    /* a measurement further from the relaxed mesh is down-weighted */
+/* A track counts fully across its keyframe patch's strongest gradient and,
+ * along the weakest, by (λ_min / λ_max) / ANISO_RATIO, at least ANISO_FLOOR
+ * and at most 1 (patches with λ_min ≥ 0.3 λ_max count fully both ways). On
+ * the corpus this took the tracker's moving error from 0.0256 to 0.0212
+ * face units, mostly the lips sliding along their own edge
+ * (docs/facetrack.md, "Tracks along an edge"). */
+#define ANISO_RATIO      0.3
+#define ANISO_FLOOR      0.05
 #define RING             12     /* points round the face that follow the head motion */
 #define RING_RADIUS      1.8    /* × the RMS radius of the face */
 #define MESH_ITERS       2      /* keyframe warps through the mesh per frame, at most */
@@ -90,12 +99,14 @@ struct _VpTracker {
   double  *x;               /* 2 n: current points */
   double  *key_pts;         /* 2 n: keyframe points */
   double  *offset;          /* 2 n: tracker − predictor at the keyframe, key-normalised */
+  double  *key_dir;         /* n: the keyframe patch's strongest gradient direction (rad) */
+  double  *key_along;       /* n: how much a track counts along the other direction (0…1) */
   VpPose   key_pose;        /* similarity of the key points to mean_all */
 
   /* scratch */
   float   *f_from, *f_ff, *f_ff2, *f_kf, *ncc_ff, *ncc_kf, *f_pred, *f_all;
   guint8  *st_ff, *st_kf;
-  double  *z, *w, *d, *dc, *tmp;
+  double  *z, *w, *h, *d, *dc, *tmp;
   gboolean new_key;
   guint    steps;           /* tracking steps since (re)initialisation */
   gboolean gray_full;       /* gray holds the whole frame (else the tracking region) */
@@ -132,6 +143,8 @@ alloc_points (VpTracker *t)
   t->x = g_new0 (double, 2 * n);
   t->key_pts = g_new0 (double, 2 * n);
   t->offset = g_new0 (double, 2 * n);
+  t->key_dir = g_new0 (double, n);
+  t->key_along = g_new0 (double, n);
   t->mean_all = g_new0 (double, 2 * n);
   t->rel_init = g_new0 (double, 2 * n);
   t->f_from = g_new (float, 2 * (n + RING));
@@ -146,6 +159,7 @@ alloc_points (VpTracker *t)
   t->st_kf = g_new (guint8, n);
   t->z = g_new (double, 2 * n);
   t->w = g_new (double, n);
+  t->h = g_new (double, 3 * n);
   t->d = g_new (double, 2 * n);
   t->dc = g_new (double, 2 * n);
   t->tmp = g_new (double, 2 * n);
@@ -382,6 +396,9 @@ vp_tracker_free (VpTracker *t)
   g_free (t->st_kf);
   g_free (t->z);
   g_free (t->w);
+  g_free (t->h);
+  g_free (t->key_dir);
+  g_free (t->key_along);
   g_free (t->d);
   g_free (t->dc);
   g_free (t->tmp);
@@ -551,6 +568,48 @@ box_of_points (VpTracker *t, const double *x, VpCvFaceBox *box)
   vp_cv_landmarker_box_of (t->lm, t->f_all, t->model_ids, t->n, box);
 }
 
+/* Each key point's patch: its strongest gradient direction and the weight
+ * a track gets along the other one, (λ_min / λ_max) / ANISO_RATIO clamped to
+ * [ANISO_FLOOR, 1]. */
+static void
+key_structure (VpTracker *t)
+{
+  gint stride, width = vp_cv_gray_width (t->key), height = vp_cv_gray_height (t->key);
+  const guint8 *d = vp_cv_gray_data (t->key, &stride);
+
+  for (guint i = 0; i < t->n; i++) {
+    double g[3], m, r, l1, l2;
+
+    t->key_dir[i] = 0;
+    t->key_along[i] = 1;
+    if (!d)
+      continue;
+    vp_gray_structure_tensor (d, stride, width, height, t->key_pts[2 * i], t->key_pts[2 * i + 1],
+        MESH_WINDOW / 2, g);
+    m = 0.5 * (g[0] + g[2]);
+    r = hypot (0.5 * (g[0] - g[2]), g[1]);
+    l1 = m + r;
+    l2 = m - r;
+    if (!(l1 > 0))
+      continue;
+    t->key_dir[i] = 0.5 * atan2 (2 * g[1], g[0] - g[2]);
+    t->key_along[i] = CLAMP (l2 / l1 / ANISO_RATIO, ANISO_FLOOR, 1.0);
+  }
+}
+
+/* Point i's information matrix (h_xx, h_xy, h_yy) for a track of inverse
+ * variance w across its patch's edge, with the keyframe turned by rot. */
+static void
+track_info (const VpTracker *t, guint i, double w, double rot, double *h)
+{
+  double th = t->key_dir[i] + rot, c = cos (th), sn = sin (th), a = t->key_along[i];
+
+  /* w (e eᵀ + a e⊥ e⊥ᵀ), e = (c, s) */
+  h[0] = w * (c * c + a * sn * sn);
+  h[1] = w * (1 - a) * c * sn;
+  h[2] = w * (sn * sn + a * c * c);
+}
+
 /* The keyframe becomes the current frame, with points x. With calibrate
  * (raw predictor points for this frame), the predictor is calibrated
  * against x: later predictions count with offset = x − calibrate, carried
@@ -565,6 +624,7 @@ set_keyframe (VpTracker *t, const double *calibrate, GError **error)
   memcpy (t->key_pts, t->x, sizeof (double) * 2 * t->n);
   if (!vp_shape_pose (t->x, t->mean_all, t->n, &t->key_pose, NULL))
     vp_pose_init (&t->key_pose);
+  key_structure (t);
   /* the mesh for warping the keyframe: the points, and a ring round them
    * that moves with the head (so the warp fades into the head motion) */
   to_float (t->x, t->n, t->f_from);
@@ -944,6 +1004,13 @@ track_step (VpTracker *t, GError **error)
       t->w[i] = 0.0;
     }
   }
+  {
+    double kr;
+
+    vp_similarity_decompose (m_key, NULL, &kr, NULL, NULL);
+    for (guint i = 0; i < n; i++)
+      track_info (t, i, t->w[i], kr, t->h + 3 * i);
+  }
 
   /* the pose the springs hold the shape in: the head motion applied to
    * the keyframe pose */
@@ -974,10 +1041,18 @@ track_step (VpTracker *t, GError **error)
       for (guint i = 0; i < n; i++) {
         double dx = t->d[2 * i] + t->tmp[2 * i], dy = t->d[2 * i + 1] + t->tmp[2 * i + 1];
 
+        double *h = t->h + 3 * i, bx, by, det;
+
         t->dc[2 * i] = dx;
         t->dc[2 * i + 1] = dy;
-        t->z[2 * i] = (t->w[i] * t->z[2 * i] + wd * dx) / (t->w[i] + wd);
-        t->z[2 * i + 1] = (t->w[i] * t->z[2 * i + 1] + wd * dy) / (t->w[i] + wd);
+        /* z = (H + wd I)⁻¹ (H z + wd d) */
+        bx = h[0] * t->z[2 * i] + h[1] * t->z[2 * i + 1] + wd * dx;
+        by = h[1] * t->z[2 * i] + h[2] * t->z[2 * i + 1] + wd * dy;
+        h[0] += wd;
+        h[2] += wd;
+        det = h[0] * h[2] - h[1] * h[1];
+        t->z[2 * i] = (h[2] * bx - h[1] * by) / det;
+        t->z[2 * i + 1] = (h[0] * by - h[1] * bx) / det;
         t->w[i] += wd;
       }
       have_pred = TRUE;
@@ -991,24 +1066,33 @@ track_step (VpTracker *t, GError **error)
    * off it too; at 3 σ those were taken for slips and the lip opening came
    * out at 0.54 of the true one on /face/tracker/mouth-amplitude, at 4.5 σ
    * 0.74, with the same error elsewhere.) */
-  if (!vp_springs_relax (t->springs, &pose, t->z, t->w, t->tmp))
+  if (!vp_springs_relax_info (t->springs, &pose, t->z, t->h, t->tmp))
     return 0.0;
   for (guint it = 0; it < 2; it++) {
     gboolean changed = FALSE;
 
     for (guint i = 0; i < n; i++) {
-      double r, lim;
+      double r, lim, dx, dy, *h = t->h + 3 * i;
 
       if (t->w[i] <= 0)
         continue;
-      r = hypot (t->tmp[2 * i] - t->z[2 * i], t->tmp[2 * i + 1] - t->z[2 * i + 1]);
+      /* the distance as the information matrix sees it, in units of its
+       * strongest direction (w): along an edge a track may be far off */
+      dx = t->tmp[2 * i] - t->z[2 * i];
+      dy = t->tmp[2 * i + 1] - t->z[2 * i + 1];
+      r = sqrt (MAX (h[0] * dx * dx + 2 * h[1] * dx * dy + h[2] * dy * dy, 0.0) / t->w[i]);
       lim = MAX (OUTLIER_SIGMAS / sqrt (t->w[i]), 1.0);
       if (r > lim) {
-        t->w[i] *= (lim / r) * (lim / r);
+        double f = (lim / r) * (lim / r);
+
+        t->w[i] *= f;
+        h[0] *= f;
+        h[1] *= f;
+        h[2] *= f;
         changed = TRUE;
       }
     }
-    if (!changed || !vp_springs_relax (t->springs, &pose, t->z, t->w, t->tmp))
+    if (!changed || !vp_springs_relax_info (t->springs, &pose, t->z, t->h, t->tmp))
       break;
   }
   memcpy (t->x, t->tmp, sizeof (double) * 2 * n);

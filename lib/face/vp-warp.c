@@ -30,6 +30,35 @@ vp_image_plane_size (const VpImage *image, guint p, gint *width, gint *height,
 }
 
 void
+vp_gray_structure_tensor (const guint8 *data, gint stride, gint width, gint height, double x,
+    double y, gint half, double g[3])
+{
+  gint cx, cy, x0, x1, y0, y1;
+
+  g[0] = g[1] = g[2] = 0;
+  if (!isfinite (x) || !isfinite (y) || fabs (x) > VP_WARP_MAX_SIDE || fabs (y) > VP_WARP_MAX_SIDE)
+    return;
+  cx = (gint) lround (x);
+  cy = (gint) lround (y);
+  x0 = MAX (cx - half, 1);
+  x1 = MIN (cx + half, width - 2);
+  y0 = MAX (cy - half, 1);
+  y1 = MIN (cy + half, height - 2);
+  for (gint v = y0; v <= y1; v++) {
+    const guint8 *r = data + (gsize) v * stride;
+
+    for (gint u = x0; u <= x1; u++) {
+      double gx = 0.5 * ((double) r[u + 1] - r[u - 1]);
+      double gy = 0.5 * ((double) r[u + stride] - r[u - stride]);
+
+      g[0] += gx * gx;
+      g[1] += gx * gy;
+      g[2] += gy * gy;
+    }
+  }
+}
+
+void
 vp_image_copy (const VpImage *src, VpImage *dst)
 {
   g_return_if_fail (src->format == dst->format && src->width == dst->width

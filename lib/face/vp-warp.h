@@ -41,6 +41,15 @@ void  vp_image_plane_size (const VpImage *image, guint p, gint *width, gint *hei
 /* Copies all pixels (same format and size; strides may differ). */
 void  vp_image_copy (const VpImage *src, VpImage *dst);
 
+/* The structure tensor Σ ∇I ∇Iᵀ of an 8-bit grey image over the
+ * (2 half + 1)² window round the pixel nearest (x, y), by central
+ * differences: g = (Σ Ix², Σ Ix Iy, Σ Iy²). Pixels without all four
+ * neighbours in the image are left out (all zero off the image). Its
+ * eigenvectors are the directions a patch track is determined best and
+ * worst along (Lucas–Kanade's normal matrix): on an edge, not along it. */
+void  vp_gray_structure_tensor (const guint8 *data, gint stride, gint width, gint height,
+                                double x, double y, gint half, double g[3]);
+
 /* Warps triangles: each destination pixel whose centre lies in triangle t
  * of dst_xy gets the bilinear sample of src at the matching position of
  * triangle t of src_xy. Coordinates are pixels of the respective image,

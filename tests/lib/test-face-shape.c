@@ -5,6 +5,7 @@
 #include <glib.h>
 #include <glib/gstdio.h>
 
+#include "core/vp-linalg.h"
 #include "face/vp-layout.h"
 #include "face/vp-shape.h"
 #include "face/vp-springs.h"
@@ -370,6 +371,149 @@ test_springs_estimate (void)
   vp_springs_free (s);
 }
 
+/* Springs with a 2 × 2 information matrix per point (a track that is
+ * precise across an edge only). Isotropic matrices give the scalar
+ * relaxation; otherwise the result is where the energy's gradient
+ * vanishes, and a track is followed across its edge, not along it. */
+static void
+test_springs_info (void)
+{
+  const double *mean = vp_layout_ibug68_mean ();
+  VpPose pose = { 320, 240, 50, 0.1 };
+  VpSprings *s = vp_springs_new (mean, N, 4, 0.05, 0.005);
+  double img[2 * N], z[2 * N], w[N], h[3 * N], x[2 * N], xi[2 * N];
+  GRand *rand = g_rand_new_with_seed (11);
+
+  vp_pose_apply (&pose, mean, N, img);
+  for (guint i = 0; i < N; i++) {
+    z[2 * i] = img[2 * i] + g_rand_double_range (rand, -2, 2);
+    z[2 * i + 1] = img[2 * i + 1] + g_rand_double_range (rand, -2, 2);
+    w[i] = g_rand_double_range (rand, 0.1, 4);
+    h[3 * i] = h[3 * i + 2] = w[i];
+    h[3 * i + 1] = 0;
+  }
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  g_assert_true (vp_springs_relax_info (s, &pose, z, h, xi));
+  g_assert_cmpfloat (max_diff (x, xi, 2 * N), <, 1e-9);
+  /* a matrix that is not positive definite leaves the point unmeasured */
+  w[48] = 0;
+  h[3 * 48 + 1] = 2 * w[48 + 1];
+  h[3 * 48] = h[3 * 48 + 2] = w[48 + 1];
+  g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+  g_assert_true (vp_springs_relax_info (s, &pose, z, h, xi));
+  g_assert_cmpfloat (max_diff (x, xi, 2 * N), <, 1e-9);
+  for (guint i = 0; i < N; i++)
+    h[3 * i] = h[3 * i + 1] = h[3 * i + 2] = 0;
+  g_assert_false (vp_springs_relax_info (s, &pose, z, h, xi));
+  g_rand_free (rand);
+  vp_springs_free (s);
+
+  /* two points, one spring of stiffness k; point 1 is measured across the
+   * direction e only (weight 1e-4 of it along e⊥), 5 px off along e⊥ */
+  {
+    const double rest[4] = { -0.5, 0, 0.5, 0 }, sigma = 0.05;
+    VpPose p2 = { 100, 50, 40, 0.3 };
+    VpSprings *s2 = vp_springs_new (rest, 2, 1, sigma, 0.0);
+    double k = 1.0 / (40.0 * 40.0 * sigma * sigma), th = 0.7, wa = 3, a = 1e-4;
+    double e[2] = { cos (th), sin (th) }, ep[2] = { -sin (th), cos (th) };
+    double r0[4], z2[4], h2[6], x2[4], t[2], g[4], d[2], along, across;
+
+    vp_pose_apply (&p2, rest, 2, r0);
+    t[0] = r0[2] - r0[0];
+    t[1] = r0[3] - r0[1];
+    memcpy (z2, r0, sizeof z2);
+    z2[2] += 5 * ep[0] + 1 * e[0];
+    z2[3] += 5 * ep[1] + 1 * e[1];
+    h2[0] = h2[2] = 2;
+    h2[1] = 0;
+    h2[3] = wa * (e[0] * e[0] + a * ep[0] * ep[0]);
+    h2[4] = wa * (1 - a) * e[0] * e[1];
+    h2[5] = wa * (e[1] * e[1] + a * ep[1] * ep[1]);
+    g_assert_true (vp_springs_relax_info (s2, &p2, z2, h2, x2));
+    /* ∇E = 0: E = Σ (x_i − z_i)ᵀ H_i (x_i − z_i) + k |x_1 − x_0 − t|² */
+    d[0] = x2[2] - x2[0] - t[0];
+    d[1] = x2[3] - x2[1] - t[1];
+    for (guint i = 0; i < 2; i++) {
+      const double *hh = h2 + 3 * i;
+      double ux = x2[2 * i] - z2[2 * i], uy = x2[2 * i + 1] - z2[2 * i + 1];
+      double sg = i == 0 ? -1 : 1;
+
+      g[2 * i] = hh[0] * ux + hh[1] * uy + sg * k * d[0];
+      g[2 * i + 1] = hh[1] * ux + hh[2] * uy + sg * k * d[1];
+    }
+    for (guint i = 0; i < 4; i++)
+      g_assert_cmpfloat (fabs (g[i]), <, 1e-9 * (k + wa));
+    /* point 1 moved from the rest shape: along e⊥ hardly (the spring
+     * decides), along e as a scalar weight wa would have moved it */
+    along = (x2[2] - r0[2]) * ep[0] + (x2[3] - r0[3]) * ep[1];
+    across = (x2[2] - r0[2]) * e[0] + (x2[3] - r0[3]) * e[1];
+    g_assert_cmpfloat (fabs (along), <, 0.01 * 5);
+    g_assert_cmpfloat (across, >, 0.2 * 1);
+    g_assert_cmpfloat (across, <, 1);
+    vp_springs_free (s2);
+  }
+}
+
+/* The relaxation against the normal equations written out densely here
+ * (both coordinates, isotropic weights): point sets whose springs form one
+ * component or several (k = 1), in any numbering. */
+static void
+test_springs_dense (void)
+{
+  GRand *rand = g_rand_new_with_seed (5);
+
+  for (guint trial = 0; trial < 6; trial++) {
+    guint n = 6 + 7 * trial, k = trial % 3 == 0 ? 1 : 2 + trial % 3;
+    g_autofree double *shape = g_new (double, 2 * n), *z = g_new (double, 2 * n);
+    g_autofree double *w = g_new (double, n), *x = g_new (double, 2 * n);
+    g_autofree double *a = g_new0 (double, n * n), *b = g_new0 (double, 2 * n);
+    VpPose pose = { 10, 20, 30, g_rand_double_range (rand, -0.5, 0.5) };
+    double c = pose.scale * cos (pose.rotation), sn = pose.scale * sin (pose.rotation);
+    VpSprings *s;
+
+    for (guint i = 0; i < 2 * n; i++)
+      shape[i] = g_rand_double_range (rand, -1, 1);
+    s = vp_springs_new (shape, n, k, 0.05, 0.01);
+    for (guint i = 0; i < n; i++) {
+      z[2 * i] = g_rand_double_range (rand, -40, 40);
+      z[2 * i + 1] = g_rand_double_range (rand, -40, 40);
+      w[i] = g_rand_double_range (rand, 0.01, 3);
+      a[i * n + i] += w[i];
+      b[i] += w[i] * z[2 * i];
+      b[n + i] += w[i] * z[2 * i + 1];
+    }
+    for (guint e = 0; e < vp_springs_n_edges (s); e++) {
+      guint i, j;
+      double kk = 1.0 / (pose.scale * pose.scale * 0.05 * 0.05);
+      double rx, ry, vx, vy;
+
+      vp_springs_edge (s, e, &i, &j);
+      rx = shape[2 * j] - shape[2 * i];
+      ry = shape[2 * j + 1] - shape[2 * i + 1];
+      vx = c * rx - sn * ry;
+      vy = sn * rx + c * ry;
+      a[i * n + i] += kk;
+      a[j * n + j] += kk;
+      a[i * n + j] -= kk;
+      a[j * n + i] -= kk;
+      b[j] += kk * vx;
+      b[i] -= kk * vx;
+      b[n + j] += kk * vy;
+      b[n + i] -= kk * vy;
+    }
+    g_assert_true (vp_cholesky (a, n));
+    vp_cholesky_solve (a, n, b);
+    vp_cholesky_solve (a, n, b + n);
+    g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+    for (guint i = 0; i < n; i++) {
+      g_assert_cmpfloat (fabs (x[2 * i] - b[i]), <, 1e-9);
+      g_assert_cmpfloat (fabs (x[2 * i + 1] - b[n + i]), <, 1e-9);
+    }
+    vp_springs_free (s);
+  }
+  g_rand_free (rand);
+}
+
 int
 main (int argc, char **argv)
 {
@@ -382,5 +526,7 @@ main (int argc, char **argv)
   g_test_add_func ("/face/springs/estimate", test_springs_estimate);
   g_test_add_func ("/face/springs/follow", test_springs_follow);
   g_test_add_func ("/face/springs/follow-slip", test_springs_follow_slip);
+  g_test_add_func ("/face/springs/info", test_springs_info);
+  g_test_add_func ("/face/springs/dense", test_springs_dense);
   return g_test_run ();
 }

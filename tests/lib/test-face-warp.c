@@ -954,6 +954,64 @@ test_mouth_eyelids (void)
   g_free (d);
 }
 
+/* The structure tensor: on a straight edge its strong eigenvector is the
+ * edge's normal and the weak eigenvalue nearly vanishes; a spot has both;
+ * a flat patch and a point off the image have none. Eigenvalues from the
+ * closed form, compared with the gradient's own direction. */
+static void
+tensor_eig (const double g[3], double *l1, double *l2, double *dir)
+{
+  double m = 0.5 * (g[0] + g[2]), r = hypot (0.5 * (g[0] - g[2]), g[1]);
+
+  *l1 = m + r;
+  *l2 = m - r;
+  *dir = 0.5 * atan2 (2 * g[1], g[0] - g[2]);
+}
+
+static void
+test_structure_tensor (void)
+{
+  const gint w = 64, h = 48, stride = 67;
+  guint8 *img = g_malloc0 ((gsize) stride * h);
+  double g[3], l1, l2, dir;
+
+  for (guint a = 0; a < 6; a++) {
+    double th = a * G_PI / 6 + 0.1, nx = cos (th), ny = sin (th), d;
+
+    for (gint y = 0; y < h; y++)
+      for (gint x = 0; x < w; x++)
+        img[y * stride + x] = (guint8) lround (128 + 100 * tanh (((x - 31.3) * nx + (y - 22.6) * ny) / 2.0));
+    vp_gray_structure_tensor (img, stride, w, h, 31.3, 22.6, 4, g);
+    tensor_eig (g, &l1, &l2, &dir);
+    g_assert_cmpfloat (l1, >, 0);
+    g_assert_cmpfloat (l2 / l1, <, 0.01);
+    /* the direction is the normal's, up to sign */
+    d = fmod (fabs (dir - th), G_PI);
+    d = MIN (d, G_PI - d);
+    g_assert_cmpfloat (d, <, 0.03);
+  }
+  /* a spot: both directions */
+  for (gint y = 0; y < h; y++)
+    for (gint x = 0; x < w; x++)
+      img[y * stride + x] = (guint8) lround (40 + 180 * exp (-((x - 30.0) * (x - 30.0) + (y - 20.0) * (y - 20.0)) / 18.0));
+  vp_gray_structure_tensor (img, stride, w, h, 30, 20, 4, g);
+  tensor_eig (g, &l1, &l2, &dir);
+  g_assert_cmpfloat (l2 / l1, >, 0.9);
+  /* the window is clipped at the border, and off the image nothing is seen */
+  vp_gray_structure_tensor (img, stride, w, h, 0, 0, 4, g);
+  g_assert_cmpfloat (g[0] + g[2], >=, 0);
+  vp_gray_structure_tensor (img, stride, w, h, -50, 20, 4, g);
+  g_assert_cmpfloat (g[0], ==, 0);
+  g_assert_cmpfloat (g[1], ==, 0);
+  g_assert_cmpfloat (g[2], ==, 0);
+  vp_gray_structure_tensor (img, stride, w, h, NAN, 20, 4, g);
+  g_assert_cmpfloat (g[0] + g[2], ==, 0);
+  memset (img, 90, (gsize) stride * h);
+  vp_gray_structure_tensor (img, stride, w, h, 30, 20, 4, g);
+  g_assert_cmpfloat (g[0] + fabs (g[1]) + g[2], ==, 0);
+  g_free (img);
+}
+
 int
 main (int argc, char **argv)
 {
@@ -973,5 +1031,6 @@ main (int argc, char **argv)
   g_test_add_func ("/face-warp/warp/known-motion", test_warp_known_motion);
   g_test_add_func ("/face-warp/mouth/cavity", test_mouth_cavity);
   g_test_add_func ("/face-warp/mouth/eyelids", test_mouth_eyelids);
+  g_test_add_func ("/face-warp/structure-tensor", test_structure_tensor);
   return g_test_run ();
 }
