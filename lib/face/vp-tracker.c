@@ -1040,7 +1040,6 @@ track_step (VpTracker *t, GError **error)
       vp_pose_apply (&p, t->offset, n, t->tmp);
       for (guint i = 0; i < n; i++) {
         double dx = t->d[2 * i] + t->tmp[2 * i], dy = t->d[2 * i + 1] + t->tmp[2 * i + 1];
-
         double *h = t->h + 3 * i, bx, by, det;
 
         t->dc[2 * i] = dx;
