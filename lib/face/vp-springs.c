@@ -26,8 +26,8 @@ struct _VpSprings {
   guint   n_observed;
   /* the relaxation's systems are banded once the points are renumbered
    * (reverse Cuthill–McKee over the springs): rank[i] is point i's place,
-   * bw the largest |rank[i] − rank[j]| over the springs (17 for the iBUG
-   * mesh, against 53 in iBUG order) */
+   * bw the largest |rank[i] − rank[j]| over the springs (15 for the
+   * tracker's iBUG mesh, against 53 in iBUG order) */
   guint  *rank, bw;
   /* scratch: LAPACK band storage (2 bw + 2 rows × 2n) and right-hand sides */
   double *ab, *b;
@@ -121,6 +121,7 @@ band_add (double *ab, guint ldab, guint r, guint c, double v)
     r = c;
     c = t;
   }
+  g_assert (r - c < ldab);
   ab[(r - c) + (gsize) c * ldab] += v;
 }
 

@@ -18,9 +18,10 @@
 #define NCC_GOOD         0.9    /* above: full weight */
 #define FF_WEIGHT        0.25   /* previous-frame tracks count this much (they drift) */
 #define OUTLIER_SIGMAS   4.5    /* a measurement further from the relaxed mesh is down-weighted */
-/* A track counts fully across its keyframe patch's strongest gradient and,
- * along the weakest, by (λ_min / λ_max) / ANISO_RATIO, at least ANISO_FLOOR
- * and at most 1 (patches with λ_min ≥ 0.3 λ_max count fully both ways). On
+/* A track counts fully in the direction of its keyframe patch's strongest
+ * gradient (across an edge) and, perpendicular to it (along the edge), by
+ * (λ_min / λ_max) / ANISO_RATIO, at least ANISO_FLOOR and at most 1 (patches
+ * with λ_min ≥ 0.3 λ_max count fully both ways). On
  * the corpus this took the tracker's moving error from 0.0256 to 0.0212
  * face units, mostly the lips sliding along their own edge
  * (docs/facetrack.md, "Tracks along an edge"). */
@@ -568,9 +569,8 @@ box_of_points (VpTracker *t, const double *x, VpCvFaceBox *box)
   vp_cv_landmarker_box_of (t->lm, t->f_all, t->model_ids, t->n, box);
 }
 
-/* Each key point's patch: its strongest gradient direction and the weight
- * a track gets along the other one, (λ_min / λ_max) / ANISO_RATIO clamped to
- * [ANISO_FLOOR, 1]. */
+/* Each key point's patch: its strongest gradient's direction (the normal of
+ * an edge) and the weight a track gets along the edge (ANISO_* above). */
 static void
 key_structure (VpTracker *t)
 {
@@ -578,7 +578,7 @@ key_structure (VpTracker *t)
   const guint8 *d = vp_cv_gray_data (t->key, &stride);
 
   for (guint i = 0; i < t->n; i++) {
-    double g[3], m, r, l1, l2;
+    double g[3];
 
     t->key_dir[i] = 0;
     t->key_along[i] = 1;
@@ -586,28 +586,8 @@ key_structure (VpTracker *t)
       continue;
     vp_gray_structure_tensor (d, stride, width, height, t->key_pts[2 * i], t->key_pts[2 * i + 1],
         MESH_WINDOW / 2, g);
-    m = 0.5 * (g[0] + g[2]);
-    r = hypot (0.5 * (g[0] - g[2]), g[1]);
-    l1 = m + r;
-    l2 = m - r;
-    if (!(l1 > 0))
-      continue;
-    t->key_dir[i] = 0.5 * atan2 (2 * g[1], g[0] - g[2]);
-    t->key_along[i] = CLAMP (l2 / l1 / ANISO_RATIO, ANISO_FLOOR, 1.0);
+    vp_structure_weights (g, ANISO_RATIO, ANISO_FLOOR, &t->key_dir[i], &t->key_along[i]);
   }
-}
-
-/* Point i's information matrix (h_xx, h_xy, h_yy) for a track of inverse
- * variance w across its patch's edge, with the keyframe turned by rot. */
-static void
-track_info (const VpTracker *t, guint i, double w, double rot, double *h)
-{
-  double th = t->key_dir[i] + rot, c = cos (th), sn = sin (th), a = t->key_along[i];
-
-  /* w (e eᵀ + a e⊥ e⊥ᵀ), e = (c, s) */
-  h[0] = w * (c * c + a * sn * sn);
-  h[1] = w * (1 - a) * c * sn;
-  h[2] = w * (sn * sn + a * c * c);
 }
 
 /* The keyframe becomes the current frame, with points x. With calibrate
@@ -1009,7 +989,7 @@ track_step (VpTracker *t, GError **error)
 
     vp_similarity_decompose (m_key, NULL, &kr, NULL, NULL);
     for (guint i = 0; i < n; i++)
-      track_info (t, i, t->w[i], kr, t->h + 3 * i);
+      vp_direction_info (t->key_dir[i], t->key_along[i], t->w[i], kr, t->h + 3 * i);
   }
 
   /* the pose the springs hold the shape in: the head motion applied to

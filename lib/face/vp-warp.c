@@ -59,6 +59,31 @@ vp_gray_structure_tensor (const guint8 *data, gint stride, gint width, gint heig
 }
 
 void
+vp_structure_weights (const double g[3], double ratio, double min_along, double *dir,
+    double *along)
+{
+  double m = 0.5 * (g[0] + g[2]), r = hypot (0.5 * (g[0] - g[2]), g[1]);
+  double l1 = m + r, l2 = m - r;
+
+  *dir = 0;
+  *along = 1;
+  if (!(l1 > 0) || !isfinite (l1) || !(ratio > 0))
+    return;
+  *dir = 0.5 * atan2 (2 * g[1], g[0] - g[2]);
+  *along = CLAMP (MAX (l2, 0.0) / l1 / ratio, min_along, 1.0);
+}
+
+void
+vp_direction_info (double dir, double along, double w, double rot, double h[3])
+{
+  double th = dir + rot, c = cos (th), s = sin (th);
+
+  h[0] = w * (c * c + along * s * s);
+  h[1] = w * (1 - along) * c * s;
+  h[2] = w * (s * s + along * c * c);
+}
+
+void
 vp_image_copy (const VpImage *src, VpImage *dst)
 {
   g_return_if_fail (src->format == dst->format && src->width == dst->width

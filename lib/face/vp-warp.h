@@ -49,6 +49,18 @@ void  vp_image_copy (const VpImage *src, VpImage *dst);
  * worst along (Lucas–Kanade's normal matrix): on an edge, not along it. */
 void  vp_gray_structure_tensor (const guint8 *data, gint stride, gint width, gint height,
                                 double x, double y, gint half, double g[3]);
+/* A patch track's direction weights from its structure tensor g: *dir the
+ * angle (radians, image axes, y down) of the strongest gradient — the
+ * normal of an edge — and *along the weight of the perpendicular direction
+ * (along the edge) relative to it, (λ_min / λ_max) / ratio clamped to
+ * [min_along, 1]. A patch without gradient gets dir 0 and along 1. */
+void  vp_structure_weights (const double g[3], double ratio, double min_along, double *dir,
+                            double *along);
+/* The 2 × 2 information matrix (h_xx, h_xy, h_yy) of a track weighted w in
+ * direction dir + rot and w · along perpendicular to it:
+ * w (e eᵀ + along e⊥ e⊥ᵀ), e = (cos, sin) (dir + rot). rot turns a
+ * keyframe's directions with the head. */
+void  vp_direction_info (double dir, double along, double w, double rot, double h[3]);
 
 /* Warps triangles: each destination pixel whose centre lies in triangle t
  * of dst_xy gets the bilinear sample of src at the matching position of

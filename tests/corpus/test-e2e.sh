@@ -127,7 +127,8 @@ echo "ok: vpviterbi's guide steers vpgeodesic (guide-weight=0 = guide=false, the
 # (the mean face scores about 0.04 face units), and the inner lips' opening
 # following the true one closely (r > 0.97) and with more than 0.45 of its
 # amplitude (regression slope). These 28 px faces are tracked at zoom 2:
-# r 0.99, slope 0.55–0.59; unzoomed (max-zoom 1) r is 0.94–0.96 and the
+# r 0.99, slope 0.57–0.62 (0.55–0.59 before tracks were weighted by
+# direction); unzoomed (max-zoom 1) r is 0.94–0.96 and the
 # slope 0.30–0.35, and both bounds fail (docs/facetrack.md, "Small faces").
 [ -n "$untrack_bin" ] && [ -n "$cli_bin" ] || { echo "FAILED: no vp-untrack / voicepuppet given"; exit 1; }
 "$corpus_bin" -o "$dir/v" --seed 3 --voices 1 --sentences 2 --test-sentences 0 --test-voices 0 \

@@ -514,6 +514,75 @@ test_springs_dense (void)
   g_rand_free (rand);
 }
 
+/* vp_springs_relax_info() against the normal equations of the 2n unknowns
+ * written out densely here: random positive definite 2 × 2 matrices on
+ * random meshes (one component or several), and on the iBUG mesh with some
+ * points unmeasured. */
+static void
+test_springs_info_dense (void)
+{
+  GRand *rand = g_rand_new_with_seed (9);
+
+  for (guint trial = 0; trial < 5; trial++) {
+    guint n = trial == 4 ? N : 8 + 9 * trial, k = trial == 4 ? 4 : 1 + trial % 3, m = 2 * n;
+    g_autofree double *shape = g_new (double, m), *z = g_new (double, m);
+    g_autofree double *h = g_new (double, 3 * n), *x = g_new (double, m);
+    g_autofree double *a = g_new0 (double, m * m), *b = g_new0 (double, m);
+    VpPose pose = { 10, 20, 30, g_rand_double_range (rand, -0.5, 0.5) };
+    double c = pose.scale * cos (pose.rotation), sn = pose.scale * sin (pose.rotation);
+    VpSprings *s;
+
+    for (guint i = 0; i < m; i++)
+      shape[i] = trial == 4 ? vp_layout_ibug68_mean ()[i] : g_rand_double_range (rand, -1, 1);
+    s = vp_springs_new (shape, n, k, 0.05, 0.01);
+    for (guint i = 0; i < n; i++) {
+      double l1 = g_rand_double_range (rand, 0.05, 3), l2 = g_rand_double_range (rand, 0.001, 1);
+      double th = g_rand_double_range (rand, -G_PI, G_PI), co = cos (th), si = sin (th);
+
+      z[2 * i] = g_rand_double_range (rand, -40, 40);
+      z[2 * i + 1] = g_rand_double_range (rand, -40, 40);
+      h[3 * i] = l1 * co * co + l2 * si * si;
+      h[3 * i + 1] = (l1 - l2) * co * si;
+      h[3 * i + 2] = l1 * si * si + l2 * co * co;
+      if (trial == 4 && i % 5 == 3)   /* unmeasured (the iBUG mesh is connected) */
+        h[3 * i] = h[3 * i + 1] = h[3 * i + 2] = 0;
+      a[(2 * i) * m + 2 * i] += h[3 * i];
+      a[(2 * i) * m + 2 * i + 1] += h[3 * i + 1];
+      a[(2 * i + 1) * m + 2 * i] += h[3 * i + 1];
+      a[(2 * i + 1) * m + 2 * i + 1] += h[3 * i + 2];
+      b[2 * i] += h[3 * i] * z[2 * i] + h[3 * i + 1] * z[2 * i + 1];
+      b[2 * i + 1] += h[3 * i + 1] * z[2 * i] + h[3 * i + 2] * z[2 * i + 1];
+    }
+    for (guint e = 0; e < vp_springs_n_edges (s); e++) {
+      guint i, j;
+      double kk = 1.0 / (pose.scale * pose.scale * 0.05 * 0.05), r[2], v[2];
+
+      vp_springs_edge (s, e, &i, &j);
+      r[0] = shape[2 * j] - shape[2 * i];
+      r[1] = shape[2 * j + 1] - shape[2 * i + 1];
+      v[0] = c * r[0] - sn * r[1];
+      v[1] = sn * r[0] + c * r[1];
+      for (guint d = 0; d < 2; d++) {
+        guint p = 2 * i + d, q = 2 * j + d;
+
+        a[p * m + p] += kk;
+        a[q * m + q] += kk;
+        a[p * m + q] -= kk;
+        a[q * m + p] -= kk;
+        b[q] += kk * v[d];
+        b[p] -= kk * v[d];
+      }
+    }
+    g_assert_true (vp_cholesky (a, m));
+    vp_cholesky_solve (a, m, b);
+    g_assert_true (vp_springs_relax_info (s, &pose, z, h, x));
+    for (guint i = 0; i < m; i++)
+      g_assert_cmpfloat (fabs (x[i] - b[i]), <, 1e-8);
+    vp_springs_free (s);
+  }
+  g_rand_free (rand);
+}
+
 int
 main (int argc, char **argv)
 {
@@ -528,5 +597,6 @@ main (int argc, char **argv)
   g_test_add_func ("/face/springs/follow-slip", test_springs_follow_slip);
   g_test_add_func ("/face/springs/info", test_springs_info);
   g_test_add_func ("/face/springs/dense", test_springs_dense);
+  g_test_add_func ("/face/springs/info-dense", test_springs_info_dense);
   return g_test_run ();
 }

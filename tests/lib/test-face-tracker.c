@@ -974,8 +974,9 @@ test_mouth_amplitude (void)
   double slope[3];
 
   track_talking (t, vp_test_light () ? 40 : 90, slope, NULL, NULL);
-  /* Springs that follow the last frame (β 0.45, not on the jaw line): 0.91,
-   * 0.91, 0.85 at 640×480 (light mode, a 36 px face, tracked at zoom 2:
+  /* Tracks weighted by direction (across an edge more than along it): 0.91,
+   * 0.91, 0.88 at 640×480. Before, springs that follow the last frame (β
+   * 0.45, not on the jaw line): 0.91, 0.91, 0.85 (light mode, a 36 px face, tracked at zoom 2:
    * 0.90, 0.94, 0.88; at zoom 1 0.65, 0.82, 1.05). Springs that pull to the
    * rest shape, outliers at 4.5 σ: 0.74, 0.88, 0.88 (zoom 1: 0.48, 0.71,
    * 0.87); outliers at 3 σ: 0.54, 0.85, 0.79 (0.33, 0.62, 0.70). The inner

@@ -1010,6 +1010,100 @@ test_structure_tensor (void)
   vp_gray_structure_tensor (img, stride, w, h, 30, 20, 4, g);
   g_assert_cmpfloat (g[0] + fabs (g[1]) + g[2], ==, 0);
   g_free (img);
+
+  /* against the sum written out, at the corners and edges of an image
+   * with no row padding (a read past the rows would show), and for images
+   * too small to have a pixel with all four neighbours */
+  {
+    const gint W = 13, H = 9;
+    guint8 *m = g_malloc ((gsize) W * H);
+    const double at[][2] = { { 0, 0 }, { W - 1, 0 }, { 0, H - 1 }, { W - 1, H - 1 }, { 6, 0 },
+                             { 0.4, 4.6 }, { 6, 4 } };
+
+    for (gint i = 0; i < W * H; i++)
+      m[i] = (guint8) ((i * 37 + (i / W) * 11) % 251);
+    for (guint k = 0; k < G_N_ELEMENTS (at); k++) {
+      double ref[3] = { 0, 0, 0 };
+      gint cx = (gint) lround (at[k][0]), cy = (gint) lround (at[k][1]);
+
+      for (gint y = cy - 3; y <= cy + 3; y++)
+        for (gint x = cx - 3; x <= cx + 3; x++) {
+          double gx, gy;
+
+          if (x < 1 || y < 1 || x > W - 2 || y > H - 2)
+            continue;
+          gx = 0.5 * (m[y * W + x + 1] - m[y * W + x - 1]);
+          gy = 0.5 * (m[(y + 1) * W + x] - m[(y - 1) * W + x]);
+          ref[0] += gx * gx;
+          ref[1] += gx * gy;
+          ref[2] += gy * gy;
+        }
+      vp_gray_structure_tensor (m, W, W, H, at[k][0], at[k][1], 3, g);
+      for (guint c = 0; c < 3; c++)
+        g_assert_cmpfloat (fabs (g[c] - ref[c]), <=, 1e-9 * (1 + fabs (ref[c])));
+    }
+    vp_gray_structure_tensor (m, W, 2, H, 0, 4, 3, g);
+    g_assert_cmpfloat (g[0] + fabs (g[1]) + g[2], ==, 0);
+    vp_gray_structure_tensor (m, W, W, 2, 6, 0, 3, g);
+    g_assert_cmpfloat (g[0] + fabs (g[1]) + g[2], ==, 0);
+    vp_gray_structure_tensor (m, W, W, H, 1e9, 4, 3, g);
+    g_assert_cmpfloat (g[0] + fabs (g[1]) + g[2], ==, 0);
+    vp_gray_structure_tensor (m, W, W, H, 6, -1e12, 3, g);
+    g_assert_cmpfloat (g[0] + fabs (g[1]) + g[2], ==, 0);
+    g_free (m);
+  }
+}
+
+/* A track's direction weights: full weight w along the gradient of an edge
+ * (its normal, turned with the head by rot), w · along along the edge; the
+ * weight along the edge from the tensor's eigenvalue ratio. Checked as
+ * eigenvectors of the information matrix, for edges at several angles and
+ * head rotations. */
+static void
+test_direction_info (void)
+{
+  const gint w = 48, h = 40;
+  guint8 *img = g_malloc ((gsize) w * h);
+
+  for (guint a = 0; a < 5; a++)
+    for (guint b = 0; b < 3; b++) {
+      double th = -1.3 + 0.6 * a, rot = -0.4 + 0.4 * b, g[3], dir, along, hm[3], wt = 2.5;
+      double n[2] = { cos (th + rot), sin (th + rot) }, e[2] = { -n[1], n[0] }, hn[2], he[2];
+
+      for (gint y = 0; y < h; y++)
+        for (gint x = 0; x < w; x++)
+          img[y * w + x] = (guint8) lround (128 + 90 * tanh (((x - 23.7) * cos (th)
+              + (y - 19.2) * sin (th)) / 1.5));
+      vp_gray_structure_tensor (img, w, w, h, 23.7, 19.2, 4, g);
+      vp_structure_weights (g, 0.3, 0.05, &dir, &along);
+      g_assert_cmpfloat (along, ==, 0.05);
+      vp_direction_info (dir, along, wt, rot, hm);
+      /* H n = w n (across the edge), H e = 0.05 w e (along it) */
+      hn[0] = hm[0] * n[0] + hm[1] * n[1];
+      hn[1] = hm[1] * n[0] + hm[2] * n[1];
+      he[0] = hm[0] * e[0] + hm[1] * e[1];
+      he[1] = hm[1] * e[0] + hm[2] * e[1];
+      g_assert_cmpfloat (hypot (hn[0] - wt * n[0], hn[1] - wt * n[1]), <, 0.05 * wt);
+      g_assert_cmpfloat (hypot (he[0] - 0.05 * wt * e[0], he[1] - 0.05 * wt * e[1]), <, 0.05 * wt);
+    }
+  /* the ratio: a tensor with eigenvalues 10 and 1.5 along (0.6, 0.8) */
+  {
+    double v[2] = { 0.6, 0.8 }, g[3], dir, along;
+
+    g[0] = 10 * v[0] * v[0] + 1.5 * v[1] * v[1];
+    g[1] = (10 - 1.5) * v[0] * v[1];
+    g[2] = 10 * v[1] * v[1] + 1.5 * v[0] * v[0];
+    vp_structure_weights (g, 0.3, 0.05, &dir, &along);
+    g_assert_cmpfloat (fabs (dir - atan2 (0.8, 0.6)), <, 1e-12);
+    g_assert_cmpfloat (fabs (along - 0.15 / 0.3), <, 1e-12);
+    vp_structure_weights (g, 0.1, 0.05, &dir, &along);
+    g_assert_cmpfloat (along, ==, 1);
+    g[0] = g[1] = g[2] = 0;
+    vp_structure_weights (g, 0.3, 0.05, &dir, &along);
+    g_assert_cmpfloat (along, ==, 1);
+    g_assert_cmpfloat (dir, ==, 0);
+  }
+  g_free (img);
 }
 
 int
@@ -1032,5 +1126,6 @@ main (int argc, char **argv)
   g_test_add_func ("/face-warp/mouth/cavity", test_mouth_cavity);
   g_test_add_func ("/face-warp/mouth/eyelids", test_mouth_eyelids);
   g_test_add_func ("/face-warp/structure-tensor", test_structure_tensor);
+  g_test_add_func ("/face-warp/direction-info", test_direction_info);
   return g_test_run ();
 }
