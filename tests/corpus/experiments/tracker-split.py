@@ -10,7 +10,7 @@ Each utterance's error (tracked − true) and true motion are taken about their
 own means. The error is regressed (least squares, all frames pooled) on the
 true shape's first PCA coefficients. The part that regression explains is a
 function of what the face does: a puppet learns it as if it were motion. The
-rest does not depend on the face, and a puppet averages it away. Printed per
+rest does not depend on the face, and a puppet largely averages it away. Printed per
 region, as energy over the whole face's true motion energy: the error, its
 explained part and the rest, and the error in x and in y. numpy only.
 (docs/results.md, log item 26.)
