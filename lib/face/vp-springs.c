@@ -338,6 +338,22 @@ band_solve (double *ab, guint m, guint kd, guint nrhs, double *b)
       (lapack_int) nrhs, ab, (lapack_int) (kd + 1), b, (lapack_int) m) == 0;
 }
 
+/* A relaxation's start: the pose's s cos, s sin and s² (FALSE for a
+ * degenerate pose), the band's first n_band values and the right-hand
+ * sides cleared. */
+static gboolean
+relax_start (VpSprings *s, const VpPose *pose, gsize n_band, double *c, double *sn, double *s2)
+{
+  if (!(pose->scale > 0) || !isfinite (pose->scale) || !isfinite (pose->rotation))
+    return FALSE;
+  *c = pose->scale * cos (pose->rotation);
+  *sn = pose->scale * sin (pose->rotation);
+  *s2 = pose->scale * pose->scale;
+  memset (s->ab, 0, sizeof (double) * n_band);
+  memset (s->b, 0, sizeof (double) * 2 * s->n);
+  return TRUE;
+}
+
 gboolean
 vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const double *w,
     double *x)
@@ -348,14 +364,9 @@ vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const doubl
   double c, sn, s2;
   gboolean any = FALSE;
 
-  if (!(pose->scale > 0) || !isfinite (pose->scale) || !isfinite (pose->rotation))
-    return FALSE;
-  c = pose->scale * cos (pose->rotation);
-  sn = pose->scale * sin (pose->rotation);
-  s2 = pose->scale * pose->scale;
   /* one system for both coordinates: columns x and y of b, in rank order */
-  memset (ab, 0, sizeof (double) * ld * n);
-  memset (b, 0, sizeof (double) * 2 * n);
+  if (!relax_start (s, pose, ld * n, &c, &sn, &s2))
+    return FALSE;
   for (guint i = 0; i < n; i++) {
     double wi = isfinite (w[i]) && w[i] > 0 ? w[i] : 0.0;
 
@@ -405,13 +416,8 @@ vp_springs_relax_info (VpSprings *s, const VpPose *pose, const double *z, const 
   double c, sn, s2;
   gboolean any = FALSE;
 
-  if (!(pose->scale > 0) || !isfinite (pose->scale) || !isfinite (pose->rotation))
+  if (!relax_start (s, pose, ld * m, &c, &sn, &s2))
     return FALSE;
-  c = pose->scale * cos (pose->rotation);
-  sn = pose->scale * sin (pose->rotation);
-  s2 = pose->scale * pose->scale;
-  memset (ab, 0, sizeof (double) * ld * m);
-  memset (b, 0, sizeof (double) * m);
   for (guint i = 0; i < n; i++) {
     double hxx = h[3 * i], hxy = h[3 * i + 1], hyy = h[3 * i + 2];
     guint u = 2 * rk[i], v = u + 1;
