@@ -41,6 +41,9 @@ void  vp_image_plane_size (const VpImage *image, guint p, gint *width, gint *hei
 /* Copies all pixels (same format and size; strides may differ). */
 void  vp_image_copy (const VpImage *src, VpImage *dst);
 
+/* ---- grey patches: how well a track is determined in each direction (the
+ * tracker's direction weights, lib/face/vp-tracker.c) ---- */
+
 /* The structure tensor Σ ∇I ∇Iᵀ of an 8-bit grey image over the
  * (2 half + 1)² window round the pixel nearest (x, y), by central
  * differences: g = (Σ Ix², Σ Ix Iy, Σ Iy²). Pixels without all four

@@ -997,9 +997,7 @@ test_structure_tensor (void)
   vp_gray_structure_tensor (img, stride, w, h, 30, 20, 4, g);
   tensor_eig (g, &l1, &l2, &dir);
   g_assert_cmpfloat (l2 / l1, >, 0.9);
-  /* the window is clipped at the border, and off the image nothing is seen */
-  vp_gray_structure_tensor (img, stride, w, h, 0, 0, 4, g);
-  g_assert_cmpfloat (g[0] + g[2], >=, 0);
+  /* off the image nothing is seen (the clipped border: below) */
   vp_gray_structure_tensor (img, stride, w, h, -50, 20, 4, g);
   g_assert_cmpfloat (g[0], ==, 0);
   g_assert_cmpfloat (g[1], ==, 0);
