@@ -57,6 +57,7 @@ GST_DEBUG_CATEGORY_STATIC (gst_vp_train_debug);
 #define DEFAULT_MAX_ITERATIONS  100
 #define DEFAULT_PCA_COMPONENTS  0
 #define DEFAULT_PCA_VARIANCE    0.97
+#define DEFAULT_PCA_VOICE_SHARE 0.01
 #define DEFAULT_SPLIT           FALSE
 #define DEFAULT_POSE            FALSE
 #define DEFAULT_ANNEAL          FALSE
@@ -73,6 +74,7 @@ enum {
   PROP_MAX_ITERATIONS,
   PROP_PCA_COMPONENTS,
   PROP_PCA_VARIANCE,
+  PROP_PCA_VOICE_SHARE,
   PROP_SPLIT,
   PROP_POSE,
   PROP_ANNEAL,
@@ -164,6 +166,12 @@ gst_vp_train_class_init (GstVpTrainClass *klass)
       g_param_spec_double ("pca-variance", "PCA variance",
           "Fraction of the face shape variance the components keep (when pca-components is 0)",
           0.01, 1.0, DEFAULT_PCA_VARIANCE,
+          G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
+  g_object_class_install_property (gobject_class, PROP_PCA_VOICE_SHARE,
+      g_param_spec_double ("pca-voice-share", "PCA voice share",
+          "Of the components pca-variance chose, keep those carrying at least this share of the "
+          "face variance the voice predicts (held out); 0 = keep them all",
+          0.0, 0.99, DEFAULT_PCA_VOICE_SHARE,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_SPLIT,
       g_param_spec_boolean ("split", "Split",
@@ -271,6 +279,7 @@ gst_vp_train_init (GstVpTrain *self)
   self->max_iterations = DEFAULT_MAX_ITERATIONS;
   self->pca_components = DEFAULT_PCA_COMPONENTS;
   self->pca_variance = DEFAULT_PCA_VARIANCE;
+  self->pca_voice_share = DEFAULT_PCA_VOICE_SHARE;
   self->split = DEFAULT_SPLIT;
   self->pose = DEFAULT_POSE;
   self->anneal = DEFAULT_ANNEAL;
@@ -329,6 +338,9 @@ gst_vp_train_set_property (GObject *object, guint prop_id, const GValue *value,
     case PROP_PCA_VARIANCE:
       self->pca_variance = g_value_get_double (value);
       break;
+    case PROP_PCA_VOICE_SHARE:
+      self->pca_voice_share = g_value_get_double (value);
+      break;
     case PROP_SPLIT:
       self->split = g_value_get_boolean (value);
       break;
@@ -382,6 +394,9 @@ gst_vp_train_get_property (GObject *object, guint prop_id, GValue *value, GParam
       break;
     case PROP_PCA_VARIANCE:
       g_value_set_double (value, self->pca_variance);
+      break;
+    case PROP_PCA_VOICE_SHARE:
+      g_value_set_double (value, self->pca_voice_share);
       break;
     case PROP_SPLIT:
       g_value_set_boolean (value, self->split);
@@ -763,6 +778,7 @@ gst_vp_train_train (GstVpTrain *self)
   cfg.max_iterations = self->max_iterations;
   cfg.pca_components = self->pca_components;
   cfg.pca_variance = self->pca_variance;
+  cfg.pca_voice_share = self->pca_voice_share;
   cfg.split = self->split;
   cfg.pose = self->pose;
   cfg.anneal = self->anneal;

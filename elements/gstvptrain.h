@@ -47,6 +47,7 @@ struct _GstVpTrain {
   guint           max_iterations;
   guint           pca_components;
   gdouble         pca_variance;
+  gdouble         pca_voice_share;
   gboolean        split;
   gboolean        pose;
   gboolean        anneal;

@@ -29,6 +29,7 @@ vp_optional_sources = [
   'train/vp-entropic.c',
   'train/vp-kmeans.c',
   'train/vp-pca.c',
+  'train/vp-ridge.c',
   'train/vp-baumwelch.c',
   'train/vp-remap.c',
   'train/vp-train.c',

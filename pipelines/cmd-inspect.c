@@ -13,6 +13,34 @@
 #include "vp-cli-synth.h"
 #include "vp-cmds.h"
 
+/* The trainer's voice test of part p's face components (vptrain
+ * pca-voice-share), from the puppet's metadata, when it ran. */
+static void
+append_voice_test (GString *s, const VpPuppet *puppet, guint p)
+{
+  g_autoptr (GVariant) parts = puppet->metadata ? g_variant_lookup_value (puppet->metadata,
+      "parts", G_VARIANT_TYPE ("aa{sv}")) : NULL;
+  g_autoptr (GVariant) part = NULL, r2 = NULL, share = NULL;
+  const double *v, *w;
+  gsize n, m;
+
+  if (parts == NULL || p >= g_variant_n_children (parts))
+    return;
+  part = g_variant_get_child_value (parts, p);
+  r2 = g_variant_lookup_value (part, "pca-voice-r2", G_VARIANT_TYPE ("ad"));
+  share = g_variant_lookup_value (part, "pca-voice-share", G_VARIANT_TYPE ("ad"));
+  if (r2 == NULL || share == NULL)
+    return;
+  v = g_variant_get_fixed_array (r2, &n, sizeof (double));
+  w = g_variant_get_fixed_array (share, &m, sizeof (double));
+  g_string_append_printf (s, "  face components: %u of the %" G_GSIZE_FORMAT " the variance chose "
+      "(the voice test; per candidate, held-out R² from the voice / share of what it predicts):",
+      puppet->parts[p].n_pc, n);
+  for (gsize i = 0; i < MIN (n, m); i++)
+    g_string_append_printf (s, " %.2f/%.3f", v[i], w[i]);
+  g_string_append (s, "\n");
+}
+
 static void
 print_number (GString *s, double v)
 {
@@ -141,6 +169,7 @@ summary (const VpPuppet *puppet, const char *location, const VpMouthShape *shape
           part->n_pose ? " + head pose" : "", part->n_states, vp_hmm_nnz (part->hmm));
       g_string_append_printf (s, "  perplexity %.3f (entropy %.3f bits/frame), context %.2f "
           "frames\n", perp.perplexity, perp.entropy_bits, perp.context);
+      append_voice_test (s, puppet, p);
       g_string_append_printf (s, "  %5s  %-12s %7s %6s %8s %7s %8s  %s\n", "state", "label",
           "p(stat)", "stay", "opening", "width", "rounding", "cue");
     }

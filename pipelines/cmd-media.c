@@ -305,7 +305,7 @@ cmd_train (int argc, char **argv)
   g_autofree gchar *landmarks = NULL, *layout = NULL, *context = NULL;
   gint states = -1, seed = -1, max_it = -1, pca = -1, lpc_order = 0, context_dims = -1;
   gint network = -1, max_zoom = 0;
-  gdouble pca_var = -1;
+  gdouble pca_var = -1, voice_share = -1;
   gboolean split = FALSE, pose = FALSE, anneal = FALSE, no_context = FALSE, no_network = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
@@ -316,6 +316,7 @@ cmd_train (int argc, char **argv)
     { "max-iterations", 0, 0, G_OPTION_ARG_INT, &max_it, "EM iterations per part", "N" },
     { "pca-components", 0, 0, G_OPTION_ARG_INT, &pca, "Face components (default: by --pca-variance)", "N" },
     { "pca-variance", 0, 0, G_OPTION_ARG_DOUBLE, &pca_var, "Fraction of the face shape variance to keep (default 0.97)", "F" },
+    { "pca-voice-share", 0, 0, G_OPTION_ARG_DOUBLE, &voice_share, "Of those, keep the components carrying at least this share of the face motion the voice predicts (default 0.01; 0 keeps them all)", "F" },
     { "split", 0, 0, G_OPTION_ARG_NONE, &split, "Separate upper- and lower-face models (the paper's better results)", NULL },
     { "pose", 0, 0, G_OPTION_ARG_NONE, &pose, "Also learn head motion from the voice", NULL },
     { "anneal", 0, 0, G_OPTION_ARG_NONE, &anneal, "Anneal the entropic prior", NULL },
@@ -367,6 +368,8 @@ cmd_train (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--prior must be entropic or ml");
   if (states == 0 || states > 1000 || max_it == 0 || pca == 0 || (pca_var != -1 && !(pca_var > 0 && pca_var <= 1)))
     return vp_cli_usage_error (cmd, "--states, --max-iterations and --pca-components must be positive and --pca-variance in (0, 1]");
+  if (voice_share != -1 && !(voice_share >= 0 && voice_share <= 0.99))
+    return vp_cli_usage_error (cmd, "--pca-voice-share must be in [0, 0.99]");
   if (lpc_order < 0 || lpc_order > 64)
     return vp_cli_usage_error (cmd, "--lpc-order must be between 0 and 64");
   if (!max_zoom_valid (cmd, max_zoom))
@@ -418,6 +421,7 @@ cmd_train (int argc, char **argv)
   TRAIN_PROP (max_it > 0, "max-iterations", "%d", max_it, "--max-iterations");
   TRAIN_PROP (pca > 0, "pca-components", "%d", pca, "--pca-components");
   TRAIN_PROP (pca_var > 0, "pca-variance", "%g", pca_var, "--pca-variance");
+  TRAIN_PROP (voice_share >= 0, "pca-voice-share", "%g", voice_share, "--pca-voice-share");
   TRAIN_PROP (split, "split", "%s", "true", "--split");
   TRAIN_PROP (pose, "pose", "%s", "true", "--pose");
   TRAIN_PROP (anneal, "anneal", "%s", "true", "--anneal");

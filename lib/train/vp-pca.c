@@ -112,3 +112,25 @@ vp_pca_project (const VpPca *pca, const double *x, guint m, double *out)
   cblas_dgemm (CblasRowMajor, CblasNoTrans, CblasTrans, (int) m, (int) k, (int) p, 1.0, xc,
       (int) p, pca->basis, (int) p, 0.0, out, (int) k);
 }
+
+void
+vp_pca_keep (VpPca *pca, const gboolean *keep)
+{
+  guint k = 0;
+  double acc = 0.0;
+
+  g_return_if_fail (pca != NULL && keep != NULL);
+  for (guint c = 0; c < pca->n_comp; c++) {
+    if (!keep[c])
+      continue;
+    if (k != c) {
+      memmove (pca->basis + (gsize) k * pca->dim, pca->basis + (gsize) c * pca->dim,
+          sizeof (double) * pca->dim);
+      pca->variance[k] = pca->variance[c];
+    }
+    acc += pca->variance[k];
+    k++;
+  }
+  pca->n_comp = k;
+  pca->kept_fraction = pca->total_variance > 0 ? acc / pca->total_variance : 0.0;
+}

@@ -25,6 +25,9 @@ typedef struct {
 VpPca *vp_pca_fit (const double *x, guint n, guint p, guint n_comp, double var_fraction,
                    guint max_comp);
 void vp_pca_free (VpPca *pca);
+/* Keeps only the components c with keep[c] (n_comp flags), in their order;
+ * kept_fraction follows. */
+void vp_pca_keep (VpPca *pca, const gboolean *keep);
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpPca, vp_pca_free)
 
 /* Coefficients of m rows (m × p) into out (m × k): basis · (x − mean). */

@@ -21,6 +21,7 @@
 #include "vp-baumwelch.h"
 #include "vp-pca.h"
 #include "vp-remap.h"
+#include "vp-ridge.h"
 #include "model/vp-mlp.h"
 
 #define N_POSE 4
@@ -66,6 +67,7 @@ vp_train_config_init (VpTrainConfig *cfg)
     .pca_components = 0,
     .pca_variance = 0.97,
     .pca_max = 20,
+    .pca_voice_share = 0.01,
     .cov_prior = 1e-3,
     .voice_loading = 1e-3,
     .context_offsets = { -4, -2, 0, 2, 4 },
@@ -147,6 +149,12 @@ vp_train_new (const VpTrainConfig *cfg, GError **error)
   if (cfg->pca_components == 0 && !(cfg->pca_variance > 0.0 && cfg->pca_variance <= 1.0)) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
         "the PCA variance fraction must be in (0, 1], not %g", cfg->pca_variance);
+    return NULL;
+  }
+  if (!(cfg->pca_voice_share >= 0.0 && cfg->pca_voice_share < 1.0)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the share of the voice-predicted face variance a component must carry must be in "
+        "[0, 1), not %g", cfg->pca_voice_share);
     return NULL;
   }
   if (cfg->n_context > VP_TRAIN_MAX_CONTEXT) {
@@ -390,6 +398,9 @@ typedef struct {
   guint        Q;          /* 0 or 4 */
   VpPca       *pca;
   guint        C, D;       /* D = 2 (C + Q) */
+  guint        pca_candidates;   /* components chosen by variance, before the voice test */
+  double      *pca_r2;     /* their held-out R² from the voice (pca_candidates), or NULL */
+  double      *pca_share;  /* their share of the variance the voice predicts, or NULL */
   double      *scale, *offset;   /* D */
   VpBwModel   *model;
   VpBwResult   res;
@@ -406,6 +417,8 @@ part_clear (Part *p)
   g_free (p->points);
   g_free (p->pos);
   vp_pca_free (p->pca);
+  g_free (p->pca_r2);
+  g_free (p->pca_share);
   g_free (p->scale);
   g_free (p->offset);
   vp_bw_model_free (p->model);
@@ -463,8 +476,74 @@ cancelled (GError **error)
 
 /* Builds the scaled observations of part p and trains its HMM. zvoice: the
  * z-scored voice of the used frames (U × V), for the remapping done by the caller. */
+/* The voice frames the voice test regresses on, relative to the face frame
+ * (the voice network's span, ±8 frames, more sparsely). */
+static const gint voice_test_offsets[] = { -8, -4, -2, 0, 2, 4, 8 };
+#define VOICE_TEST_RIDGE 0.01   /* penalty per frame (z-scored features) */
+#define VOICE_TEST_BLOCK 64     /* frames per cross-validation block (≈ 2 s) */
+
+/* Choosing the components by variance keeps whatever moves most — and a
+ * tracker's errors (placement that differs from clip to clip, points
+ * sliding along an edge) move a lot. Every component is a dimension of the
+ * facial HMM's Gaussians, where a small one counts as much as a large one,
+ * so components the voice cannot predict split the states by something the
+ * voice cannot decode. The variance the voice predicts in component c is
+ * R²_c λ_c (R²_c held out, vp_ridge_cv_r2 over the used frames, zvoice
+ * U × V); keeps the components with at least pca_voice_share of its sum,
+ * and at least the best one. docs/training.md, "Shapes". */
 static gboolean
-train_part (VpTrain *tr, Part *p, guint index, ProgressFwd *fwd, GError **error)
+voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice, guint U,
+            guint V)
+{
+  const VpTrainConfig *cfg = &tr->cfg;
+  const guint C = p->pca->n_comp;
+  g_autofree double *y = g_new (double, (gsize) U * C);
+  g_autofree guint *len = g_new (guint, tr->seqs->len);
+  g_autofree gboolean *keep = g_new0 (gboolean, C);
+  guint n_seq = 0, row = 0, base = 0, best = 0, kept = 0;
+  double total = 0;
+
+  for (guint s = 0; s < tr->seqs->len; s++) {
+    const Seq *sq = g_ptr_array_index (tr->seqs, s);
+
+    if (sq->T < 2)
+      continue;
+    len[n_seq++] = sq->T - 1;
+    for (guint t = 1; t < sq->T; t++, row++)
+      memcpy (y + (gsize) row * C, coef + (gsize) (base + t) * C, sizeof (double) * C);
+    base += sq->T;
+  }
+  p->pca_candidates = C;
+  p->pca_r2 = g_new (double, C);
+  if (!vp_ridge_cv_r2 (zvoice, U, V, len, n_seq, voice_test_offsets,
+          G_N_ELEMENTS (voice_test_offsets), y, C, VOICE_TEST_RIDGE, VOICE_TEST_BLOCK,
+          p->pca_r2)) {
+    /* too few frames to tell: keep them all */
+    g_clear_pointer (&p->pca_r2, g_free);
+    return FALSE;
+  }
+  p->pca_share = g_new (double, C);
+  for (guint c = 0; c < C; c++) {
+    p->pca_share[c] = MAX (p->pca_r2[c], 0.0) * p->pca->variance[c];
+    total += p->pca_share[c];
+  }
+  for (guint c = 0; c < C; c++) {
+    p->pca_share[c] = total > 0 ? p->pca_share[c] / total : 0.0;
+    keep[c] = p->pca_share[c] >= cfg->pca_voice_share;
+    kept += keep[c];
+    if (p->pca_share[c] > p->pca_share[best])
+      best = c;
+  }
+  if (kept == C)
+    return FALSE;
+  keep[best] = TRUE;
+  vp_pca_keep (p->pca, keep);
+  return TRUE;
+}
+
+static gboolean
+train_part (VpTrain *tr, Part *p, guint index, const double *zvoice, guint V, ProgressFwd *fwd,
+            GError **error)
 {
   const VpTrainConfig *cfg = &tr->cfg;
   guint P = cfg->n_points, len = 2 * p->n_points, Cq, n_all = 0, U = 0, pos;
@@ -520,6 +599,13 @@ train_part (VpTrain *tr, Part *p, guint index, ProgressFwd *fwd, GError **error)
   }
   coef = g_new (double, (gsize) n_all * p->C);
   vp_pca_project (p->pca, shapes, n_all, coef);
+  if (cfg->pca_components == 0 && cfg->pca_voice_share > 0 && p->C > 1
+      && voice_test (tr, p, coef, zvoice, U, V)) {
+    p->C = p->pca->n_comp;
+    Cq = p->C + p->Q;
+    p->D = 2 * Cq;
+    vp_pca_project (p->pca, shapes, n_all, coef);
+  }
 
   /* observations [x_t, x_t − x_{t−1}] for t ≥ 1 of each sequence */
   obs = g_new (double, (gsize) U * p->D);
@@ -765,6 +851,13 @@ part_metadata (const Part *p)
   g_variant_dict_insert (&d, "marginal-entropy", "d", p->marginal_entropy);
   g_variant_dict_insert (&d, "pca-components", "u", p->C);
   g_variant_dict_insert (&d, "pca-variance", "d", p->pca->kept_fraction);
+  if (p->pca_r2 != NULL) {
+    g_variant_dict_insert (&d, "pca-candidates", "u", p->pca_candidates);
+    g_variant_dict_insert_value (&d, "pca-voice-r2", g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE,
+        p->pca_r2, p->pca_candidates, sizeof (double)));
+    g_variant_dict_insert_value (&d, "pca-voice-share", g_variant_new_fixed_array (
+        G_VARIANT_TYPE_DOUBLE, p->pca_share, p->pca_candidates, sizeof (double)));
+  }
   return g_variant_dict_end (&d);
 }
 
@@ -1122,7 +1215,7 @@ vp_train_run (VpTrain *tr, VpTrainProgressFunc func, gpointer user_data, GError 
     fwd.prog.part = q;
     fwd.prog.part_name = parts[q].name;
     fwd.prog.iteration = 0;
-    if (!train_part (tr, &parts[q], q, &fwd, error))
+    if (!train_part (tr, &parts[q], q, zvoice, V, &fwd, error))
       goto out;
   }
 

@@ -494,6 +494,8 @@ static gboolean train_anneal = FALSE;
 /* --context experiment: u->voice holds the features projected here */
 static gboolean voice_projected = FALSE;
 static gboolean no_guide = FALSE;
+static gint pca_components = 0;
+static double pca_variance = 0, pca_voice_share = -1;
 static gint net_hidden = 0, net_epochs = 0, net_n_off = -1, net_off[VP_TRAIN_MAX_NETWORK_CONTEXT];
 static double guide_weight = -1.0;   /* < 0: the puppet's */
 
@@ -524,6 +526,12 @@ train (GPtrArray *utts, VpTrainPrior prior, guint states, guint32 seed, guint it
   cfg.anneal = cfg.anneal || train_anneal;
   cfg.prior = prior;
   cfg.seed = seed;
+  if (pca_components > 0)
+    cfg.pca_components = (guint) pca_components;
+  if (pca_variance > 0)
+    cfg.pca_variance = pca_variance;
+  if (pca_voice_share >= 0)
+    cfg.pca_voice_share = pca_voice_share;
   if (net_hidden > 0)
     cfg.network_hidden = (guint) net_hidden;
   if (net_epochs > 0)
@@ -1202,6 +1210,9 @@ main (int argc, char **argv)
     { "ridge-lambda", 0, 0, G_OPTION_ARG_DOUBLE, &ridge_lambda, "Ridge penalty (default 10)", "L" },
     { "cues", 0, 0, G_OPTION_ARG_NONE, &opt_cues, "Also measure how often the mouth shape (Rhubarb cue) agrees with the true face's: from the states and from the guided face", NULL },
     { "no-guide", 0, 0, G_OPTION_ARG_NONE, &no_guide, "Train the entropic puppet without its voice network (no guided row)", NULL },
+    { "pca-components", 0, 0, G_OPTION_ARG_INT, &pca_components, "The trainer's face PCA components (default: chosen by variance)", "N" },
+    { "pca-variance", 0, 0, G_OPTION_ARG_DOUBLE, &pca_variance, "The trainer's face PCA variance fraction (default: its default, 0.97)", "F" },
+    { "pca-voice-share", 0, 0, G_OPTION_ARG_DOUBLE, &pca_voice_share, "The trainer's voice test of the face components (default: its default, 0.01; 0: off)", "F" },
     { "network-epochs", 0, 0, G_OPTION_ARG_INT, &net_epochs, "Epochs of the trainer's voice network (default: its default)", "N" },
     { "network-hidden", 0, 0, G_OPTION_ARG_INT, &net_hidden, "Hidden units of the trainer's voice network (default: its default)", "N" },
     { "network-offsets", 0, 0, G_OPTION_ARG_STRING, &net_offsets, "Frame offsets of the trainer's voice network (default: its default, -8..8)", "LIST" },

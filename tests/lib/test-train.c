@@ -28,7 +28,9 @@
 #include "model/vp-sample.h"
 #include "train/vp-baumwelch.h"
 #include "train/vp-entropic.h"
+#include "train/vp-pca.h"
 #include "train/vp-remap.h"
+#include "train/vp-ridge.h"
 #include "train/vp-train.h"
 
 static gboolean
@@ -1658,6 +1660,152 @@ test_puppet_errors (void)
   synthetic_clear (&seq);
 }
 
+/* ---- the voice test of the face components ----------------------------------- */
+
+/* Held-out R² against its closed form: targets a linear function of the
+ * features at the offsets plus noise of known variance (R² = signal /
+ * (signal + noise)), pure noise (≈ 0), a function of a frame outside the
+ * offsets (≈ 0), and noise fitted by more regressors than a fold could fit
+ * honestly (in-sample it would look predictable; held out it is not). */
+static void
+test_ridge_r2 (void)
+{
+  const guint n_seq = 5, L = light () ? 300 : 800, n = n_seq * L, dx = 3, dy = 4;
+  static const gint offs[] = { -4, -2, 0, 2, 4 };
+  g_autoptr (GRand) r = g_rand_new_with_seed (7);
+  g_autofree double *x = g_new (double, (gsize) n * dx), *y = g_new (double, (gsize) n * dy);
+  g_autofree guint *len = g_new (guint, n_seq);
+  double r2[4];
+
+  for (guint i = 0; i < n * dx; i++)
+    x[i] = randn (r);
+  for (guint s = 0; s < n_seq; s++) {
+    len[s] = L;
+    for (guint i = 0; i < L; i++) {
+      guint t = s * L + i;
+      /* features of this sequence at i + k (outside it: none, so the
+       * closed form holds for all but a few rows per sequence) */
+#define X_AT(k, d) ((gint) i + (k) >= 0 && i + (k) < L ? x[(gsize) (t + (k)) * dx + (d)] : 0.0)
+      y[t * dy + 0] = 2.0 * X_AT (-2, 1) + randn (r);               /* R² = 4 / 5 */
+      y[t * dy + 1] = randn (r);                                    /* 0 */
+      y[t * dy + 2] = X_AT (0, 0) + X_AT (4, 2) + 0.5 * randn (r);  /* 2 / 2.25 */
+      y[t * dy + 3] = X_AT (6, 0);                                  /* 0: not among the offsets */
+#undef X_AT
+    }
+  }
+  g_assert_true (vp_ridge_cv_r2 (x, n, dx, len, n_seq, offs, G_N_ELEMENTS (offs), y, dy, 0.01, 64,
+      r2));
+  g_test_message ("held-out R²: %.4f (0.8), %.4f (0), %.4f (0.889), %.4f (0)", r2[0], r2[1], r2[2],
+      r2[3]);
+  g_assert_cmpfloat (fabs (r2[0] - 0.8), <, 0.03);
+  g_assert_cmpfloat (r2[1], <, 0.01);
+  g_assert_cmpfloat (r2[1], >, -0.03);
+  g_assert_cmpfloat (fabs (r2[2] - 2.0 / 2.25), <, 0.03);
+  g_assert_cmpfloat (fabs (r2[3]), <, 0.03);
+
+  /* 40 noise features at 5 offsets (201 regressors) for 2 × 256 rows */
+  {
+    const guint m = 512, mdx = 40;
+    g_autofree double *xn = g_new (double, (gsize) m * mdx), *yn = g_new (double, m);
+    guint one = m;
+    double rn;
+
+    for (guint i = 0; i < m * mdx; i++)
+      xn[i] = randn (r);
+    for (guint i = 0; i < m; i++)
+      yn[i] = randn (r);
+    g_assert_true (vp_ridge_cv_r2 (xn, m, mdx, &one, 1, offs, G_N_ELEMENTS (offs), yn, 1, 0.01, 64,
+        &rn));
+    g_test_message ("noise from 201 regressors on 256 rows per fold: held-out R² %.3f", rn);
+    g_assert_cmpfloat (rn, <, 0.0);
+    /* fewer rows per fold than regressors: no answer */
+    one = 300;
+    g_assert_false (vp_ridge_cv_r2 (xn, 300, mdx, &one, 1, offs, G_N_ELEMENTS (offs), yn, 1, 0.01,
+        64, &rn));
+  }
+}
+
+/* A face whose points also carry what a tracker adds — a placement offset
+ * that differs from sequence to sequence and a slow wander, both along one
+ * direction of the points and independent of the voice — as large as the
+ * face's own motion. By variance that direction is a face component; the
+ * voice test leaves it out, and the puppet predicts held-out faces better
+ * for it. */
+static void
+test_puppet_voice_test (void)
+{
+  g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
+  const guint n_seqs = 6, T = 160, P = src->n_points;
+  Synthetic seqs[6], ho;
+  VpTrainConfig cfg;
+  g_autofree double *u = g_new0 (double, 2 * P);
+  g_autoptr (GRand) r = g_rand_new_with_seed (11);
+  double amp = src->parts[0].basis_sd[0], norm = 0, e[2], along[2];
+  guint n_pc[2];
+
+  /* the direction: the mouth's points sliding sideways (x of 48–67) */
+  for (guint i = 48; i < 68; i++)
+    u[2 * i] = 1.0;
+  for (guint i = 0; i < 2 * P; i++)
+    norm += u[i] * u[i];
+  for (guint i = 0; i < 2 * P; i++)
+    u[i] /= sqrt (norm);
+  for (guint s = 0; s < n_seqs; s++) {
+    double off = 0.8 * amp * randn (r), wander = 0;
+
+    synthetic_builtin (src, 300 + s, T, &seqs[s]);
+    for (guint t = 0; t < T; t++) {
+      wander = 0.95 * wander + 0.3 * 0.31 * amp * randn (r);   /* sd ≈ 0.3 amp */
+      for (guint i = 0; i < 2 * P; i++)
+        seqs[s].points[t * 2 * P + i] += (float) ((off + wander) * u[i]);
+    }
+  }
+  synthetic_builtin (src, 999, light () ? 200 : 400, &ho);
+  for (guint k = 0; k < 2; k++) {
+    g_autoptr (GError) err = NULL;
+    g_autoptr (VpPuppet) pp = NULL;
+    const VpPuppetPart *part;
+
+    train_config (&cfg, src);
+    if (k == 1)
+      cfg.pca_voice_share = 0;     /* by variance alone */
+    pp = train_on (&cfg, seqs, n_seqs, &err);
+    g_assert_no_error (err);
+    part = &pp->parts[0];
+    n_pc[k] = part->n_pc;
+    along[k] = 0;
+    for (guint c = 0; c < part->n_pc; c++) {
+      double d = 0;
+
+      for (guint i = 0; i < 2 * P; i++)
+        d += part->basis[c * 2 * P + i] * u[i];
+      along[k] = MAX (along[k], fabs (d));
+    }
+    e[k] = held_out_error (pp, &ho);
+    if (k == 0) {
+      g_autoptr (GVariant) parts = g_variant_lookup_value (pp->metadata, "parts",
+          G_VARIANT_TYPE ("aa{sv}"));
+      g_autoptr (GVariant) p0 = g_variant_get_child_value (parts, 0);
+      g_autoptr (GVariant) r2 = g_variant_lookup_value (p0, "pca-voice-r2", G_VARIANT_TYPE ("ad"));
+      guint cand = 0;
+
+      g_assert_nonnull (r2);
+      g_assert_true (g_variant_lookup (p0, "pca-candidates", "u", &cand));
+      g_assert_cmpuint (cand, ==, g_variant_n_children (r2));
+      g_assert_cmpuint (cand, >, part->n_pc);
+    }
+  }
+  g_test_message ("voice test on / off: %u / %u components, largest along the tracker's "
+      "direction %.3f / %.3f, held-out Err %.4f / %.4f", n_pc[0], n_pc[1], along[0], along[1],
+      e[0], e[1]);
+  g_assert_cmpfloat (along[1], >, 0.7);
+  g_assert_cmpfloat (along[0], <, 0.3);
+  g_assert_cmpfloat (e[0], <, e[1]);
+  for (guint s = 0; s < n_seqs; s++)
+    synthetic_clear (&seqs[s]);
+  synthetic_clear (&ho);
+}
+
 static gboolean
 cancel_in_em (const VpTrainProgress *p, gpointer user_data)
 {
@@ -1707,5 +1855,7 @@ main (int argc, char **argv)
   g_test_add_func ("/train/puppet/context", test_puppet_context);
   g_test_add_func ("/train/puppet/errors", test_puppet_errors);
   g_test_add_func ("/train/puppet/cancel", test_puppet_cancel);
+  g_test_add_func ("/train/ridge/r2", test_ridge_r2);
+  g_test_add_func ("/train/puppet/voice-test", test_puppet_voice_test);
   return g_test_run ();
 }
