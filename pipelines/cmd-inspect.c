@@ -22,22 +22,28 @@ append_voice_test (GString *s, const VpPuppet *puppet, guint p)
       "parts", G_VARIANT_TYPE ("aa{sv}")) : NULL;
   g_autoptr (GVariant) part = NULL, r2 = NULL, share = NULL;
   const double *v, *w;
-  gsize n, m;
+  double min = 0;
+  gsize n, m, best = 0;
 
   if (parts == NULL || p >= g_variant_n_children (parts))
     return;
   part = g_variant_get_child_value (parts, p);
   r2 = g_variant_lookup_value (part, "pca-voice-r2", G_VARIANT_TYPE ("ad"));
-  share = g_variant_lookup_value (part, "pca-voice-share", G_VARIANT_TYPE ("ad"));
-  if (r2 == NULL || share == NULL)
+  share = g_variant_lookup_value (part, "pca-voice-shares", G_VARIANT_TYPE ("ad"));
+  if (r2 == NULL || share == NULL || !g_variant_lookup (part, "pca-voice-share-min", "d", &min))
     return;
   v = g_variant_get_fixed_array (r2, &n, sizeof (double));
   w = g_variant_get_fixed_array (share, &m, sizeof (double));
-  g_string_append_printf (s, "  face components: %u of the %" G_GSIZE_FORMAT " the variance chose "
-      "(the voice test; per candidate, held-out R² from the voice / share of what it predicts):",
-      puppet->parts[p].n_pc, n);
-  for (gsize i = 0; i < MIN (n, m); i++)
-    g_string_append_printf (s, " %.2f/%.3f", v[i], w[i]);
+  n = MIN (n, m);
+  for (gsize i = 0; i < n; i++)
+    if (w[i] > w[best])
+      best = i;
+  g_string_append_printf (s, "  voice test: %u of the %" G_GSIZE_FORMAT " components the variance "
+      "chose carry at least %g of the face variance the voice predicts (held-out R² / share, "
+      "* kept):", puppet->parts[p].n_pc, n, min);
+  for (gsize i = 0; i < n; i++)
+    g_string_append_printf (s, " %.2f/%.3f%s", v[i], w[i],
+        puppet->parts[p].n_pc == n || w[i] >= min || i == best ? "*" : "");
   g_string_append (s, "\n");
 }
 

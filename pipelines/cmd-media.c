@@ -316,7 +316,7 @@ cmd_train (int argc, char **argv)
     { "max-iterations", 0, 0, G_OPTION_ARG_INT, &max_it, "EM iterations per part", "N" },
     { "pca-components", 0, 0, G_OPTION_ARG_INT, &pca, "Face components (default: by --pca-variance)", "N" },
     { "pca-variance", 0, 0, G_OPTION_ARG_DOUBLE, &pca_var, "Fraction of the face shape variance to keep (default 0.97)", "F" },
-    { "pca-voice-share", 0, 0, G_OPTION_ARG_DOUBLE, &voice_share, "Of those, keep the components carrying at least this share of the face motion the voice predicts (default 0.01; 0 keeps them all)", "F" },
+    { "pca-voice-share", 0, 0, G_OPTION_ARG_DOUBLE, &voice_share, "Of those, keep the components carrying at least this share of the face variance the voice predicts (default 0.01; 0 keeps them all)", "F" },
     { "split", 0, 0, G_OPTION_ARG_NONE, &split, "Separate upper- and lower-face models (the paper's better results)", NULL },
     { "pose", 0, 0, G_OPTION_ARG_NONE, &pose, "Also learn head motion from the voice", NULL },
     { "anneal", 0, 0, G_OPTION_ARG_NONE, &anneal, "Anneal the entropic prior", NULL },

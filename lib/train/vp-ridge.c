@@ -25,10 +25,10 @@ put_row (Pass *ps, guint first, guint T, guint i, guint row)
   double *z = ps->z[f] + (gsize) ps->rows[f] * ps->D;
 
   for (guint k = 0; k < ps->n_off; k++) {
-    gint s = (gint) i + ps->offsets[k];
+    gint at = (gint) i + ps->offsets[k];
 
-    s = CLAMP (s, 0, (gint) T - 1);
-    memcpy (z + (gsize) k * ps->dx, ps->x + (gsize) (first + (guint) s) * ps->dx,
+    at = CLAMP (at, 0, (gint) T - 1);
+    memcpy (z + (gsize) k * ps->dx, ps->x + (gsize) (first + (guint) at) * ps->dx,
         sizeof (double) * ps->dx);
   }
   z[ps->D - 1] = 1.0;
@@ -77,20 +77,25 @@ flush_error (Pass *ps, guint f, const double *W, double *pred, double *sse, doub
 gboolean
 vp_ridge_cv_r2 (const double *x, guint n, guint dx, const guint *seq_len, guint n_seq,
                 const gint *offsets, guint n_off, const double *y, guint dy,
-                double ridge, guint block, double *r2)
+                double ridge, guint block, double min_ratio, double *r2)
 {
   const guint D = n_off * dx + 1;
   Pass ps = { x, y, dx, dy, D, MAX (block, 1u), offsets, n_off, { NULL, NULL }, { NULL, NULL },
       { 0, 0 } };
   g_autofree double *G = NULL, *B = NULL, *pred = NULL, *acc = NULL;
+  guint64 total = 0;
   guint n_fold[2] = { 0, 0 }, first;
   gboolean ok = TRUE;
 
   g_return_val_if_fail (x != NULL && y != NULL && seq_len != NULL && offsets != NULL, FALSE);
   g_return_val_if_fail (n_off > 0 && dx > 0 && dy > 0 && ridge >= 0, FALSE);
+  for (guint s = 0; s < n_seq; s++)
+    total += seq_len[s];
+  if (total != n)
+    return FALSE;
   for (guint r = 0; r < n; r++)
     n_fold[(r / ps.block) % 2]++;
-  if (n_fold[0] < D || n_fold[1] < D)
+  if (n_fold[0] < MAX (min_ratio, 1.0) * D || n_fold[1] < MAX (min_ratio, 1.0) * D)
     return FALSE;
   for (guint f = 0; f < 2; f++) {
     ps.z[f] = g_new (double, (gsize) CHUNK * D);
@@ -109,7 +114,6 @@ vp_ridge_cv_r2 (const double *x, guint n, guint dx, const guint *seq_len, guint 
     }
     first += seq_len[s];
   }
-  g_return_val_if_fail (first == n, FALSE);
   for (guint f = 0; f < 2; f++) {
     double *Gf = G + (gsize) f * D * D;
 

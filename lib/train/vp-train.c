@@ -401,6 +401,7 @@ typedef struct {
   guint        pca_candidates;   /* components chosen by variance, before the voice test */
   double      *pca_r2;     /* their held-out R² from the voice (pca_candidates), or NULL */
   double      *pca_share;  /* their share of the variance the voice predicts, or NULL */
+  double       pca_share_min;    /* the threshold it was tested with */
   double      *scale, *offset;   /* D */
   VpBwModel   *model;
   VpBwResult   res;
@@ -474,57 +475,104 @@ cancelled (GError **error)
   return FALSE;
 }
 
-/* Builds the scaled observations of part p and trains its HMM. zvoice: the
- * z-scored voice of the used frames (U × V), for the remapping done by the caller. */
-/* The voice frames the voice test regresses on, relative to the face frame
- * (the voice network's span, ±8 frames, more sparsely). */
+/* The voice test (voice_test below): the voice frames it regresses on,
+ * relative to the face frame (the voice network's span, ±8 frames, more
+ * sparsely), each reduced to its first VOICE_TEST_DIMS principal components
+ * (whitened), so 7 · 20 + 1 regressors; two folds of alternating blocks of
+ * VOICE_TEST_BLOCK frames (½ s); it runs when each fold has at least
+ * VOICE_TEST_MIN_RATIO times as many frames as regressors (2 820 frames,
+ * 94 s at 30 fps), else every component is kept. */
 static const gint voice_test_offsets[] = { -8, -4, -2, 0, 2, 4, 8 };
-#define VOICE_TEST_RIDGE 0.01   /* penalty per frame (z-scored features) */
-#define VOICE_TEST_BLOCK 64     /* frames per cross-validation block (≈ 2 s) */
+#define VOICE_TEST_DIMS      20
+#define VOICE_TEST_RIDGE     0.01   /* penalty per frame (unit-variance regressors) */
+#define VOICE_TEST_BLOCK     16
+#define VOICE_TEST_MIN_RATIO 10.0
+
+/* Subtracts the column means of x (n × d). */
+static void
+center_rows (double *x, guint n, guint d)
+{
+  for (guint j = 0; j < d; j++) {
+    double m = 0;
+
+    for (guint t = 0; t < n; t++)
+      m += x[(gsize) t * d + j];
+    m /= MAX (n, 1u);
+    for (guint t = 0; t < n; t++)
+      x[(gsize) t * d + j] -= m;
+  }
+}
 
 /* Choosing the components by variance keeps whatever moves most — and a
  * tracker's errors (placement that differs from clip to clip, points
  * sliding along an edge) move a lot. Every component is a dimension of the
  * facial HMM's Gaussians, where a small one counts as much as a large one,
  * so components the voice cannot predict split the states by something the
- * voice cannot decode. The variance the voice predicts in component c is
- * R²_c λ_c (R²_c held out, vp_ridge_cv_r2 over the used frames, zvoice
- * U × V); keeps the components with at least pca_voice_share of its sum,
- * and at least the best one. docs/training.md, "Shapes". */
+ * voice cannot decode. The test is of the motion within each sequence: the
+ * voice (zvoice, U × V) and the coefficients are taken about their
+ * sequence's means, so a clip's placement offset counts as nothing the voice
+ * predicts, however the clip's sound differs from the others. The variance
+ * the voice predicts in component c is R²_c v_c (R²_c held out,
+ * vp_ridge_cv_r2; v_c its variance within the sequences); keeps the
+ * components with at least pca_voice_share of its sum, and at least the
+ * best one. docs/training.md, "Shapes". */
 static gboolean
 voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice, guint U,
             guint V)
 {
   const VpTrainConfig *cfg = &tr->cfg;
   const guint C = p->pca->n_comp;
-  g_autofree double *y = g_new (double, (gsize) U * C);
+  g_autofree double *y = g_new (double, (gsize) U * C), *v = NULL;
   g_autofree guint *len = g_new (guint, tr->seqs->len);
   g_autofree gboolean *keep = g_new0 (gboolean, C);
-  guint n_seq = 0, row = 0, base = 0, best = 0, kept = 0;
+  g_autofree double *zc = g_new (double, (gsize) U * V), *var = g_new0 (double, C);
+  g_autoptr (VpPca) vpca = NULL;
+  guint n_seq = 0, row = 0, base = 0, best = 0, kept = 0, Vr;
   double total = 0;
 
+  /* the used frames' coefficients and voice, each about its sequence's mean */
   for (guint s = 0; s < tr->seqs->len; s++) {
     const Seq *sq = g_ptr_array_index (tr->seqs, s);
+    guint first = row;
 
     if (sq->T < 2)
       continue;
     len[n_seq++] = sq->T - 1;
-    for (guint t = 1; t < sq->T; t++, row++)
+    for (guint t = 1; t < sq->T; t++, row++) {
       memcpy (y + (gsize) row * C, coef + (gsize) (base + t) * C, sizeof (double) * C);
+      memcpy (zc + (gsize) row * V, zvoice + (gsize) row * V, sizeof (double) * V);
+    }
+    center_rows (y + (gsize) first * C, row - first, C);
+    center_rows (zc + (gsize) first * V, row - first, V);
     base += sq->T;
   }
+  for (guint t = 0; t < U; t++)
+    for (guint c = 0; c < C; c++)
+      var[c] += y[(gsize) t * C + c] * y[(gsize) t * C + c] / U;
+  /* the voice's principal components, whitened */
+  vpca = vp_pca_fit (zc, U, V, MIN (VOICE_TEST_DIMS, V), 1.0, 0);
+  if (vpca == NULL)
+    return FALSE;
+  Vr = vpca->n_comp;
+  v = g_new (double, (gsize) U * Vr);
+  vp_pca_project (vpca, zc, U, v);
+  for (guint t = 0; t < U; t++)
+    for (guint i = 0; i < Vr; i++)
+      v[(gsize) t * Vr + i] /= sqrt (vpca->variance[i]);
+
   p->pca_candidates = C;
   p->pca_r2 = g_new (double, C);
-  if (!vp_ridge_cv_r2 (zvoice, U, V, len, n_seq, voice_test_offsets,
+  if (!vp_ridge_cv_r2 (v, U, Vr, len, n_seq, voice_test_offsets,
           G_N_ELEMENTS (voice_test_offsets), y, C, VOICE_TEST_RIDGE, VOICE_TEST_BLOCK,
-          p->pca_r2)) {
+          VOICE_TEST_MIN_RATIO, p->pca_r2)) {
     /* too few frames to tell: keep them all */
     g_clear_pointer (&p->pca_r2, g_free);
     return FALSE;
   }
   p->pca_share = g_new (double, C);
+  p->pca_share_min = cfg->pca_voice_share;
   for (guint c = 0; c < C; c++) {
-    p->pca_share[c] = MAX (p->pca_r2[c], 0.0) * p->pca->variance[c];
+    p->pca_share[c] = MAX (p->pca_r2[c], 0.0) * var[c];
     total += p->pca_share[c];
   }
   for (guint c = 0; c < C; c++) {
@@ -534,13 +582,17 @@ voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice
     if (p->pca_share[c] > p->pca_share[best])
       best = c;
   }
-  if (kept == C)
+  /* (nothing the voice predicts at all: no basis to drop anything) */
+  if (kept == C || !(total > 0))
     return FALSE;
   keep[best] = TRUE;
   vp_pca_keep (p->pca, keep);
   return TRUE;
 }
 
+/* Builds the scaled observations of part p and trains its HMM. zvoice: the
+ * z-scored voice of the used frames (U × V), for the voice test (and the
+ * remapping done by the caller). */
 static gboolean
 train_part (VpTrain *tr, Part *p, guint index, const double *zvoice, guint V, ProgressFwd *fwd,
             GError **error)
@@ -855,8 +907,9 @@ part_metadata (const Part *p)
     g_variant_dict_insert (&d, "pca-candidates", "u", p->pca_candidates);
     g_variant_dict_insert_value (&d, "pca-voice-r2", g_variant_new_fixed_array (G_VARIANT_TYPE_DOUBLE,
         p->pca_r2, p->pca_candidates, sizeof (double)));
-    g_variant_dict_insert_value (&d, "pca-voice-share", g_variant_new_fixed_array (
+    g_variant_dict_insert_value (&d, "pca-voice-shares", g_variant_new_fixed_array (
         G_VARIANT_TYPE_DOUBLE, p->pca_share, p->pca_candidates, sizeof (double)));
+    g_variant_dict_insert (&d, "pca-voice-share-min", "d", p->pca_share_min);
   }
   return g_variant_dict_end (&d);
 }
