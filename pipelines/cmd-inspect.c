@@ -22,7 +22,7 @@ append_voice_test (GString *s, const VpPuppet *puppet, guint p)
       "parts", G_VARIANT_TYPE ("aa{sv}")) : NULL;
   g_autoptr (GVariant) part = NULL, r2 = NULL, share = NULL;
   const double *v, *w;
-  double min = 0;
+  double min = 0, predicted = -1;
   gsize n, m, best = 0;
 
   if (parts == NULL || p >= g_variant_n_children (parts))
@@ -32,15 +32,19 @@ append_voice_test (GString *s, const VpPuppet *puppet, guint p)
   share = g_variant_lookup_value (part, "pca-voice-shares", G_VARIANT_TYPE ("ad"));
   if (r2 == NULL || share == NULL || !g_variant_lookup (part, "pca-voice-share-min", "d", &min))
     return;
+  g_variant_lookup (part, "pca-voice-predicted", "d", &predicted);
   v = g_variant_get_fixed_array (r2, &n, sizeof (double));
   w = g_variant_get_fixed_array (share, &m, sizeof (double));
   n = MIN (n, m);
   for (gsize i = 0; i < n; i++)
     if (w[i] > w[best])
       best = i;
-  g_string_append_printf (s, "  voice test: %u of the %" G_GSIZE_FORMAT " components the variance "
-      "chose carry at least %g of the face variance the voice predicts (held-out R² / share, "
-      "* kept):", puppet->parts[p].n_pc, n, min);
+  g_string_append_printf (s, "  voice test: kept %u of the %" G_GSIZE_FORMAT " components the "
+      "variance chose", puppet->parts[p].n_pc, n);
+  if (predicted >= 0)
+    g_string_append_printf (s, "; the voice predicts %.2f of their motion", predicted);
+  g_string_append_printf (s, "; dropped: those with less than %g of that (held-out R² / share, "
+      "* kept):", min);
   for (gsize i = 0; i < n; i++)
     g_string_append_printf (s, " %.2f/%.3f%s", v[i], w[i],
         puppet->parts[p].n_pc == n || w[i] >= min || i == best ? "*" : "");

@@ -24,8 +24,8 @@ G_BEGIN_DECLS
  * mean: 1 for a target the features determine; for one they do not
  * predict, below 0 by about the regressors' number over a fold's rows.
  * FALSE (r2 untouched) if the lengths do not sum to n, either fold has
- * fewer rows than min_ratio times the regressors (n_off · dx + 1), or a
- * solve fails. */
+ * fewer rows than min_ratio (at least 1) times the regressors (n_off · dx
+ * + 1), or a solve fails. */
 gboolean vp_ridge_cv_r2 (const double *x, guint n, guint dx, const guint *seq_len, guint n_seq,
                          const gint *offsets, guint n_off, const double *y, guint dy,
                          double ridge, guint block, double min_ratio, double *r2);

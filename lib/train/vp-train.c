@@ -402,6 +402,7 @@ typedef struct {
   double      *pca_r2;     /* their held-out R² from the voice (pca_candidates), or NULL */
   double      *pca_share;  /* their share of the variance the voice predicts, or NULL */
   double       pca_share_min;    /* the threshold it was tested with */
+  double       pca_predicted;    /* the fraction of their variance the voice predicts */
   double      *scale, *offset;   /* D */
   VpBwModel   *model;
   VpBwResult   res;
@@ -487,6 +488,10 @@ static const gint voice_test_offsets[] = { -8, -4, -2, 0, 2, 4, 8 };
 #define VOICE_TEST_RIDGE     0.01   /* penalty per frame (unit-variance regressors) */
 #define VOICE_TEST_BLOCK     16
 #define VOICE_TEST_MIN_RATIO 10.0
+/* and it drops nothing unless the voice predicts at least this fraction of
+ * the candidates' variance within the sequences (a part the voice hardly
+ * drives, where one chance R² above 0 would otherwise take all the share) */
+#define VOICE_TEST_MIN_PREDICTED 0.05
 
 /* Subtracts the column means of x (n × d). */
 static void
@@ -528,7 +533,7 @@ voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice
   g_autofree double *zc = g_new (double, (gsize) U * V), *var = g_new0 (double, C);
   g_autoptr (VpPca) vpca = NULL;
   guint n_seq = 0, row = 0, base = 0, best = 0, kept = 0, Vr;
-  double total = 0;
+  double total = 0, var_all = 0;
 
   /* the used frames' coefficients and voice, each about its sequence's mean */
   for (guint s = 0; s < tr->seqs->len; s++) {
@@ -574,7 +579,9 @@ voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice
   for (guint c = 0; c < C; c++) {
     p->pca_share[c] = MAX (p->pca_r2[c], 0.0) * var[c];
     total += p->pca_share[c];
+    var_all += var[c];
   }
+  p->pca_predicted = var_all > 0 ? total / var_all : 0.0;
   for (guint c = 0; c < C; c++) {
     p->pca_share[c] = total > 0 ? p->pca_share[c] / total : 0.0;
     keep[c] = p->pca_share[c] >= cfg->pca_voice_share;
@@ -582,8 +589,8 @@ voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice
     if (p->pca_share[c] > p->pca_share[best])
       best = c;
   }
-  /* (nothing the voice predicts at all: no basis to drop anything) */
-  if (kept == C || !(total > 0))
+  /* (the voice predicts next to nothing: no basis to drop anything) */
+  if (kept == C || !(p->pca_predicted >= VOICE_TEST_MIN_PREDICTED))
     return FALSE;
   keep[best] = TRUE;
   vp_pca_keep (p->pca, keep);
@@ -910,6 +917,7 @@ part_metadata (const Part *p)
     g_variant_dict_insert_value (&d, "pca-voice-shares", g_variant_new_fixed_array (
         G_VARIANT_TYPE_DOUBLE, p->pca_share, p->pca_candidates, sizeof (double)));
     g_variant_dict_insert (&d, "pca-voice-share-min", "d", p->pca_share_min);
+    g_variant_dict_insert (&d, "pca-voice-predicted", "d", p->pca_predicted);
   }
   return g_variant_dict_end (&d);
 }

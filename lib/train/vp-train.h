@@ -53,8 +53,10 @@ typedef struct {
   guint        pca_max;         /* choosing by variance: at most this many components (default 20) */
   double       pca_voice_share; /* choosing by variance: then keep only the components that carry
                                    at least this share of the face variance the voice predicts
-                                   (held-out R² of a ridge regression from the voice, ±8 frames,
-                                   times the component's variance; default 0.01; 0: keep all) */
+                                   within the training sequences (held-out R² of a ridge
+                                   regression from the voice, ±8 frames, times the component's
+                                   variance; the voice test, docs/training.md; default 0.01;
+                                   0: keep all) */
   gboolean     split;           /* separate 'upper' and 'lower' face parts */
   gboolean     pose;            /* model the head pose (tx, ty, ln scale, rotation) in the
                                    first part */

@@ -1850,6 +1850,26 @@ test_puppet_voice_test (void)
       "%.4f / %.4f", n_pc[0], n_pc[1], along[0], along[1], kept_src[0], kept_src[1], e[0], e[1]);
   g_assert_cmpfloat (along[1], >, 0.7);
   g_assert_cmpfloat (along[0], <, 0.3);
+  /* A voice that says nothing about the face (noise in place of every
+   * frame): the test drops nothing, whatever R² a component gets by chance. */
+  {
+    g_autoptr (GError) err = NULL;
+    g_autoptr (VpPuppet) pp = NULL, ref = NULL;
+    const guint V = src->voice_dims;
+
+    for (guint s = 0; s < n_seqs; s++)
+      for (guint t = 0; t < T * V; t++)
+        seqs[s].voice[t] = (float) (src->voice_mean[t % V] + src->voice_std[t % V] * randn (r));
+    train_config (&cfg, src);
+    pp = train_on (&cfg, seqs, n_seqs, &err);
+    g_assert_no_error (err);
+    cfg.pca_voice_share = 0;
+    ref = train_on (&cfg, seqs, n_seqs, &err);
+    g_assert_no_error (err);
+    g_test_message ("a voice of noise: %u components with the test, %u without", pp->parts[0].n_pc,
+        ref->parts[0].n_pc);
+    g_assert_cmpuint (pp->parts[0].n_pc, ==, ref->parts[0].n_pc);
+  }
   /* nothing of the source that the variance's choice had is lost */
   g_assert_cmpfloat (kept_src[0], >, 0.75);
   g_assert_cmpfloat (kept_src[0], >, kept_src[1] - 0.02);
