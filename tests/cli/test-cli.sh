@@ -57,6 +57,8 @@ expect_status 2 "$vp" inspect builtin --cell 5
 expect_status 2 "$vp" inspect builtin --plot p.png
 expect_status 2 "$vp" train a.wav
 expect_status 2 "$vp" train -o x.puppet --prior magic a.wav
+expect_status 2 "$vp" train -o x.puppet --pca-voice-share 1.5 a.wav
+grep -q -- "--pca-voice-share" err.txt
 expect_status 2 "$vp" animate builtin a.wav -o x.mp4
 expect_status 2 "$vp" animate builtin a.wav --image x.png -o x.wmv
 expect_status 2 "$vp" dub builtin a.wav -o x.mp4

@@ -727,18 +727,20 @@ GST_START_TEST (test_properties)
 {
   GstElement *e = gst_element_factory_make ("vptrain", NULL);
   guint states, seed, it, pcs;
-  gdouble var;
+  gdouble var, share;
   gint prior;
   gboolean split, pose;
 
   fail_unless (e != NULL);
   g_object_get (e, "states", &states, "seed", &seed, "max-iterations", &it,
-      "pca-components", &pcs, "pca-variance", &var, "split", &split, "pose", &pose, NULL);
+      "pca-components", &pcs, "pca-variance", &var, "pca-voice-share", &share, "split", &split,
+      "pose", &pose, NULL);
   fail_unless_equals_int (states, 60);   /* docs/training.md */
   fail_unless_equals_int (seed, 0);
   fail_unless_equals_int (it, 100);
   fail_unless_equals_int (pcs, 0);
   fail_unless_equals_float (var, 0.97);
+  fail_unless_equals_float (share, 0.01);
   fail_if (split);
   fail_if (pose);
   {
