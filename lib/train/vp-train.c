@@ -481,8 +481,9 @@ cancelled (GError **error)
  * sparsely), each reduced to its first VOICE_TEST_DIMS principal components
  * (whitened), so 7 · 20 + 1 regressors; two folds of alternating blocks of
  * VOICE_TEST_BLOCK frames (½ s); it runs when each fold has at least
- * VOICE_TEST_MIN_RATIO times as many frames as regressors (2 820 frames,
- * 94 s at 30 fps), else every component is kept. */
+ * VOICE_TEST_MIN_RATIO times as many frames as regressors (with 20 or more
+ * voice features about 2 840 used frames, 95 s at 30 fps), else every
+ * component is kept. */
 static const gint voice_test_offsets[] = { -8, -4, -2, 0, 2, 4, 8 };
 #define VOICE_TEST_DIMS      20
 #define VOICE_TEST_RIDGE     0.01   /* penalty per frame (unit-variance regressors) */
