@@ -104,6 +104,14 @@ gst-launch-1.0 -q filesrc location="$wav" ! wavparse ! audioconvert ! audioresam
   ! vpviterbi puppet="$dir/p.puppet" ! vpgeodesic puppet="$dir/p.puppet" ! filesink location="$dir/face.f32"
 [ -s "$dir/face.f32" ] || { echo "no face trajectory"; exit 1; }
 echo "ok: the puppet drives the synthesis pipeline ($(wc -c < "$dir/face.f32") bytes of faces)"
+# the trainer's voice test ran and kept every component of the true face
+# (docs/training.md step 1; here shares 0.84, 0.06 and 0.10 against the 0.01 bound)
+[ -n "$cli_bin" ] || { echo "FAILED: no voicepuppet given"; exit 1; }
+vt=$("$cli_bin" inspect "$dir/p.puppet" | grep 'voice test:') \
+  || { echo "FAILED: the trainer's voice test did not run"; exit 1; }
+echo "$vt" | grep -q 'kept \([0-9][0-9]*\) of the \1 components' \
+  || { echo "FAILED: the voice test dropped a component of the true face:$vt"; exit 1; }
+echo "ok: the voice test kept every component of the true face (${vt#  voice test: })"
 # the guide rides in the state stream: vpgeodesic guide-weight=0 ignores it,
 # which is exactly vpviterbi guide=false (same states, no network), and
 # differs from the guided default
