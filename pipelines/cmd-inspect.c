@@ -20,34 +20,35 @@ append_voice_test (GString *s, const VpPuppet *puppet, guint p)
 {
   g_autoptr (GVariant) parts = puppet->metadata ? g_variant_lookup_value (puppet->metadata,
       "parts", G_VARIANT_TYPE ("aa{sv}")) : NULL;
-  g_autoptr (GVariant) part = NULL, r2 = NULL, share = NULL;
+  g_autoptr (GVariant) part = NULL, r2 = NULL, share = NULL, kept = NULL;
   const double *v, *w;
-  double min = 0, predicted = -1;
-  gsize n, m, best = 0;
+  const guint32 *k;
+  double min = 0, predicted = 0;
+  gsize n, m, nk;
 
   if (parts == NULL || p >= g_variant_n_children (parts))
     return;
   part = g_variant_get_child_value (parts, p);
   r2 = g_variant_lookup_value (part, "pca-voice-r2", G_VARIANT_TYPE ("ad"));
   share = g_variant_lookup_value (part, "pca-voice-shares", G_VARIANT_TYPE ("ad"));
-  if (r2 == NULL || share == NULL || !g_variant_lookup (part, "pca-voice-share-min", "d", &min))
+  kept = g_variant_lookup_value (part, "pca-voice-kept", G_VARIANT_TYPE ("au"));
+  if (r2 == NULL || share == NULL || kept == NULL
+      || !g_variant_lookup (part, "pca-voice-share-min", "d", &min)
+      || !g_variant_lookup (part, "pca-voice-predicted", "d", &predicted))
     return;
-  g_variant_lookup (part, "pca-voice-predicted", "d", &predicted);
   v = g_variant_get_fixed_array (r2, &n, sizeof (double));
   w = g_variant_get_fixed_array (share, &m, sizeof (double));
+  k = g_variant_get_fixed_array (kept, &nk, sizeof (guint32));
   n = MIN (n, m);
-  for (gsize i = 0; i < n; i++)
-    if (w[i] > w[best])
-      best = i;
-  g_string_append_printf (s, "  voice test: kept %u of the %" G_GSIZE_FORMAT " components the "
-      "variance chose", puppet->parts[p].n_pc, n);
-  if (predicted >= 0)
-    g_string_append_printf (s, "; the voice predicts %.2f of their motion", predicted);
-  g_string_append_printf (s, "; dropped: those with less than %g of that (held-out R² / share, "
-      "* kept):", min);
-  for (gsize i = 0; i < n; i++)
-    g_string_append_printf (s, " %.2f/%.3f%s", v[i], w[i],
-        puppet->parts[p].n_pc == n || w[i] >= min || i == best ? "*" : "");
+  g_string_append_printf (s, "  voice test: kept %" G_GSIZE_FORMAT " of the %" G_GSIZE_FORMAT
+      " components the variance chose; the voice predicts %.2f of their motion; a component "
+      "needs %g of that (held-out R² / share, * kept):", nk, n, predicted, min);
+  for (gsize i = 0, j = 0; i < n; i++) {
+    gboolean is_kept = j < nk && k[j] == i;
+
+    g_string_append_printf (s, " %.2f/%.3f%s", v[i], w[i], is_kept ? "*" : "");
+    j += is_kept;
+  }
   g_string_append (s, "\n");
 }
 

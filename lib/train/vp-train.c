@@ -402,6 +402,7 @@ typedef struct {
   double      *pca_r2;     /* their held-out R² from the voice (pca_candidates), or NULL */
   double      *pca_share;  /* their share of the variance the voice predicts, or NULL */
   double       pca_share_min;    /* the threshold it was tested with */
+  GArray      *pca_kept;   /* guint32: the candidates kept, or NULL */
   double       pca_predicted;    /* the fraction of their variance the voice predicts */
   double      *scale, *offset;   /* D */
   VpBwModel   *model;
@@ -421,6 +422,8 @@ part_clear (Part *p)
   vp_pca_free (p->pca);
   g_free (p->pca_r2);
   g_free (p->pca_share);
+  if (p->pca_kept)
+    g_array_unref (p->pca_kept);
   g_free (p->scale);
   g_free (p->offset);
   vp_bw_model_free (p->model);
@@ -592,8 +595,18 @@ voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice
   }
   /* (the voice predicts next to nothing: no basis to drop anything) */
   if (kept == C || !(p->pca_predicted >= VOICE_TEST_MIN_PREDICTED))
-    return FALSE;
+    for (guint c = 0; c < C; c++)
+      keep[c] = TRUE;
   keep[best] = TRUE;
+  p->pca_kept = g_array_new (FALSE, FALSE, sizeof (guint32));
+  kept = 0;
+  for (guint32 c = 0; c < C; c++)
+    if (keep[c]) {
+      g_array_append_val (p->pca_kept, c);
+      kept++;
+    }
+  if (kept == C)
+    return FALSE;
   vp_pca_keep (p->pca, keep);
   return TRUE;
 }
@@ -919,6 +932,8 @@ part_metadata (const Part *p)
         G_VARIANT_TYPE_DOUBLE, p->pca_share, p->pca_candidates, sizeof (double)));
     g_variant_dict_insert (&d, "pca-voice-share-min", "d", p->pca_share_min);
     g_variant_dict_insert (&d, "pca-voice-predicted", "d", p->pca_predicted);
+    g_variant_dict_insert_value (&d, "pca-voice-kept", g_variant_new_fixed_array (
+        G_VARIANT_TYPE_UINT32, p->pca_kept->data, p->pca_kept->len, sizeof (guint32)));
   }
   return g_variant_dict_end (&d);
 }

@@ -1841,6 +1841,12 @@ test_puppet_voice_test (void)
           g_test_message ("candidate %u: R² %.3f, share %.4f", (guint) i, rv[i], sv[i]);
       }
       g_assert_true (g_variant_lookup (p0, "pca-candidates", "u", &cand));
+      {
+        g_autoptr (GVariant) kv = g_variant_lookup_value (p0, "pca-voice-kept", G_VARIANT_TYPE ("au"));
+
+        g_assert_nonnull (kv);
+        g_assert_cmpuint (g_variant_n_children (kv), ==, part->n_pc);
+      }
       g_assert_cmpuint (cand, ==, g_variant_n_children (r2));
       g_assert_cmpuint (cand, >, part->n_pc);
     }
