@@ -14,40 +14,80 @@
 #include "vp-cmds.h"
 
 /* The trainer's voice test of part p's face components (vptrain
- * pca-voice-share), from the puppet's metadata, when it ran. */
+ * pca-voice-share), from the puppet's metadata. */
+typedef struct {
+  GVariant *r2_v, *share_v, *kept_v;
+  const double *r2, *share;       /* n: held-out R² and share of the predicted variance */
+  const guint32 *kept;            /* n_kept, ascending: the candidates kept */
+  gsize n, n_kept;
+  double share_min, predicted;
+} VoiceTest;
+
 static void
-append_voice_test (GString *s, const VpPuppet *puppet, guint p)
+voice_test_clear (VoiceTest *vt)
+{
+  g_clear_pointer (&vt->r2_v, g_variant_unref);
+  g_clear_pointer (&vt->share_v, g_variant_unref);
+  g_clear_pointer (&vt->kept_v, g_variant_unref);
+}
+
+G_DEFINE_AUTO_CLEANUP_CLEAR_FUNC (VoiceTest, voice_test_clear)
+
+/* FALSE when the test did not run for part p (too few frames, switched
+ * off, or a puppet from before it). */
+static gboolean
+voice_test_lookup (const VpPuppet *puppet, guint p, VoiceTest *vt)
 {
   g_autoptr (GVariant) parts = puppet->metadata ? g_variant_lookup_value (puppet->metadata,
       "parts", G_VARIANT_TYPE ("aa{sv}")) : NULL;
-  g_autoptr (GVariant) part = NULL, r2 = NULL, share = NULL, kept = NULL;
-  const double *v, *w;
-  const guint32 *k;
-  double min = 0, predicted = 0;
-  gsize n, m, nk;
+  g_autoptr (GVariant) part = NULL;
+  gsize m;
 
+  memset (vt, 0, sizeof *vt);
   if (parts == NULL || p >= g_variant_n_children (parts))
-    return;
+    return FALSE;
   part = g_variant_get_child_value (parts, p);
-  r2 = g_variant_lookup_value (part, "pca-voice-r2", G_VARIANT_TYPE ("ad"));
-  share = g_variant_lookup_value (part, "pca-voice-shares", G_VARIANT_TYPE ("ad"));
-  kept = g_variant_lookup_value (part, "pca-voice-kept", G_VARIANT_TYPE ("au"));
-  if (r2 == NULL || share == NULL || kept == NULL
-      || !g_variant_lookup (part, "pca-voice-share-min", "d", &min)
-      || !g_variant_lookup (part, "pca-voice-predicted", "d", &predicted))
+  vt->r2_v = g_variant_lookup_value (part, "pca-voice-r2", G_VARIANT_TYPE ("ad"));
+  vt->share_v = g_variant_lookup_value (part, "pca-voice-shares", G_VARIANT_TYPE ("ad"));
+  vt->kept_v = g_variant_lookup_value (part, "pca-voice-kept", G_VARIANT_TYPE ("au"));
+  if (vt->r2_v == NULL || vt->share_v == NULL || vt->kept_v == NULL
+      || !g_variant_lookup (part, "pca-voice-share-min", "d", &vt->share_min)
+      || !g_variant_lookup (part, "pca-voice-predicted", "d", &vt->predicted)) {
+    voice_test_clear (vt);
+    return FALSE;
+  }
+  vt->r2 = g_variant_get_fixed_array (vt->r2_v, &vt->n, sizeof (double));
+  vt->share = g_variant_get_fixed_array (vt->share_v, &m, sizeof (double));
+  vt->kept = g_variant_get_fixed_array (vt->kept_v, &vt->n_kept, sizeof (guint32));
+  vt->n = MIN (vt->n, m);
+  return TRUE;
+}
+
+/* Whether candidate i is among the kept (kept is ascending; *j walks it). */
+static gboolean
+voice_test_kept (const VoiceTest *vt, gsize i, gsize *j)
+{
+  gboolean is_kept = *j < vt->n_kept && vt->kept[*j] == i;
+
+  *j += is_kept;
+  return is_kept;
+}
+
+static void
+append_voice_test (GString *s, const VpPuppet *puppet, guint p)
+{
+  g_auto (VoiceTest) vt = { 0 };
+
+  if (!voice_test_lookup (puppet, p, &vt))
     return;
-  v = g_variant_get_fixed_array (r2, &n, sizeof (double));
-  w = g_variant_get_fixed_array (share, &m, sizeof (double));
-  k = g_variant_get_fixed_array (kept, &nk, sizeof (guint32));
-  n = MIN (n, m);
   g_string_append_printf (s, "  voice test: kept %" G_GSIZE_FORMAT " of the %" G_GSIZE_FORMAT
       " components the variance chose; the voice predicts %.2f of their motion; a component "
-      "needs %g of that (held-out R² / share, * kept):", nk, n, predicted, min);
-  for (gsize i = 0, j = 0; i < n; i++) {
-    gboolean is_kept = j < nk && k[j] == i;
+      "needs %g of that (held-out R² / share, * kept):", vt.n_kept, vt.n, vt.predicted,
+      vt.share_min);
+  for (gsize i = 0, j = 0; i < vt.n; i++) {
+    gboolean is_kept = voice_test_kept (&vt, i, &j);
 
-    g_string_append_printf (s, " %.2f/%.3f%s", v[i], w[i], is_kept ? "*" : "");
-    j += is_kept;
+    g_string_append_printf (s, " %.2f/%.3f%s", vt.r2[i], vt.share[i], is_kept ? "*" : "");
   }
   g_string_append (s, "\n");
 }
@@ -59,6 +99,33 @@ print_number (GString *s, double v)
     g_string_append_printf (s, "%.6g", v);
   else
     g_string_append (s, "null");
+}
+
+/* The voice test as a JSON value: null when it did not run. */
+static void
+append_voice_test_json (GString *s, const VpPuppet *puppet, guint p)
+{
+  g_auto (VoiceTest) vt = { 0 };
+
+  if (!voice_test_lookup (puppet, p, &vt)) {
+    g_string_append (s, "null");
+    return;
+  }
+  g_string_append (s, "{\"predicted\": ");
+  print_number (s, vt.predicted);
+  g_string_append (s, ", \"share-min\": ");
+  print_number (s, vt.share_min);
+  g_string_append (s, ", \"candidates\": [");
+  for (gsize i = 0, j = 0; i < vt.n; i++) {
+    gboolean is_kept = voice_test_kept (&vt, i, &j);
+
+    g_string_append_printf (s, "%s{\"r2\": ", i ? ", " : "");
+    print_number (s, vt.r2[i]);
+    g_string_append (s, ", \"share\": ");
+    print_number (s, vt.share[i]);
+    g_string_append_printf (s, ", \"kept\": %s}", is_kept ? "true" : "false");
+  }
+  g_string_append (s, "]}");
 }
 
 /* The summary, as text (json FALSE) or one JSON object. */
@@ -173,6 +240,8 @@ summary (const VpPuppet *puppet, const char *location, const VpMouthShape *shape
       print_number (s, perp.perplexity);
       g_string_append (s, ", \"context\": ");
       print_number (s, perp.context);
+      g_string_append (s, ",\n     \"voice-test\": ");
+      append_voice_test_json (s, puppet, p);
       g_string_append (s, ",\n     \"state-list\": [");
     } else {
       g_string_append_printf (s, "part '%s': %u points, %u face components%s, %u states, %u "

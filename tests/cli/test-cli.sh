@@ -273,6 +273,8 @@ assert abs(j["parts"][1]["perplexity"] - 2.23) < 0.01
 lower = j["parts"][1]["state-list"]
 assert lower[0]["label"] == "closed" and lower[0]["cue"] == "A"
 assert "cue" not in j["parts"][0]["state-list"][0]
+# too few frames for the trainer's voice test: the key is there, as null
+assert all("voice-test" in p and p["voice-test"] is None for p in j["parts"])
 assert j["voice"]["dims"] == 42
 EOF
 

@@ -112,6 +112,17 @@ vt=$("$cli_bin" inspect "$dir/p.puppet" | grep 'voice test:') \
 echo "$vt" | grep -q 'kept \([0-9][0-9]*\) of the \1 components' \
   || { echo "FAILED: the voice test dropped a component of the true face:$vt"; exit 1; }
 echo "ok: the voice test kept every component of the true face (${vt#  voice test: })"
+# the JSON summary carries the same test
+"$cli_bin" inspect "$dir/p.puppet" --json > "$dir/p.json"
+/usr/bin/python3 - "$dir/p.json" "$vt" <<'EOF'
+import json, re, sys
+t = json.load(open(sys.argv[1]))["parts"][0]["voice-test"]
+n = int(re.search(r"kept (\d+) of", sys.argv[2]).group(1))
+assert t is not None and len(t["candidates"]) == n, t
+assert all(c["kept"] and c["share"] >= t["share-min"] for c in t["candidates"]), t
+assert t["predicted"] >= 0.05 and abs(sum(c["share"] for c in t["candidates"]) - 1) < 1e-6, t
+EOF
+echo "ok: inspect --json carries the voice test"
 # the guide rides in the state stream: vpgeodesic guide-weight=0 ignores it,
 # which is exactly vpviterbi guide=false (same states, no network), and
 # differs from the guided default
