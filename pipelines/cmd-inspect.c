@@ -21,6 +21,7 @@ typedef struct {
   const guint32 *kept;            /* n_kept, ascending: the candidates kept */
   gsize n, n_kept;
   double share_min, predicted;
+  guint voice_dims;               /* 0 in puppets from before it was recorded */
 } VoiceTest;
 
 static void
@@ -56,6 +57,7 @@ voice_test_lookup (const VpPuppet *puppet, guint p, VoiceTest *vt)
     voice_test_clear (vt);
     return FALSE;
   }
+  g_variant_lookup (part, "pca-voice-dims", "u", &vt->voice_dims);
   vt->r2 = g_variant_get_fixed_array (vt->r2_v, &vt->n, sizeof (double));
   vt->share = g_variant_get_fixed_array (vt->share_v, &m, sizeof (double));
   vt->kept = g_variant_get_fixed_array (vt->kept_v, &vt->n_kept, sizeof (guint32));
@@ -81,8 +83,11 @@ append_voice_test (GString *s, const VpPuppet *puppet, guint p)
   if (!voice_test_lookup (puppet, p, &vt))
     return;
   g_string_append_printf (s, "  voice test: kept %" G_GSIZE_FORMAT " of the %" G_GSIZE_FORMAT
-      " components the variance chose; the voice predicts %.2f of their motion; a component "
-      "needs %g of that (held-out R² / share, * kept):", vt.n_kept, vt.n, vt.predicted,
+      " components the variance chose; the voice predicts %.2f of their motion", vt.n_kept, vt.n,
+      vt.predicted);
+  if (vt.voice_dims)
+    g_string_append_printf (s, " (from its first %u principal components)", vt.voice_dims);
+  g_string_append_printf (s, "; a component needs %g of that (held-out R² / share, * kept):",
       vt.share_min);
   for (gsize i = 0, j = 0; i < vt.n; i++) {
     gboolean is_kept = voice_test_kept (&vt, i, &j);
@@ -115,6 +120,8 @@ append_voice_test_json (GString *s, const VpPuppet *puppet, guint p)
   print_number (s, vt.predicted);
   g_string_append (s, ", \"share-min\": ");
   print_number (s, vt.share_min);
+  if (vt.voice_dims)
+    g_string_append_printf (s, ", \"voice-dims\": %u", vt.voice_dims);
   g_string_append (s, ", \"candidates\": [");
   for (gsize i = 0, j = 0; i < vt.n; i++) {
     gboolean is_kept = voice_test_kept (&vt, i, &j);

@@ -404,6 +404,7 @@ typedef struct {
   double       pca_share_min;    /* the threshold it was tested with */
   GArray      *pca_kept;   /* guint32: the candidates kept, or NULL */
   double       pca_predicted;    /* the fraction of their variance the voice predicts */
+  guint        pca_voice_dims;   /* the voice's principal components it regressed on */
   double      *scale, *offset;   /* D */
   VpBwModel   *model;
   VpBwResult   res;
@@ -481,14 +482,16 @@ cancelled (GError **error)
 
 /* The voice test (voice_test below): the voice frames it regresses on,
  * relative to the face frame (the voice network's span, ±8 frames, more
- * sparsely), each reduced to its first VOICE_TEST_DIMS principal components
- * (whitened), so 7 · 20 + 1 regressors; two folds of alternating blocks of
- * VOICE_TEST_BLOCK frames (½ s); it runs when each fold has at least
- * VOICE_TEST_MIN_RATIO times as many frames as regressors (with 20 or more
- * voice features about 2 840 used frames, 95 s at 30 fps), else every
- * component is kept. */
+ * sparsely), each reduced to its first principal components (whitened):
+ * VOICE_TEST_DIMS of them, so 7 · 20 + 1 regressors, or as many as leave
+ * each fold VOICE_TEST_MIN_RATIO frames per regressor, but at least
+ * VOICE_TEST_MIN_DIMS; two folds of alternating blocks of VOICE_TEST_BLOCK
+ * frames (½ s). So all 20 from about 2 840 used frames (95 s at 30 fps),
+ * and the test runs from about 1 140 (38 s, 8 dimensions); with fewer
+ * every component is kept. */
 static const gint voice_test_offsets[] = { -8, -4, -2, 0, 2, 4, 8 };
 #define VOICE_TEST_DIMS      20
+#define VOICE_TEST_MIN_DIMS  8
 #define VOICE_TEST_RIDGE     0.01   /* penalty per frame (unit-variance regressors) */
 #define VOICE_TEST_BLOCK     16
 #define VOICE_TEST_MIN_RATIO 10.0
@@ -558,11 +561,20 @@ voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice
   for (guint t = 0; t < U; t++)
     for (guint c = 0; c < C; c++)
       var[c] += y[(gsize) t * C + c] * y[(gsize) t * C + c] / U;
-  /* the voice's principal components, whitened */
-  vpca = vp_pca_fit (zc, U, V, MIN (VOICE_TEST_DIMS, V), 1.0, 0);
+  /* the voice's principal components, whitened: as many as the frames
+   * support (each fold holds about U / 2 of them) */
+  {
+    const guint n_off = G_N_ELEMENTS (voice_test_offsets);
+    double fit = (U / 2.0 / VOICE_TEST_MIN_RATIO - 1.0) / n_off;
+    guint dims = MIN (MIN (VOICE_TEST_DIMS, V), fit > 0 ? (guint) fit : 0u);
+
+    if (dims < MIN (VOICE_TEST_MIN_DIMS, V))
+      return FALSE;
+    vpca = vp_pca_fit (zc, U, V, dims, 1.0, 0);
+  }
   if (vpca == NULL)
     return FALSE;
-  Vr = vpca->n_comp;
+  Vr = p->pca_voice_dims = vpca->n_comp;
   v = g_new (double, (gsize) U * Vr);
   vp_pca_project (vpca, zc, U, v);
   for (guint t = 0; t < U; t++)
@@ -932,6 +944,7 @@ part_metadata (const Part *p)
         G_VARIANT_TYPE_DOUBLE, p->pca_share, p->pca_candidates, sizeof (double)));
     g_variant_dict_insert (&d, "pca-voice-share-min", "d", p->pca_share_min);
     g_variant_dict_insert (&d, "pca-voice-predicted", "d", p->pca_predicted);
+    g_variant_dict_insert (&d, "pca-voice-dims", "u", p->pca_voice_dims);
     g_variant_dict_insert_value (&d, "pca-voice-kept", g_variant_new_fixed_array (
         G_VARIANT_TYPE_UINT32, p->pca_kept->data, p->pca_kept->len, sizeof (guint32)));
   }

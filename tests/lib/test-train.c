@@ -1745,6 +1745,23 @@ test_ridge_r2 (void)
  * held-out error is reported, not asserted: with 16 states on 1 400 frames
  * it swings by ±0.1 between data sets either way; the corpus measures the
  * gain, docs/results.md log item 27.) */
+/* The largest |cosine| between a component of part's basis and the unit
+ * direction u (2P). */
+static double
+basis_along (const VpPuppetPart *part, const double *u, guint P)
+{
+  double best = 0;
+
+  for (guint c = 0; c < part->n_pc; c++) {
+    double d = 0;
+
+    for (guint i = 0; i < 2 * P; i++)
+      d += part->basis[c * 2 * P + i] * u[i];
+    best = MAX (best, fabs (d));
+  }
+  return best;
+}
+
 static void
 test_puppet_voice_test (void)
 {
@@ -1798,14 +1815,7 @@ test_puppet_voice_test (void)
     g_assert_no_error (err);
     part = &pp->parts[0];
     n_pc[k] = part->n_pc;
-    along[k] = 0;
-    for (guint c = 0; c < part->n_pc; c++) {
-      double d = 0;
-
-      for (guint i = 0; i < 2 * P; i++)
-        d += part->basis[c * 2 * P + i] * u[i];
-      along[k] = MAX (along[k], fabs (d));
-    }
+    along[k] = basis_along (part, u, P);
     /* how much of the source's three largest components the kept basis spans
      * (the least of the three norms of their projections) */
     kept_src[k] = 1.0;
@@ -1856,6 +1866,40 @@ test_puppet_voice_test (void)
       "%.4f / %.4f", n_pc[0], n_pc[1], along[0], along[1], kept_src[0], kept_src[1], e[0], e[1]);
   g_assert_cmpfloat (along[1], >, 0.7);
   g_assert_cmpfloat (along[0], <, 0.3);
+  /* A wider voice (the 8 features and 12 of noise) on the same 1 434 frames:
+   * 7 · 20 + 1 regressors would need 1 410 per fold, so the test regresses
+   * on as many of the voice's principal components as the frames support,
+   * (717 / 10 − 1) / 7 → 10, and still drops the tracker's direction. */
+  {
+    const guint V = src->voice_dims, W = V + 12;
+    g_autoptr (GError) err = NULL;
+    g_autoptr (VpPuppet) pp = NULL;
+    g_autoptr (GVariant) parts = NULL, p0 = NULL;
+    Synthetic wide[6];
+    guint dims = 0;
+
+    for (guint s = 0; s < n_seqs; s++) {
+      wide[s] = seqs[s];
+      wide[s].voice = g_new (float, (gsize) T * W);
+      for (guint t = 0; t < T; t++)
+        for (guint i = 0; i < W; i++)
+          wide[s].voice[t * W + i] = i < V ? seqs[s].voice[t * V + i] : (float) randn (r);
+    }
+    train_config (&cfg, src);
+    cfg.voice_dims = W;
+    pp = train_on (&cfg, wide, n_seqs, &err);
+    g_assert_no_error (err);
+    parts = g_variant_lookup_value (pp->metadata, "parts", G_VARIANT_TYPE ("aa{sv}"));
+    p0 = g_variant_get_child_value (parts, 0);
+    g_assert_true (g_variant_lookup (p0, "pca-voice-dims", "u", &dims));
+    g_test_message ("a 20-dim voice: the test on %u of its principal components, %u face "
+        "components, largest along the tracker's direction %.3f", dims, pp->parts[0].n_pc,
+        basis_along (&pp->parts[0], u, P));
+    g_assert_cmpuint (dims, ==, 10);
+    g_assert_cmpfloat (basis_along (&pp->parts[0], u, P), <, 0.3);
+    for (guint s = 0; s < n_seqs; s++)
+      g_free (wide[s].voice);
+  }
   /* A voice that says nothing about the face (noise in place of every
    * frame): the test drops nothing, whatever R² a component gets by chance. */
   {
