@@ -11,12 +11,13 @@
 typedef struct {
   guint  i, j;
   double rest[2];    /* rest vector x_j − x_i, normalised frame */
-  double var;        /* σ_e², normalised units (per coordinate) */
+  double var;        /* σ_e², normalised units (per coordinate, the mean of cov's diagonal) */
+  double info[3];    /* the inverse of the edge vector's covariance: xx, xy, yy */
   double follow;     /* β_e: share of the pull towards the last observed vector */
   double last[2];    /* the edge as last observed (valid when has_last) */
   gboolean has_last;
   /* running statistics, exponentially weighted */
-  double sw, mean[2], m2;
+  double sw, mean[2], m2[3];
 } Edge;
 
 struct _VpSprings {
@@ -24,13 +25,14 @@ struct _VpSprings {
   GArray *edges;     /* Edge */
   double  prior_var, floor_var;
   guint   n_observed;
+  gboolean full;     /* a 2 × 2 covariance per edge (else one variance) */
   /* the relaxation's systems are banded once the points are renumbered
    * (reverse Cuthill–McKee over the springs): rank[i] is point i's place,
    * bw the largest |rank[i] − rank[j]| over the springs (15 for the
    * tracker's iBUG mesh, against 53 in iBUG order) */
   guint  *rank, bw;
   /* scratch: LAPACK band storage (2 bw + 2 rows × 2n) and right-hand sides */
-  double *ab, *b;
+  double *ab, *b, *h;
 };
 
 static gboolean
@@ -125,16 +127,28 @@ band_add (double *ab, guint ldab, guint r, guint c, double v)
   ab[(r - c) + (gsize) c * ldab] += v;
 }
 
+/* Sets the edge's covariance (xx, xy, yy) and what follows from it. */
+static void
+edge_set_cov (Edge *e, double cxx, double cxy, double cyy)
+{
+  double det = cxx * cyy - cxy * cxy;
+
+  e->var = 0.5 * (cxx + cyy);
+  e->info[0] = cyy / det;
+  e->info[1] = -cxy / det;
+  e->info[2] = cxx / det;
+}
+
 static void
 edge_restart (Edge *e, const double *shape, double prior_var)
 {
   e->rest[0] = shape[2 * e->j] - shape[2 * e->i];
   e->rest[1] = shape[2 * e->j + 1] - shape[2 * e->i + 1];
-  e->var = prior_var;
+  edge_set_cov (e, prior_var, 0, prior_var);
   e->has_last = FALSE;
   e->sw = 0;
   e->mean[0] = e->mean[1] = 0;
-  e->m2 = 0;
+  e->m2[0] = e->m2[1] = e->m2[2] = 0;
 }
 
 VpSprings *
@@ -182,6 +196,7 @@ vp_springs_new (const double *shape, guint n, guint k, double prior_sigma, doubl
   s->bw = order_points (s->edges, n, s->rank);
   s->ab = g_new (double, (2 * (gsize) s->bw + 2) * 2 * n);
   s->b = g_new (double, 2 * (gsize) n);
+  s->h = g_new (double, 3 * (gsize) n);
   return s;
 }
 
@@ -194,6 +209,7 @@ vp_springs_free (VpSprings *s)
   g_free (s->rank);
   g_free (s->ab);
   g_free (s->b);
+  g_free (s->h);
   g_free (s);
 }
 
@@ -250,13 +266,14 @@ vp_springs_observe (VpSprings *s, const double *shape, guint horizon)
     ed->last[1] = v[1];
     ed->has_last = TRUE;
     ed->sw = keep * ed->sw + 1.0;
-    ed->m2 *= keep;
     f = 1.0 / ed->sw;
     d0 = v[0] - ed->mean[0];
     d1 = v[1] - ed->mean[1];
     ed->mean[0] += f * d0;
     ed->mean[1] += f * d1;
-    ed->m2 += (1.0 - f) * (d0 * d0 + d1 * d1);
+    ed->m2[0] = keep * ed->m2[0] + (1.0 - f) * d0 * d0;
+    ed->m2[1] = keep * ed->m2[1] + (1.0 - f) * d0 * d1;
+    ed->m2[2] = keep * ed->m2[2] + (1.0 - f) * d1 * d1;
   }
   s->n_observed++;
 }
@@ -273,18 +290,30 @@ vp_springs_reestimate (VpSprings *s, double prior_frames)
   prior_frames = MAX (prior_frames, 0.0);
   for (guint e = 0; e < s->edges->len; e++) {
     Edge *ed = &g_array_index (s->edges, Edge, e);
-    double w, var;
+    double w, den, cxx, cxy, cyy;
 
     if (ed->sw <= 0)
       continue;
     /* posterior mean of the rest vector (prior: the current rest state)
-     * and per-coordinate variance (prior: prior_var) */
+     * and covariance (prior: prior_var I), plus the floor */
     w = ed->sw / (ed->sw + prior_frames);
     ed->rest[0] = w * ed->mean[0] + (1 - w) * ed->rest[0];
     ed->rest[1] = w * ed->mean[1] + (1 - w) * ed->rest[1];
-    var = (0.5 * ed->m2 + prior_frames * s->prior_var) / (ed->sw + prior_frames);
-    ed->var = var + s->floor_var;
+    den = ed->sw + prior_frames;
+    cxx = (ed->m2[0] + prior_frames * s->prior_var) / den + s->floor_var;
+    cyy = (ed->m2[2] + prior_frames * s->prior_var) / den + s->floor_var;
+    cxy = ed->m2[1] / den;
+    if (s->full)
+      edge_set_cov (ed, cxx, cxy, cyy);
+    else
+      edge_set_cov (ed, 0.5 * (cxx + cyy), 0, 0.5 * (cxx + cyy));
   }
+}
+
+void
+vp_springs_set_full_covariance (VpSprings *s, gboolean full)
+{
+  s->full = full;
 }
 
 void
@@ -327,6 +356,18 @@ edge_target (const Edge *ed, double c, double sn, double *vx, double *vy)
   *vy = sn * r0 + c * r1;
 }
 
+/* Edge e's information matrix in the image, (s R) J (s R)ᵀ / s⁴ for J its
+ * inverse covariance in the normalised frame, c = s cos θ, sn = s sin θ. */
+static void
+edge_info_image (const Edge *ed, double c, double sn, double s2, double k[2][2])
+{
+  const double *J = ed->info, q = s2 * s2;
+
+  k[0][0] = (c * c * J[0] - 2 * c * sn * J[1] + sn * sn * J[2]) / q;
+  k[1][0] = k[0][1] = (c * sn * (J[0] - J[2]) + (c * c - sn * sn) * J[1]) / q;
+  k[1][1] = (sn * sn * J[0] + 2 * c * sn * J[1] + c * c * J[2]) / q;
+}
+
 /* Solves the banded SPD system in ab (m unknowns, kd sub-diagonals) for
  * nrhs right-hand sides in b (m each). */
 static gboolean
@@ -364,6 +405,14 @@ vp_springs_relax (VpSprings *s, const VpPose *pose, const double *z, const doubl
   double c, sn, s2;
   gboolean any = FALSE;
 
+  if (s->full) {
+    /* the springs couple x and y: the 2n system, each track isotropic */
+    for (guint i = 0; i < n; i++) {
+      s->h[3 * i] = s->h[3 * i + 2] = isfinite (w[i]) && w[i] > 0 ? w[i] : 0.0;
+      s->h[3 * i + 1] = 0;
+    }
+    return vp_springs_relax_info (s, pose, z, s->h, x);
+  }
   /* one system for both coordinates: columns x and y of b, in rank order */
   if (!relax_start (s, pose, ld * n, &c, &sn, &s2))
     return FALSE;
@@ -410,7 +459,7 @@ gboolean
 vp_springs_relax_info (VpSprings *s, const VpPose *pose, const double *z, const double *h,
     double *x)
 {
-  const guint n = s->n, m = 2 * n, kd = MAX (2 * s->bw, 1), ld = kd + 1;
+  const guint n = s->n, m = 2 * n, kd = 2 * s->bw + 1, ld = kd + 1;
   const guint *rk = s->rank;
   double *ab = s->ab, *b = s->b;
   double c, sn, s2;
@@ -436,17 +485,21 @@ vp_springs_relax_info (VpSprings *s, const VpPose *pose, const double *z, const 
     return FALSE;
   for (guint e = 0; e < s->edges->len; e++) {
     const Edge *ed = &g_array_index (s->edges, Edge, e);
-    double k = 1.0 / (s2 * ed->var), t[2];
+    double k[2][2], t[2];
+    guint p = 2 * rk[ed->i], q = 2 * rk[ed->j];
 
     edge_target (ed, c, sn, &t[0], &t[1]);
-    for (guint d = 0; d < 2; d++) {
-      guint p = 2 * rk[ed->i] + d, q = 2 * rk[ed->j] + d;
-
-      band_add (ab, ld, p, p, k);
-      band_add (ab, ld, q, q, k);
-      band_add (ab, ld, p, q, -k);
-      b[q] += k * t[d];
-      b[p] -= k * t[d];
+    edge_info_image (ed, c, sn, s2, k);
+    for (guint a = 0; a < 2; a++) {
+      for (guint d = 0; d <= a; d++) {
+        band_add (ab, ld, p + a, p + d, k[a][d]);
+        band_add (ab, ld, q + a, q + d, k[a][d]);
+      }
+      for (guint d = 0; d < 2; d++) {
+        band_add (ab, ld, q + a, p + d, -k[a][d]);
+        b[q + a] += k[a][d] * t[d];
+        b[p + a] -= k[a][d] * t[d];
+      }
     }
   }
   if (!band_solve (ab, m, kd, 1, b))
@@ -470,8 +523,10 @@ vp_springs_energy (const VpSprings *s, const VpPose *pose, const double *x)
     const Edge *ed = &g_array_index (s->edges, Edge, e);
     double vx = c * ed->rest[0] - sn * ed->rest[1], vy = sn * ed->rest[0] + c * ed->rest[1];
     double dx = x[2 * ed->j] - x[2 * ed->i] - vx, dy = x[2 * ed->j + 1] - x[2 * ed->i + 1] - vy;
+    double k[2][2];
 
-    sum += (dx * dx + dy * dy) / (s2 * ed->var);
+    edge_info_image (ed, c, sn, s2, k);
+    sum += k[0][0] * dx * dx + 2 * k[0][1] * dx * dy + k[1][1] * dy * dy;
   }
   return sum / s->edges->len;
 }

@@ -57,6 +57,13 @@ guint vp_springs_n_observed (const VpSprings *springs);
  * posterior with the prior weighted as prior_frames observations;
  * σ_e² = posterior variance + floor_sigma². */
 void vp_springs_reestimate (VpSprings *springs, double prior_frames);
+/* Full covariances: each edge's statistics keep the 2 × 2 covariance of
+ * its vector (in the face's frame, turned with the head), so an edge that
+ * changes mostly in one direction — a brow's edge to the eye stretching up
+ * and down — is soft in that direction and stiff across it. Takes effect at
+ * the next vp_springs_reestimate. Off (the default): one variance per edge,
+ * the mean of the two coordinates'. */
+void vp_springs_set_full_covariance (VpSprings *springs, gboolean full);
 /* Lets the springs follow the face: each relaxation then pulls edge e
  * towards (1 − β) r_e + β v_e, v_e the edge as last observed
  * (vp_springs_observe), instead of towards r_e. So a deformation that builds

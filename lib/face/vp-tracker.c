@@ -43,6 +43,7 @@
 #define SPRING_FLOOR     0.006  /* added to every estimate */
 #define SPRING_HORIZON   300    /* frames of memory */
 #define SPRING_EVERY     30     /* re-estimate this often */
+#define SPRING_FULL      TRUE   /* a 2 × 2 covariance per edge */
 #define SPRING_FOLLOW    0.45   /* springs follow the last frame this much (not the jaw line) */
 #define KEY_MAX_ROTATION 0.17   /* radians (~10°) */
 #define KEY_MAX_SCALE    1.15
@@ -191,6 +192,7 @@ build_mesh (VpTracker *t)
   guint ne;
 
   t->springs = vp_springs_new (t->mean_all, t->n, SPRING_K, SPRING_PRIOR, SPRING_FLOOR);
+  vp_springs_set_full_covariance (t->springs, SPRING_FULL);
   /* the springs follow the face's slow deformations (docs/facetrack.md,
    * "Mouth articulation") except on the jaw line (iBUG 0–16), whose points
    * slide along the face's outline without the rest shape; custom points

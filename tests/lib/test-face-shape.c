@@ -213,6 +213,80 @@ follow_expect (const VpPose *pose, double k, double w, const double *z, const do
     d[a] = (w * (z[2 + a] - z[a]) + 2 * k * t[a]) / (w + 2 * k);
 }
 
+/* Full covariances: an edge observed stretching up and down only (its
+ * vector (1, ±a), face frame) gets covariance diag(f², a² + f²) (f the
+ * floor) and the relaxed edge of two equally weighted points is
+ * (w I + 2K)⁻¹ (w dz + 2K t) with K = R C⁻¹ Rᵀ / s² turned with the head;
+ * the isotropic mesh uses the mean variance instead. So the measured
+ * stretch is followed up and down and resisted across. */
+static void
+springs_two_point_expect (const VpPose *pose, double cxx, double cyy, double w, const double *z,
+    const double *t_face, double *d)
+{
+  double co = cos (pose->rotation), si = sin (pose->rotation), s2 = pose->scale * pose->scale;
+  /* K = R diag(1/cxx, 1/cyy) Rᵀ / s² */
+  double kxx = (co * co / cxx + si * si / cyy) / s2, kyy = (si * si / cxx + co * co / cyy) / s2;
+  double kxy = co * si * (1 / cxx - 1 / cyy) / s2;
+  double t[2] = { pose->scale * (co * t_face[0] - si * t_face[1]),
+                  pose->scale * (si * t_face[0] + co * t_face[1]) };
+  double dz[2] = { z[2] - z[0], z[3] - z[1] };
+  double a = w + 2 * kxx, b = 2 * kxy, c = w + 2 * kyy, det = a * c - b * b;
+  double r0 = w * dz[0] + 2 * (kxx * t[0] + kxy * t[1]), r1 = w * dz[1] + 2 * (kxy * t[0] + kyy * t[1]);
+
+  d[0] = (c * r0 - b * r1) / det;
+  d[1] = (a * r1 - b * r0) / det;
+}
+
+static void
+test_springs_full_covariance (void)
+{
+  const double rest[4] = { -0.5, 0, 0.5, 0 }, r[2] = { 1, 0 }, a = 0.1, floor = 0.01;
+  const double m[4] = { -0.5, 0, 0.55, 0.08 };    /* stretched across (x) and along (y) */
+  const VpPose pose = { 100, 50, 40, 0.3 };
+  double z[4], x[4], d[2], w[2] = { 2, 2 }, h[6] = { 2, 0, 2, 2, 0, 2 }, moved[2][2];
+
+  vp_pose_apply (&pose, m, 2, z);
+  for (guint full = 0; full < 2; full++) {
+    VpSprings *s = vp_springs_new (rest, 2, 1, 0.05, floor);
+    double cxx = floor * floor, cyy = a * a + floor * floor;
+
+    vp_springs_set_full_covariance (s, full);
+    for (guint it = 0; it < 400; it++) {
+      const double shape[4] = { -0.5, 0, 0.5, it % 2 ? a : -a };
+
+      vp_springs_observe (s, shape, 1000000);
+    }
+    vp_springs_reestimate (s, 0);
+    if (!full)
+      cxx = cyy = 0.5 * (cxx + cyy);
+    springs_two_point_expect (&pose, cxx, cyy, w[0], z, r, d);
+    g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+    g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-6 * hypot (d[0], d[1]));
+    /* the information-matrix form is the same system */
+    g_assert_true (vp_springs_relax_info (s, &pose, z, h, x));
+    g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-6 * hypot (d[0], d[1]));
+    g_assert_cmpfloat_with_epsilon (vp_springs_sigma (s, 0), sqrt (0.5 * (a * a + 2 * floor * floor)),
+        1e-3 * a);
+    /* the stretch kept, in the face frame: (x, y) of the relaxed edge minus the rest */
+    {
+      VpPose p0 = pose;
+      double e[4] = { 0, 0, x[2] - x[0], x[3] - x[1] }, en[4];
+
+      p0.tx = p0.ty = 0;
+      vp_pose_remove (&p0, e, 2, en);
+      moved[full][0] = en[2] - r[0];
+      moved[full][1] = en[3] - r[1];
+    }
+    vp_springs_free (s);
+  }
+  g_test_message ("stretch kept of (0.05, 0.08): isotropic (%.4f, %.4f), full (%.4f, %.4f)",
+      moved[0][0], moved[0][1], moved[1][0], moved[1][1]);
+  /* followed up and down, resisted across */
+  g_assert_cmpfloat (moved[1][1], >, moved[0][1]);
+  g_assert_cmpfloat (moved[1][0], <, 0.5 * moved[0][0]);
+  g_assert_cmpfloat (moved[1][1], >, 0.9 * 0.08);
+}
+
 static void
 test_springs_follow (void)
 {
@@ -594,6 +668,7 @@ main (int argc, char **argv)
   g_test_add_func ("/face/springs/pull-back", test_springs_pull_back);
   g_test_add_func ("/face/springs/estimate", test_springs_estimate);
   g_test_add_func ("/face/springs/follow", test_springs_follow);
+  g_test_add_func ("/face/springs/full-covariance", test_springs_full_covariance);
   g_test_add_func ("/face/springs/follow-slip", test_springs_follow_slip);
   g_test_add_func ("/face/springs/info", test_springs_info);
   g_test_add_func ("/face/springs/dense", test_springs_dense);

@@ -974,8 +974,9 @@ test_mouth_amplitude (void)
   double slope[3];
 
   track_talking (t, vp_test_light () ? 40 : 90, slope, NULL, NULL);
-  /* Tracks weighted by direction (across an edge more than along it): 0.91,
-   * 0.91, 0.88 at 640×480. Before, springs that follow the last frame (β
+  /* Springs with a 2 × 2 covariance per edge: 0.93, 0.92, 0.85 at 640×480.
+   * Tracks weighted by direction (across an edge more than along it): 0.91,
+   * 0.91, 0.88. Before, springs that follow the last frame (β
    * 0.45, not on the jaw line): 0.91, 0.91, 0.85 (light mode, a 36 px face, tracked at zoom 2:
    * 0.90, 0.94, 0.88; at zoom 1 0.65, 0.82, 1.05). Springs that pull to the
    * rest shape, outliers at 4.5 σ: 0.74, 0.88, 0.88 (zoom 1: 0.48, 0.71,
