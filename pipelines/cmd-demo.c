@@ -122,9 +122,26 @@ cmd_demo (int argc, char **argv)
     output = g_strdup ("trajectory.csv");
   if (puppet_loc == NULL)
     puppet_loc = g_strdup (VP_PUPPET_BUILTIN);
-  if (seconds <= 0 || seconds > 24 * 3600) {
+  if (!(seconds > 0 && seconds <= 24 * 3600)) {
     fprintf (stderr, "voicepuppet demo: --seconds must be between 0 and 86400\n");
     return 2;
+  }
+  if (latency < 0 || latency > 60000) {
+    fprintf (stderr, "voicepuppet demo: --latency must be between 0 and 60000 ms\n");
+    return 2;
+  }
+  if (!(exaggeration >= 0 && exaggeration <= 10)) {
+    fprintf (stderr, "voicepuppet demo: --exaggeration must be between 0 and 10\n");
+    return 2;
+  }
+  {
+    gint n, d;
+
+    if (fps != NULL && !vp_cli_parse_fraction (fps, &n, &d)) {
+      fprintf (stderr, "voicepuppet demo: --framerate must be N/D frames per second, from 1 to "
+          "1000 (e.g. 60/1 or 30000/1001)\n");
+      return 2;
+    }
   }
 
   puppet = vp_element_load_puppet (puppet_loc, &error);
@@ -135,8 +152,7 @@ cmd_demo (int argc, char **argv)
   if (vp_puppet_input_dims (puppet) != puppet->voice_dims) {
     fprintf (stderr, "voicepuppet demo: the puppet %s reads its voice through a spliced-context "
         "front end, so the demo cannot feed it voice sampled from its model; drive it from audio "
-        "with 'voicepuppet synth' instead\n", puppet_loc);
-    vp_puppet_free (puppet);
+        "with 'voicepuppet export' or 'voicepuppet animate' instead\n", puppet_loc);
     return 1;
   }
   T = (guint) (seconds * puppet->fps_n / puppet->fps_d + 0.5);
@@ -145,15 +161,21 @@ cmd_demo (int argc, char **argv)
   truth = g_new (guint, T);
   vp_puppet_sample_voice (puppet, (guint32) seed, T, features, truth);
 
-  desc = g_strdup_printf ("appsrc name=src format=time ! vpviterbi name=viterbi puppet=%s latency=%d "
-      "! vpgeodesic puppet=%s latency=%d exaggeration=%g ! %s%s%s ! appsink name=sink sync=false",
-      puppet_loc, latency, puppet_loc, latency, exaggeration, VP_FACE_MEDIA_TYPE,
-      fps ? ",framerate=" : "", fps ? fps : "");
+  {
+    g_autofree gchar *loc_q = vp_cli_quote (puppet_loc);
+
+    desc = g_strdup_printf ("appsrc name=src format=time ! vpviterbi name=viterbi puppet=%s "
+        "latency=%d ! vpgeodesic puppet=%s latency=%d exaggeration=%g ! %s%s%s ! appsink name=sink "
+        "sync=false", loc_q, latency, loc_q, latency, exaggeration, VP_FACE_MEDIA_TYPE,
+        fps ? ",framerate=" : "", fps ? fps : "");
+  }
   if (print_pipeline)
     printf ("gst-launch-1.0 %s\n", desc);
   pipeline = gst_parse_launch (desc, &error);
-  if (pipeline == NULL) {
-    fprintf (stderr, "voicepuppet demo: %s\n", error->message);
+  if (pipeline == NULL || error != NULL) {
+    /* (a link error still returns a pipeline, which would never start) */
+    fprintf (stderr, "voicepuppet demo: cannot build the pipeline: %s\n",
+        error ? error->message : "unknown error");
     goto done;
   }
   src = gst_bin_get_by_name (GST_BIN (pipeline), "src");

@@ -540,7 +540,8 @@ vp_cli_parse_fraction (const char *s, gint *n, gint *d)
     if (end == q)
       return FALSE;
   }
-  if (*end != '\0' || a <= 0 || b <= 0 || a > 1000000 || b > 1000000 || a / b > 1000)
+  /* the project's streams take 1 … 1000 frames per second */
+  if (*end != '\0' || a <= 0 || b <= 0 || a > 1000000 || b > 1000000 || a < b || a > 1000 * b)
     return FALSE;
   *n = (gint) a;
   *d = (gint) b;

@@ -360,6 +360,9 @@ EOF3
   expect_status 2 "$vp" train --landmarks face.csv -o x.puppet
   # the voice context front end: on by default (42 raw features → 20), --no-context, --context
   "$vp" inspect learned.puppet --json > ctx.json
+  # the demo cannot sample a context puppet's voice: a clear error, not a crash (a double free)
+  expect_status 1 "$vp" demo -p learned.puppet -o d.csv
+  grep -q "spliced-context front end" err.txt
   "$vp" train --landmarks face.csv a.wav -o plain.puppet --states 10 --max-iterations 15 --no-context \
     --print-pipeline > log.txt 2> err.txt || { cat err.txt; fail "train --no-context"; }
   grep -q 'context=""' log.txt || fail "--no-context did not reach vptrain"

@@ -26,4 +26,18 @@ if "$cli" demo -o "$dir/x.csv" --puppet /nonexistent.puppet 2> "$dir/err"; then
   echo "demo accepted a missing puppet"; exit 1
 fi
 grep -q 'nonexistent.puppet' "$dir/err"
+# out-of-range options: a usage error (2) at once, no pipeline that never starts
+for opt in "--framerate abc" "--framerate 0/1" "--framerate 1/2" "--framerate 1000001/1" \
+    "--latency -5" "--latency 100000000" "--exaggeration -3" "--exaggeration nan"; do
+  set +e
+  # shellcheck disable=SC2086
+  timeout 20 "$cli" demo -o "$dir/x.csv" --seconds 1 $opt 2> "$dir/err"
+  st=$?
+  set -e
+  [ "$st" -eq 2 ] || { echo "demo $opt exited $st, expected 2"; cat "$dir/err"; exit 1; }
+done
+# a puppet path with a space reaches the elements whole
+"$cli" make-puppet -o "$dir/my puppet.puppet" > /dev/null
+"$cli" demo -p "$dir/my puppet.puppet" -o "$dir/sp.csv" --seconds 1 > /dev/null
+[ "$(($(wc -l < "$dir/sp.csv") - 1))" -eq 30 ] || { echo "demo with a spaced puppet path"; exit 1; }
 echo ok
