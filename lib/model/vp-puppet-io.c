@@ -2,10 +2,13 @@
  * (docs/model-format.md). Loading never trusts the input: header, length,
  * checksum, GVariant type and normal form, array sizes, then full
  * validation. */
+#define _DEFAULT_SOURCE 1  /* realpath */
 #include "vp-puppet.h"
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -179,6 +182,71 @@ vp_puppet_serialize (const VpPuppet *puppet)
   return g_bytes_new_take (buf, VP_PUPPET_HEADER_SIZE + len);
 }
 
+/* Writes data to path. A regular file (or a new one) is replaced atomically
+ * (CONSISTENT: a temporary file beside it, fsync, rename; the temporary is
+ * removed on failure), through a symbolic link to the file it names (or
+ * will name); a
+ * character device or FIFO (/dev/null, a pipe) is written to, not replaced;
+ * anything else is refused. A rename over a device as root would put a
+ * regular file in its place. */
+static gboolean
+save_bytes (const char *path, const char *data, gsize len, guint depth, GError **error)
+{
+  GStatBuf st, lst;
+  g_autofree gchar *target = NULL;
+
+  if (g_stat (path, &st) == 0) {
+    if (S_ISCHR (st.st_mode) || S_ISFIFO (st.st_mode)) {
+      FILE *f = g_fopen (path, "wb");
+      gboolean ok;
+
+      if (f == NULL) {
+        g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (errno), "cannot write %s: %s",
+            path, g_strerror (errno));
+        return FALSE;
+      }
+      ok = fwrite (data, 1, len, f) == len;
+      ok = fclose (f) == 0 && ok;
+      if (!ok)
+        g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_IO, "writing %s failed", path);
+      return ok;
+    }
+    if (!S_ISREG (st.st_mode)) {
+      g_set_error (error, G_FILE_ERROR, S_ISDIR (st.st_mode) ? G_FILE_ERROR_ISDIR : G_FILE_ERROR_INVAL,
+          "%s is %s, not a puppet file: give the path of a file to write", path,
+          S_ISDIR (st.st_mode) ? "a directory" : "not a regular file");
+      return FALSE;
+    }
+    if (g_lstat (path, &lst) == 0 && S_ISLNK (lst.st_mode)) {
+      /* replace the file the link names, not the link */
+      char *r = realpath (path, NULL);
+
+      if (r == NULL) {
+        g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (errno),
+            "cannot resolve the link %s: %s", path, g_strerror (errno));
+        return FALSE;
+      }
+      target = g_strdup (r);
+      free (r);
+    }
+  } else if (g_lstat (path, &lst) == 0 && S_ISLNK (lst.st_mode)) {
+    /* a link to a file not written yet: create the file it names */
+    g_autofree gchar *link = g_file_read_link (path, error);
+    g_autofree gchar *dir = g_path_get_dirname (path);
+
+    if (link == NULL)
+      return FALSE;
+    if (depth >= 8) {
+      g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_LOOP, "%s: too many symbolic links", path);
+      return FALSE;
+    }
+    target = g_path_is_absolute (link) ? g_strdup (link) : g_build_filename (dir, link, NULL);
+    return save_bytes (target, data, len, depth + 1, error);
+  }
+  return g_file_set_contents_full (target ? target : path, data, (gssize) len,
+      G_FILE_SET_CONTENTS_CONSISTENT, 0666, error);
+}
+
 gboolean
 vp_puppet_save (const VpPuppet *puppet, const char *path, GError **error)
 {
@@ -190,10 +258,7 @@ vp_puppet_save (const VpPuppet *puppet, const char *path, GError **error)
 
   bytes = vp_puppet_serialize (puppet);
   data = g_bytes_get_data (bytes, &len);
-  /* CONSISTENT: temporary file beside path, fsync, rename; the temporary is
-   * removed on failure. */
-  return g_file_set_contents_full (path, data, (gssize) len, G_FILE_SET_CONTENTS_CONSISTENT,
-      0666, error);
+  return save_bytes (path, data, len, 0, error);
 }
 
 /* ---- parse ------------------------------------------------------------- */

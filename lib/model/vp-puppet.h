@@ -106,7 +106,9 @@ GBytes *vp_puppet_serialize (const VpPuppet *puppet);
 VpPuppet *vp_puppet_load_bytes (GBytes *bytes, GError **error);
 VpPuppet *vp_puppet_load (const char *path, GError **error);
 /* Atomic: writes a temporary file beside path, syncs, renames. On failure
- * the previous file at path is untouched and no temporary is left. */
+ * the previous file at path is untouched and no temporary is left. A
+ * symbolic link is followed (its target replaced); a character device or
+ * FIFO is written to, not replaced; other non-regular paths are refused. */
 gboolean vp_puppet_save (const VpPuppet *puppet, const char *path, GError **error);
 
 /* Face points (2P, normalised frame) for per-part coefficient vectors:

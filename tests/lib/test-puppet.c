@@ -1,7 +1,11 @@
 /* Tests of lib/model/vp-puppet*: the built-in puppet, validation, the model
  * file (header, checksum, GVariant payload), atomic save, face points. */
+#define _DEFAULT_SOURCE 1  /* mknod, makedev */
 #include <math.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
 #include <glib.h>
 #include <glib/gstdio.h>
 
@@ -679,6 +683,46 @@ test_save_load (void)
     g_assert_true (g_file_test (sub, G_FILE_TEST_IS_DIR));
     g_assert_cmpuint (count_dir_entries (dir), ==, 2);
     g_rmdir (sub);
+  }
+
+  /* through a symbolic link: the file it names is replaced, the link stays;
+   * a link to a file not there yet creates it */
+  {
+    g_autofree gchar *link = g_build_filename (dir, "latest.puppet", NULL);
+    g_autofree gchar *target = g_build_filename (dir, "v2.puppet", NULL);
+    g_autofree gchar *got = NULL;
+    gsize got_len;
+
+    g_assert_cmpint (symlink ("v2.puppet", link), ==, 0);
+    g_assert_true (vp_puppet_save (one, link, &error));
+    g_assert_no_error (error);
+    g_assert_true (vp_puppet_save (two, link, &error));
+    g_assert_no_error (error);
+    g_assert_true (g_file_test (link, G_FILE_TEST_IS_SYMLINK));
+    g_assert_true (g_file_get_contents (target, &got, &got_len, NULL));
+    g_assert_cmpmem (got, got_len, g_bytes_get_data (expected, NULL), g_bytes_get_size (expected));
+    g_assert_cmpuint (count_dir_entries (dir), ==, 3);
+    g_unlink (link);
+    g_unlink (target);
+  }
+
+  /* a device is written to, never replaced by a regular file (as root a
+   * rename over /dev/null would destroy it); a node of our own where we may
+   * make one */
+  {
+    g_autofree gchar *node = g_build_filename (dir, "null", NULL);
+    GStatBuf st;
+
+    if (mknod (node, S_IFCHR | 0666, makedev (1, 3)) == 0) {
+      g_assert_true (vp_puppet_save (one, node, &error));
+      g_assert_no_error (error);
+      g_assert_cmpint (g_lstat (node, &st), ==, 0);
+      g_assert_true (S_ISCHR (st.st_mode));
+      g_assert_cmpuint (count_dir_entries (dir), ==, 2);
+      g_unlink (node);
+    } else {
+      g_test_message ("no device node check: mknod needs root here");
+    }
   }
   remove_tmpdir (dir);
 }
