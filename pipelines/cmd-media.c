@@ -118,6 +118,33 @@ first_available (const char *const *cands, const char **out)
   return FALSE;
 }
 
+/* Whether an image-sequence name holds exactly one frame-number conversion
+ * (%d, %05d, %i, %u; %% is a percent sign): multifilesink hands it to printf
+ * with the frame number alone, so %s or a second conversion would crash it. */
+static gboolean
+frame_pattern_ok (const char *s)
+{
+  guint n = 0;
+
+  for (const char *p = s; *p; p++) {
+    if (*p != '%')
+      continue;
+    if (p[1] == '%') {
+      p++;
+      continue;
+    }
+    p++;
+    while (*p && strchr ("-+ 0#", *p))
+      p++;
+    while (g_ascii_isdigit (*p))
+      p++;
+    if (*p == '\0' || !strchr ("diu", *p))
+      return FALSE;
+    n++;
+  }
+  return n == 1;
+}
+
 /* The encoding tail of a video pipeline for the output file: sets *video
  * ("videoconvert ! ENC ! queue ! mux.") and *audio ("audioconvert ! ENC ! queue ! mux." or
  * NULL without audio) and *mux ("MUX name=mux ! filesink location=OUT"). */
@@ -133,6 +160,9 @@ encoding_for (const char *cmd, const char *output, gboolean with_audio, gchar **
   *video = *audio = *mux = NULL;
   if (strchr (output, '%') != NULL && g_str_equal (ext, "png")) {
     /* an image sequence: frames/%05d.png */
+    if (!frame_pattern_ok (output))
+      return vp_cli_usage_error (cmd, "'%s': an image sequence's name needs exactly one frame "
+          "number, such as frames/%%05d.png (%%%% for a percent sign)", output);
     if (!vp_cli_require (cmd, (const char *const[]) { "pngenc", "multifilesink", NULL }))
       return VP_EXIT_FAILURE;
     *video = g_strdup_printf ("videoconvert ! pngenc ! multifilesink location=%s", loc);

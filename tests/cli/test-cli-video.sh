@@ -70,6 +70,12 @@ mkdir frames
 n=$(ls frames | wc -l)
 want=$($PY -c "import wave, math; w = wave.open('a.wav'); print(math.ceil(w.getnframes() * 30000 / (w.getframerate() * 1001)))")
 [ "$n" -eq "$want" ] || fail "animate wrote $n frames, expected $want"
+# a name that is not one frame number (multifilesink would printf it with the number alone)
+for pat in 'frames/%s.png' 'frames/%d%d.png' 'frames/x.%.png'; do
+  expect_status 2 "$vp" animate talk.puppet a.wav --image portrait.png -o "$pat"
+  grep -q "needs exactly one frame number" err.txt || fail "animate -o $pat: $(cat err.txt)"
+done
+[ "$(ls frames | wc -l)" -eq "$want" ] || fail "a refused pattern wrote frames"
 [ "$("$pnginfo" frames/00010.png)" = "256 256" ] || fail "frame size $("$pnginfo" frames/00010.png)"
 # tools/setup-debian.sh installs x264enc (plugins-ugly) and avenc_aac (libav)
 have x264enc && have avenc_aac || fail "x264enc/avenc_aac missing: run tools/setup-debian.sh"
