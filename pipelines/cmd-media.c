@@ -222,10 +222,10 @@ video_output_known (const char *cmd, const char *output)
 }
 
 static gchar *
-quoted_uri (const char *cmd, const char *input)
+quoted_uri (const char *cmd, const char *input, VpCliWants wants)
 {
   g_autoptr (GError) error = NULL;
-  g_autofree gchar *uri = vp_cli_input_uri (input, &error);
+  g_autofree gchar *uri = vp_cli_input_uri (input, wants, &error);
 
   if (uri == NULL) {
     vp_cli_fail (cmd, "%s", error->message);
@@ -480,7 +480,7 @@ cmd_train (int argc, char **argv)
       g_string_free (desc, TRUE);
       return vp_cli_fail (cmd, "%s", error->message);
     }
-    uri = vp_cli_input_uri (argv[1], &error);
+    uri = vp_cli_input_uri (argv[1], VP_CLI_WANT_AUDIO, &error);
     if (uri == NULL) {
       g_string_free (train, TRUE);
       g_string_free (desc, TRUE);
@@ -528,7 +528,7 @@ cmd_train (int argc, char **argv)
         props, VP_FEATURES_MEDIA_TYPE, fn, fd, train->str);
     g_string_free (train, TRUE);
     for (int i = 1; i < argc; i++) {
-      g_autofree gchar *uq = quoted_uri (cmd, argv[i]);
+      g_autofree gchar *uq = quoted_uri (cmd, argv[i], VP_CLI_WANT_AUDIO | VP_CLI_WANT_VIDEO);
 
       if (uq == NULL) {
         g_string_free (desc, TRUE);
@@ -617,7 +617,7 @@ cmd_animate (int argc, char **argv)
       guide_weight, rate);
   if (chain == NULL)
     return VP_EXIT_FAILURE;
-  uri = vp_cli_input_uri (argv[2], &error);
+  uri = vp_cli_input_uri (argv[2], VP_CLI_WANT_AUDIO, &error);
   if (uri == NULL)
     return vp_cli_fail (cmd, "%s", error->message);
   src = vp_cli_audio_source (uri);
@@ -718,10 +718,10 @@ cmd_dub (int argc, char **argv)
       guide_weight, NULL);
   if (chain == NULL)
     return VP_EXIT_FAILURE;
-  film = quoted_uri (cmd, argv[2]);
+  film = quoted_uri (cmd, argv[2], VP_CLI_WANT_VIDEO);
   if (film == NULL)
     return VP_EXIT_FAILURE;
-  uri = vp_cli_input_uri (argv[3], &error);
+  uri = vp_cli_input_uri (argv[3], VP_CLI_WANT_AUDIO, &error);
   if (uri == NULL)
     return vp_cli_fail (cmd, "%s", error->message);
   src = vp_cli_audio_source (uri);
@@ -822,7 +822,7 @@ cmd_track (int argc, char **argv)
     return VP_EXIT_FAILURE;
   if (draw != NULL && (rc = encoding_for (cmd, draw, FALSE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
-  uq = quoted_uri (cmd, argv[1]);
+  uq = quoted_uri (cmd, argv[1], VP_CLI_WANT_VIDEO);
   if (uq == NULL)
     return VP_EXIT_FAILURE;
   track = g_string_new ("facetrack name=track");

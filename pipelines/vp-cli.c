@@ -3,6 +3,8 @@
 
 #include "vp-cli.h"
 
+#include <gst/pbutils/pbutils.h>
+
 #include <errno.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -126,9 +128,49 @@ vp_cli_require (const char *cmd, const char *const *factories)
   return ok;
 }
 
-gchar *
-vp_cli_input_uri (const char *input, GError **error)
+/* FALSE with error when the discoverer read uri and it lacks what wants asks for. */
+static gboolean
+check_streams (const char *input, const char *uri, VpCliWants wants, GError **error)
 {
+  g_autoptr (GstDiscoverer) disc = gst_discoverer_new (20 * GST_SECOND, NULL);
+  g_autoptr (GstDiscovererInfo) info = NULL;
+  GList *audio, *video;
+  gboolean has_audio, has_video;
+
+  if (disc == NULL)
+    return TRUE;
+  info = gst_discoverer_discover_uri (disc, uri, NULL);
+  if (info == NULL || gst_discoverer_info_get_result (info) != GST_DISCOVERER_OK)
+    return TRUE;
+  audio = gst_discoverer_info_get_audio_streams (info);
+  video = gst_discoverer_info_get_video_streams (info);
+  has_audio = audio != NULL;
+  has_video = video != NULL;
+  gst_discoverer_stream_info_list_free (audio);
+  gst_discoverer_stream_info_list_free (video);
+  if ((wants & VP_CLI_WANT_AUDIO) && (wants & VP_CLI_WANT_VIDEO) && !has_audio && !has_video) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has neither pictures nor sound",
+        input);
+    return FALSE;
+  }
+  if ((wants & VP_CLI_WANT_AUDIO) && !has_audio) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no sound track%s", input,
+        has_video ? " (it is a silent video)" : "");
+    return FALSE;
+  }
+  if ((wants & VP_CLI_WANT_VIDEO) && !has_video) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no pictures%s", input,
+        has_audio ? " (it is a sound file)" : "");
+    return FALSE;
+  }
+  return TRUE;
+}
+
+gchar *
+vp_cli_input_uri (const char *input, VpCliWants wants, GError **error)
+{
+  gchar *uri;
+
   if (gst_uri_is_valid (input) && strstr (input, "://") != NULL)
     return g_strdup (input);
   if (g_access (input, R_OK) != 0) {
@@ -142,7 +184,11 @@ vp_cli_input_uri (const char *input, GError **error)
     g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_ISDIR, "%s is a directory", input);
     return NULL;
   }
-  return gst_filename_to_uri (input, error);
+  uri = gst_filename_to_uri (input, error);
+  if (uri != NULL && wants != VP_CLI_WANT_ANY && g_file_test (input, G_FILE_TEST_IS_REGULAR)
+      && !check_streams (input, uri, wants, error))
+    g_clear_pointer (&uri, g_free);
+  return uri;
 }
 
 gchar *

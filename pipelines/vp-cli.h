@@ -42,8 +42,20 @@ gboolean vp_cli_have_element (const char *factory);
  * package that has it. Returns FALSE after printing. */
 gboolean vp_cli_require (const char *cmd, const char *const *factories);
 
-/* A URI for a file name or a URI (file names must exist and be readable). */
-gchar *vp_cli_input_uri (const char *input, GError **error);
+/* What an input must hold (vp_cli_input_uri). */
+typedef enum {
+  VP_CLI_WANT_ANY = 0,
+  VP_CLI_WANT_AUDIO = 1 << 0,
+  VP_CLI_WANT_VIDEO = 1 << 1,
+} VpCliWants;
+
+/* A URI for a file name or a URI (file names must exist and be readable).
+ * A local file is also looked into (GstDiscoverer): one without the sound
+ * track or the pictures wants asks for is an error that says so — a
+ * decodebin branch that never links would otherwise wait for ever, or fail
+ * as "missing a plug-in". Files the discoverer cannot read pass, for the
+ * pipeline to report. */
+gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GError **error);
 /* A value for a gst-launch property: bare when safe, else double-quoted. */
 gchar *vp_cli_quote (const char *value);
 

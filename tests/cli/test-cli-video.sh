@@ -164,4 +164,22 @@ done
 grep -q "uridecodebin uri=file://.*name=in2" log.txt
 "$vp" inspect film.puppet > summary.txt
 grep -q "source vptrain" summary.txt
+
+echo "# inputs without the sound or the pictures a command needs: a message at once, not a hang"
+gst-launch-1.0 -q videotestsrc num-buffers=20 ! video/x-raw,width=64,height=48,framerate=30/1 \
+  ! y4menc ! filesink location=silent.y4m
+cp film.puppet keep.puppet
+for c in "train silent.y4m -o film.puppet:silent.y4m has no sound track" \
+    "train film.mkv a.wav -o film.puppet:a.wav has no pictures" \
+    "track a.wav -o x.csv:a.wav has no pictures" \
+    "dub talk.puppet a.wav b.wav -o x.mkv:a.wav has no pictures" \
+    "export talk.puppet silent.y4m -o x.csv:silent.y4m has no sound track" \
+    "animate talk.puppet silent.y4m --image portrait.png -o x.mkv:silent.y4m has no sound track"; do
+  args=${c%%:*}; msg=${c#*:}
+  # shellcheck disable=SC2086
+  expect_status 1 timeout 60 "$vp" $args
+  grep -q "$msg" err.txt || fail "'$args': $(cat err.txt)"
+done
+cmp -s film.puppet keep.puppet || fail "a refused train touched the puppet"
+[ ! -e x.mkv ] && [ ! -e x.csv ] || fail "a refused command wrote its output"
 echo ok
