@@ -9,6 +9,9 @@
 #include <errno.h>
 #include <math.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <glib/gstdio.h>
 #include <gst/app/gstappsrc.h>
 
 #include "export/vp-track.h"
@@ -147,14 +150,15 @@ frame_pattern_ok (const char *s)
 
 /* The encoding tail of a video pipeline for the output file: sets *video
  * ("videoconvert ! ENC ! queue ! mux.") and *audio ("audioconvert ! ENC ! queue ! mux." or
- * NULL without audio) and *mux ("MUX name=mux ! filesink location=OUT"). */
+ * NULL without audio) and *mux ("MUX name=mux ! filesink location=OUT"); the format is
+ * output's, the file written location (partial_path) or output. */
 static int
-encoding_for (const char *cmd, const char *output, gboolean with_audio, gchar **video,
-              gchar **audio, gchar **mux)
+encoding_for (const char *cmd, const char *output, const char *location, gboolean with_audio,
+              gchar **video, gchar **audio, gchar **mux)
 {
   const char *ext = vp_cli_extension (output);
   g_autofree gchar *key = g_strdup_printf (",%s,", ext);
-  g_autofree gchar *loc = vp_cli_quote (output);
+  g_autofree gchar *loc = vp_cli_quote (location ? location : output);
   const char *venc = NULL, *aenc = NULL;
 
   *video = *audio = *mux = NULL;
@@ -202,6 +206,44 @@ encoding_for (const char *cmd, const char *output, gboolean with_audio, gchar **
   vp_cli_usage_error (cmd, "cannot tell the video format of '%s' from its extension "
       "(.mp4, .mkv, .webm, .ogv, .avi, .mov, .y4m, or frames/%%05d.png)", output);
   return VP_EXIT_USAGE;
+}
+
+/* Where a video for output is written while it is made: a hidden file
+ * beside it, renamed over it when the run succeeded and removed otherwise
+ * (finish_output), so a failed run leaves an existing file whole. NULL
+ * (write output itself) for image sequences and for outputs that are not
+ * regular files (a FIFO, a link). */
+static gchar *
+partial_path (const char *output)
+{
+  g_autofree gchar *dir = NULL, *base = NULL, *name = NULL;
+  GStatBuf st;
+
+  if (strchr (output, '%') != NULL && g_str_equal (vp_cli_extension (output), "png"))
+    return NULL;
+  if (g_lstat (output, &st) == 0 && !S_ISREG (st.st_mode))
+    return NULL;
+  dir = g_path_get_dirname (output);
+  base = g_path_get_basename (output);
+  name = g_strdup_printf (".%s.%d.partial", base, (int) getpid ());
+  return g_build_filename (dir, name, NULL);
+}
+
+/* Renames partial over output after a good run (rc), removes it otherwise. */
+static int
+finish_output (const char *cmd, const char *partial, const char *output, int rc)
+{
+  if (partial == NULL)
+    return rc;
+  if (rc == VP_EXIT_OK && g_rename (partial, output) != 0) {
+    int e = errno;
+
+    g_unlink (partial);
+    return vp_cli_fail (cmd, "cannot write %s: %s", output, g_strerror (e));
+  }
+  if (rc != VP_EXIT_OK)
+    g_unlink (partial);
+  return rc;
 }
 
 /* FALSE (after a usage message) when encoding_for cannot know the format. */
@@ -551,6 +593,7 @@ int
 cmd_animate (int argc, char **argv)
 {
   const char *cmd = "animate";
+  g_autofree gchar *partial = NULL;   /* the video while it is written */
   g_autofree gchar *output = NULL, *image = NULL, *points = NULL, *rate = NULL, *regions = NULL;
   gdouble exaggeration = 1.0, guide_weight = -1;
   gint latency = 0;
@@ -606,7 +649,8 @@ cmd_animate (int argc, char **argv)
   if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
           "facewarp", NULL }))
     return VP_EXIT_FAILURE;
-  if ((rc = encoding_for (cmd, output, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
+  partial = partial_path (output);
+  if ((rc = encoding_for (cmd, output, partial, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
   if (!g_file_test (image, G_FILE_TEST_IS_REGULAR))
     return vp_cli_fail (cmd, "cannot read the portrait %s", image);
@@ -647,6 +691,7 @@ cmd_animate (int argc, char **argv)
         venc);
   g_string_free (warp, TRUE);
   rc = run_pipeline (cmd, &common, desc->str, "animate", "features");
+  rc = finish_output (cmd, partial, output, rc);
   g_string_free (desc, TRUE);
   if (rc == VP_EXIT_OK && !common.quiet)
     fprintf (stderr, "voicepuppet animate: wrote %s\n", output);
@@ -659,6 +704,7 @@ int
 cmd_dub (int argc, char **argv)
 {
   const char *cmd = "dub";
+  g_autofree gchar *partial = NULL;   /* the video while it is written */
   g_autofree gchar *output = NULL, *regions = NULL;
   gdouble exaggeration = 1.0, guide_weight = -1;
   gint latency = 0, max_zoom = 0;
@@ -709,7 +755,8 @@ cmd_dub (int argc, char **argv)
   if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
           "facetrack", "facewarp", NULL }))
     return VP_EXIT_FAILURE;
-  if ((rc = encoding_for (cmd, output, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
+  partial = partial_path (output);
+  if ((rc = encoding_for (cmd, output, partial, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
   puppet = vp_cli_load_puppet (cmd, argv[1]);
   if (puppet == NULL)
@@ -751,6 +798,7 @@ cmd_dub (int argc, char **argv)
         venc);
   g_string_free (warp, TRUE);
   rc = run_pipeline (cmd, &common, desc->str, "dub", "track");
+  rc = finish_output (cmd, partial, output, rc);
   g_string_free (desc, TRUE);
   if (rc == VP_EXIT_OK && !common.quiet)
     fprintf (stderr, "voicepuppet dub: wrote %s\n", output);
@@ -763,6 +811,7 @@ int
 cmd_track (int argc, char **argv)
 {
   const char *cmd = "track";
+  g_autofree gchar *partial = NULL;   /* the video while it is written */
   g_auto (GStrv) outputs = NULL;
   g_autofree gchar *coords = NULL, *layout = NULL, *init_points = NULL, *draw = NULL;
   gint max_zoom = 0;
@@ -820,7 +869,10 @@ cmd_track (int argc, char **argv)
     return VP_EXIT_USAGE;
   if (!vp_cli_require (cmd, (const char *const[]) { "facetrack", NULL }))
     return VP_EXIT_FAILURE;
-  if (draw != NULL && (rc = encoding_for (cmd, draw, FALSE, &venc, &aenc, &mux)) != VP_EXIT_OK)
+  if (draw != NULL)
+    partial = partial_path (draw);
+  if (draw != NULL
+      && (rc = encoding_for (cmd, draw, partial, FALSE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
   uq = quoted_uri (cmd, argv[1], VP_CLI_WANT_VIDEO);
   if (uq == NULL)
@@ -859,6 +911,8 @@ cmd_track (int argc, char **argv)
   gst_object_unref (pipeline);
   if (rc == VP_EXIT_OK && fs.track == NULL)
     rc = vp_cli_fail (cmd, "%s gave no video frames", argv[1]);
+  if (draw != NULL)
+    rc = finish_output (cmd, partial, draw, rc);
   for (guint i = 0; i < n_out && rc == VP_EXIT_OK; i++) {
     FILE *out = vp_cli_open_output (cmd, outputs[i]);
     gboolean ok;

@@ -181,5 +181,13 @@ for c in "train silent.y4m -o film.puppet:silent.y4m has no sound track" \
   grep -q "$msg" err.txt || fail "'$args': $(cat err.txt)"
 done
 cmp -s film.puppet keep.puppet || fail "a refused train touched the puppet"
+# a run that fails half-way leaves the video that was there whole, and no temporary beside it
+echo "not a sound file" > notes.txt
+cp film.mkv old.mkv
+expect_status 1 "$vp" animate talk.puppet notes.txt --image portrait.png -o old.mkv
+expect_status 1 "$vp" dub talk.puppet film.mkv notes.txt -o old.mkv
+expect_status 1 "$vp" track notes.txt -o x.csv --draw old.mkv
+cmp -s film.mkv old.mkv || fail "a failed run damaged the video it would have replaced"
+[ -z "$(ls -A | grep '[.]partial$')" ] || fail "a failed run left its temporary"
 [ ! -e x.mkv ] && [ ! -e x.csv ] || fail "a refused command wrote its output"
 echo ok
