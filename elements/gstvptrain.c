@@ -828,9 +828,18 @@ gst_vp_train_train (GstVpTrain *self)
       "%u sequences, %" G_GUINT64_FORMAT " usable frames", self->face.rt->len,
       self->voice.rt->len, paired, n_seq, vp_train_n_frames (tr));
   if (paired == 0) {
-    GST_ELEMENT_ERROR (self, STREAM, FAILED,
-        ("Cannot train: none of the %u face frames (with a face found) has a voice frame at "
-            "the same running time.", self->face.rt->len), (NULL));
+    guint n_found = 0;
+
+    for (guint i = 0; i < self->face.valid->len; i++)
+      n_found += g_array_index (self->face.valid, guint8, i) != 0;
+    if (n_found == 0)
+      GST_ELEMENT_ERROR (self, STREAM, FAILED,
+          ("Cannot train: no face was found in any of the %u face frames (is there a face in "
+              "the video, large enough and facing the camera?).", self->face.rt->len), (NULL));
+    else
+      GST_ELEMENT_ERROR (self, STREAM, FAILED,
+          ("Cannot train: none of the %u face frames with a face found (of %u) has a voice "
+              "frame at the same running time.", n_found, self->face.rt->len), (NULL));
     return FALSE;
   }
 

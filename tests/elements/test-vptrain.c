@@ -631,6 +631,26 @@ GST_START_TEST (test_errors_keep_existing_file)
     check_sentinel (rig.location);
     rig_teardown (&rig);
   }
+  /* face frames but no face found in any (a video without a face): says so,
+   * not that the streams do not overlap */
+  {
+    static const guint all[20] = { 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17,
+      18, 19 };
+    Rig rig;
+    GError *err;
+
+    rig_setup (&rig, NULL);
+    write_sentinel (rig.location);
+    rig_push (&rig, &d, 0, 20, 0, all, 20);
+    fail_if (rig_eos (&rig));
+    err = vp_test_pop_error (rig.bus);
+    fail_unless (err != NULL);
+    fail_unless (strstr (err->message, "no face was found in any of the 20 face frames") != NULL,
+        "%s", err->message);
+    g_error_free (err);
+    check_sentinel (rig.location);
+    rig_teardown (&rig);
+  }
   /* no location */
   {
     Rig rig;
