@@ -218,7 +218,10 @@ vp_cli_load_puppet (const char *cmd, const char *location)
   g_autoptr (GError) error = NULL;
   VpPuppet *p = vp_element_load_puppet (location, &error);
 
-  if (p == NULL)
+  if (p == NULL && strstr (error->message, location) != NULL)
+    /* the library's message already names the file */
+    vp_cli_fail (cmd, "cannot load the puppet: %s", error->message);
+  else if (p == NULL)
     vp_cli_fail (cmd, "cannot load the puppet %s: %s", location, error->message);
   return p;
 }

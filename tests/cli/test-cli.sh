@@ -68,6 +68,9 @@ expect_status 2 "$vp" make-puppet --kinds bands -o x.puppet
 # runtime errors: exit 1 with a message naming the cause
 expect_status 1 "$vp" export /nonexistent.puppet a.wav -o x.csv
 grep -q "nonexistent.puppet" err.txt
+echo "not a puppet" > notpuppet.puppet
+expect_status 1 "$vp" export notpuppet.puppet a.wav -o x.csv
+[ "$(grep -o notpuppet.puppet err.txt | wc -l)" -eq 1 ] || fail "the file named other than once: $(cat err.txt)"
 expect_status 1 "$vp" export builtin a.wav -o x.csv
 grep -q "does not come from vpfeatures" err.txt
 expect_status 1 "$vp" features missing.wav -o f.csv
