@@ -438,8 +438,15 @@ cmd_train (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--framerate '%s' is not a frame rate like 30000/1001", rate);
   if (prior != NULL && !g_str_equal (prior, "entropic") && !g_str_equal (prior, "ml"))
     return vp_cli_usage_error (cmd, "--prior must be entropic or ml");
-  if (states == 0 || states > 1000 || max_it == 0 || pca == 0 || (pca_var != -1 && !(pca_var > 0 && pca_var <= 1)))
-    return vp_cli_usage_error (cmd, "--states, --max-iterations and --pca-components must be positive and --pca-variance in (0, 1]");
+  /* vptrain's ranges (a value outside would only give a GLib warning and the default) */
+  if ((states != -1 && (states < 1 || states > 256)) || (max_it != -1 && (max_it < 1 || max_it > 100000))
+      || (pca != -1 && (pca < 1 || pca > 272)) || (pca_var != -1 && !(pca_var >= 0.01 && pca_var <= 1)))
+    return vp_cli_usage_error (cmd, "--states takes 1 to 256, --max-iterations 1 to 100000, "
+        "--pca-components 1 to 272 and --pca-variance 0.01 to 1");
+  if (seed < -1)
+    return vp_cli_usage_error (cmd, "--seed must be 0 or more");
+  if (context_dims > 1024)
+    return vp_cli_usage_error (cmd, "--context-dims takes 1 to 1024");
   if (voice_share != -1 && !(voice_share >= 0 && voice_share <= 0.99))
     return vp_cli_usage_error (cmd, "--pca-voice-share must be in [0, 0.99]");
   if (lpc_order < 0 || lpc_order > 64)

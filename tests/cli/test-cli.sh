@@ -59,6 +59,12 @@ expect_status 2 "$vp" train a.wav
 expect_status 2 "$vp" train -o x.puppet --prior magic a.wav
 expect_status 2 "$vp" train -o x.puppet --pca-voice-share 1.5 a.wav
 grep -q -- "--pca-voice-share" err.txt
+# vptrain's ranges, checked before anything runs (outside them GLib only warned and the default ran)
+for o in "--states 500" "--states -5" "--max-iterations -3" "--pca-components 300" \
+    "--pca-components -2" "--pca-variance 0.001" "--seed -2" "--context-dims 5000"; do
+  # shellcheck disable=SC2086
+  expect_status 2 "$vp" train --landmarks none.csv a.wav -o x.puppet $o
+done
 expect_status 2 "$vp" animate builtin a.wav -o x.mp4
 expect_status 2 "$vp" animate builtin a.wav --image x.png -o x.wmv
 expect_status 2 "$vp" dub builtin a.wav -o x.mp4
