@@ -382,8 +382,8 @@ cmd_export (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--exaggeration must be between 0 and 10");
   if (guide_weight != -1 && !(guide_weight >= 0 && guide_weight <= 1e6))
     return vp_cli_usage_error (cmd, "--guide-weight must be between 0 and 1000000");
-  if (!isfinite (expr_weight))
-    return vp_cli_usage_error (cmd, "--expression-weight must be a number");
+  if (!(expr_weight >= -10 && expr_weight <= 10))
+    return vp_cli_usage_error (cmd, "--expression-weight must be between -10 and 10");
   if (latency < 0 || latency > 60000)
     return vp_cli_usage_error (cmd, "--latency must be between 0 and 60000 ms");
   if (!(min_cue >= 0 && min_cue < 10))
