@@ -64,6 +64,18 @@ add_prop (GString *s, const char *cmd, const char *factory, const char *prop, co
   return TRUE;
 }
 
+/* --regions of animate and dub: facewarp's enum (NULL: not given). */
+static gboolean
+regions_valid (const char *cmd, const char *regions)
+{
+  if (regions != NULL && !g_str_equal (regions, "mouth") && !g_str_equal (regions, "lower")
+      && !g_str_equal (regions, "face")) {
+    vp_cli_usage_error (cmd, "--regions takes mouth, lower or face, not '%s'", regions);
+    return FALSE;
+  }
+  return TRUE;
+}
+
 /* --max-zoom of train, dub and track: facetrack's max-zoom (0: not given). */
 #define MAX_ZOOM_HELP "Track faces smaller than ~40 px between the outer eye corners on the frame enlarged up to Z times (default 3; 1: never)"
 
@@ -641,6 +653,8 @@ cmd_animate (int argc, char **argv)
     return vp_cli_usage_error (cmd, argc < 3 ? "give the puppet and the sound file" : "too many arguments");
   if (output == NULL)
     return vp_cli_usage_error (cmd, "give the video to write with -o FILE");
+  if (!regions_valid (cmd, regions))
+    return VP_EXIT_USAGE;
   if (image == NULL)
     return vp_cli_usage_error (cmd, "give the portrait with --image FILE");
   if (rate != NULL && !vp_cli_parse_fraction (rate, &n, &d))
@@ -749,6 +763,8 @@ cmd_dub (int argc, char **argv)
     return vp_cli_usage_error (cmd, argc < 4 ? "give the puppet, the video and the new audio" : "too many arguments");
   if (output == NULL)
     return vp_cli_usage_error (cmd, "give the video to write with -o FILE");
+  if (!regions_valid (cmd, regions))
+    return VP_EXIT_USAGE;
   if (!(exaggeration >= 0 && exaggeration <= 10))
     return vp_cli_usage_error (cmd, "--exaggeration must be between 0 and 10");
   if (guide_weight != -1 && !(guide_weight >= 0 && guide_weight <= 1e6))

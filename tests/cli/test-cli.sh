@@ -60,6 +60,10 @@ expect_status 2 "$vp" train -o x.puppet --prior magic a.wav
 expect_status 2 "$vp" train -o x.puppet --pca-voice-share 1.5 a.wav
 grep -q -- "--pca-voice-share" err.txt
 expect_status 2 "$vp" export talk.puppet a.wav -o x.csv -e state:1 --expression-weight 1e100
+expect_status 2 "$vp" animate talk.puppet a.wav --image p.png -o x.mkv --regions eyes
+grep -q "regions takes mouth, lower or face" err.txt
+expect_status 2 "$vp" dub talk.puppet f.mkv a.wav -o x.mkv --regions eyes
+expect_status 2 "$vp" export talk.puppet a.wav -o x.csv -r 1/2
 # vptrain's ranges, checked before anything runs (outside them GLib only warned and the default ran)
 for o in "--states 500" "--states -5" "--max-iterations -3" "--pca-components 300" \
     "--pca-components -2" "--pca-variance 0.001" "--seed -2" "--context-dims 5000"; do
