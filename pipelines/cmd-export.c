@@ -283,7 +283,7 @@ vp_cli_expression (const VpPuppet *puppet, const char *spec, gboolean project, f
       frame = g_ascii_strtoull (colon + 1, NULL, 10);
       *colon = '\0';
     }
-    if (!g_file_get_contents (path, &text, NULL, error))
+    if ((text = vp_cli_read_text (path, "an expression file", error)) == NULL)
       return FALSE;
     {
       g_autofree float *pts = g_new (float, 2 * (gsize) puppet->n_points);
@@ -442,7 +442,7 @@ cmd_export (int argc, char **argv)
     if (from_states != NULL) {
       g_autofree gchar *text = NULL;
 
-      if (!g_file_get_contents (from_states, &text, NULL, &error))
+      if ((text = vp_cli_read_text (from_states, "a state track", &error)) == NULL)
         return vp_cli_fail (cmd, "%s", error->message);
       edited = vp_state_track_read_tsv (text, puppet, from_states, &error);
       if (edited == NULL)

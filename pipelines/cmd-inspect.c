@@ -424,7 +424,7 @@ cmd_inspect (int argc, char **argv)
       g_autofree gchar *tsv = NULL;
       g_autoptr (VpStateTrack) track = NULL;
 
-      if (!g_file_get_contents (from_states, &tsv, NULL, &error))
+      if ((tsv = vp_cli_read_text (from_states, "a state track", &error)) == NULL)
         return vp_cli_fail (cmd, "%s", error->message);
       track = vp_state_track_read_tsv (tsv, puppet, from_states, &error);
       if (track == NULL)

@@ -530,7 +530,7 @@ cmd_train (int argc, char **argv)
     GstElement *pipeline, *asrc, *pos;
     VpCliRun run = { 0 };
 
-    if (!g_file_get_contents (landmarks, &text, NULL, &error)) {
+    if ((text = vp_cli_read_text (landmarks, "a landmark file", &error)) == NULL) {
       g_string_free (train, TRUE);
       g_string_free (desc, TRUE);
       return vp_cli_fail (cmd, "%s", error->message);

@@ -13,6 +13,7 @@
 #include <glib/gstdio.h>
 
 #include "audio/vp-features.h"
+#include "core/vp-file.h"
 #include "model/vp-analyzer.h"
 #include "vp-common.h"
 
@@ -189,6 +190,19 @@ vp_cli_input_uri (const char *input, VpCliWants wants, GError **error)
       && !check_streams (input, uri, wants, error))
     g_clear_pointer (&uri, g_free);
   return uri;
+}
+
+gchar *
+vp_cli_read_text (const char *path, const char *what, GError **error)
+{
+  g_autoptr (GBytes) bytes = vp_file_read (path, (guint64) 2 << 30, what, error);
+  gsize n;
+  const char *data;
+
+  if (bytes == NULL)
+    return NULL;
+  data = g_bytes_get_data (bytes, &n);
+  return g_strndup (data ? data : "", n);
 }
 
 gchar *

@@ -56,6 +56,10 @@ typedef enum {
  * as "missing a plug-in". Files the discoverer cannot read pass, for the
  * pipeline to report. */
 gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GError **error);
+/* The text of a regular file (a state track, a landmark CSV), read with
+ * vp_file_read: a FIFO or device is refused, not waited for, and a file over
+ * 2 GiB refused. what names it in messages ("a state track"). */
+gchar *vp_cli_read_text (const char *path, const char *what, GError **error);
 /* A value for a gst-launch property: bare when safe, else double-quoted. */
 gchar *vp_cli_quote (const char *value);
 

@@ -64,6 +64,12 @@ expect_status 2 "$vp" animate talk.puppet a.wav --image p.png -o x.mkv --regions
 grep -q "regions takes mouth, lower or face" err.txt
 expect_status 2 "$vp" dub talk.puppet f.mkv a.wav -o x.mkv --regions eyes
 expect_status 2 "$vp" export talk.puppet a.wav -o x.csv -r 1/2
+# the CLI's own readers refuse a FIFO instead of waiting on it for ever
+mkfifo in.fifo
+expect_status 1 timeout 20 "$vp" export builtin --from-states in.fifo -o x.csv
+grep -q "not a regular file" err.txt
+expect_status 1 timeout 20 "$vp" train --landmarks in.fifo a.wav -o x.puppet
+grep -q "not a regular file" err.txt
 # vptrain's ranges, checked before anything runs (outside them GLib only warned and the default ran)
 for o in "--states 500" "--states -5" "--max-iterations -3" "--pca-components 300" \
     "--pca-components -2" "--pca-variance 0.001" "--seed -2" "--context-dims 5000"; do
