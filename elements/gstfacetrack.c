@@ -473,7 +473,8 @@ gst_face_track_open (GstFaceTrack *self)
     init = vp_shape_load_points (init_path, &n_init, &error);
     if (init == NULL) {
       GST_ELEMENT_ERROR (self, RESOURCE, OPEN_READ,
-          ("Could not read the initial points file “%s”.", init_path), ("%s", error->message));
+          ("Could not read the initial points file “%s”: %s", init_path, error->message),
+          ("%s", error->message));
       return FALSE;
     }
   }

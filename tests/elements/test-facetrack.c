@@ -3,6 +3,8 @@
 #include "vp-test-util.h"
 
 #include <math.h>
+#include <unistd.h>
+#include <glib/gstdio.h>
 #include <gst/video/video.h>
 
 #include "../lib/vp-test-face.h"
@@ -663,6 +665,30 @@ GST_START_TEST (test_errors)
     gst_element_set_bus (e, NULL);
     gst_object_unref (bus);
     gst_object_unref (e);
+  }
+  /* a malformed points file: the message says what is wrong in it */
+  {
+    GstElement *e = gst_element_factory_make ("facetrack", NULL);
+    GstBus *bus = vp_test_attach_bus (e);
+    gchar *path = NULL;
+    gint fd = g_file_open_tmp ("vp-points-XXXXXX.txt", &path, NULL);
+    GError *err;
+
+    fail_unless (fd >= 0);
+    close (fd);
+    fail_unless (g_file_set_contents (path, "hello world\n", -1, NULL));
+    g_object_set (e, "init-points", path, NULL);
+    fail_unless_equals_int (gst_element_set_state (e, GST_STATE_READY), GST_STATE_CHANGE_FAILURE);
+    err = vp_test_pop_error (bus);
+    fail_unless (err != NULL);
+    fail_unless (strstr (err->message, "line 1: expected two numbers") != NULL, "%s", err->message);
+    g_error_free (err);
+    gst_element_set_state (e, GST_STATE_NULL);
+    gst_element_set_bus (e, NULL);
+    gst_object_unref (bus);
+    gst_object_unref (e);
+    g_unlink (path);
+    g_free (path);
   }
   /* layout=custom needs points */
   {
