@@ -794,6 +794,18 @@ cmd_dub (int argc, char **argv)
   uri = vp_cli_input_uri (argv[3], VP_CLI_WANT_AUDIO, &error);
   if (uri == NULL)
     return vp_cli_fail (cmd, "%s", error->message);
+  {
+    /* the picture ends with the film; say so when the voice goes on long after */
+    GstClockTime fd = vp_cli_media_duration (argv[2]), ad = vp_cli_media_duration (argv[3]);
+
+    if (GST_CLOCK_TIME_IS_VALID (fd) && GST_CLOCK_TIME_IS_VALID (ad) && ad > fd + GST_SECOND / 2)
+      fprintf (stderr, "voicepuppet dub: warning: the new audio (%.1f s) is longer than the film "
+          "(%.1f s): the picture ends with the film and the sound plays on%s\n",
+          (double) ad / GST_SECOND, (double) fd / GST_SECOND,
+          4 * fd < ad && g_str_equal (vp_cli_extension (output), "mp4")
+          ? " (some players, GStreamer's among them, take an MP4 picture track shorter than a "
+          "fifth of the file for a preview image and skip it: cut the audio, or write .mkv)" : "");
+  }
   src = vp_cli_audio_source (uri);
 
   warp = g_string_new ("facewarp name=warp");

@@ -167,6 +167,23 @@ check_streams (const char *input, const char *uri, VpCliWants wants, GError **er
   return TRUE;
 }
 
+GstClockTime
+vp_cli_media_duration (const char *input)
+{
+  g_autoptr (GstDiscoverer) disc = NULL;
+  g_autoptr (GstDiscovererInfo) info = NULL;
+  g_autofree gchar *uri = NULL;
+
+  if (!g_file_test (input, G_FILE_TEST_IS_REGULAR)
+      || (uri = gst_filename_to_uri (input, NULL)) == NULL
+      || (disc = gst_discoverer_new (20 * GST_SECOND, NULL)) == NULL)
+    return GST_CLOCK_TIME_NONE;
+  info = gst_discoverer_discover_uri (disc, uri, NULL);
+  if (info == NULL || gst_discoverer_info_get_result (info) != GST_DISCOVERER_OK)
+    return GST_CLOCK_TIME_NONE;
+  return gst_discoverer_info_get_duration (info);
+}
+
 gchar *
 vp_cli_input_uri (const char *input, VpCliWants wants, GError **error)
 {

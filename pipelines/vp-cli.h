@@ -60,6 +60,9 @@ gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GError **error);
  * vp_file_read: a FIFO or device is refused, not waited for, and a file over
  * 2 GiB refused. what names it in messages ("a state track"). */
 gchar *vp_cli_read_text (const char *path, const char *what, GError **error);
+/* The duration of a local media file (GstDiscoverer), or GST_CLOCK_TIME_NONE
+ * when it cannot tell. */
+GstClockTime vp_cli_media_duration (const char *input);
 /* A value for a gst-launch property: bare when safe, else double-quoted. */
 gchar *vp_cli_quote (const char *value);
 

@@ -168,6 +168,10 @@ grep -q "source vptrain" summary.txt
 echo "# inputs without the sound or the pictures a command needs: a message at once, not a hang"
 gst-launch-1.0 -q videotestsrc num-buffers=20 ! video/x-raw,width=64,height=48,framerate=30/1 \
   ! y4menc ! filesink location=silent.y4m
+# a film shorter than the new audio: dubbed all the same, with a warning that says so
+"$vp" dub talk.puppet silent.y4m a.wav -o short.mkv -q 2> err.txt || { cat err.txt; fail "dub of a short film"; }
+grep -q "is longer than the film" err.txt || fail "no warning for a film shorter than the audio"
+[ -s short.mkv ] || fail "short.mkv is empty"
 cp film.puppet keep.puppet
 for c in "train silent.y4m -o film.puppet:silent.y4m has no sound track" \
     "train film.mkv a.wav -o film.puppet:a.wav has no pictures" \
