@@ -241,6 +241,24 @@ partial_path (const char *output)
   return g_build_filename (dir, name, NULL);
 }
 
+/* FALSE (after a message) when output's directory cannot take a new file:
+ * said here, in output's name, not later in the partial file's. */
+static gboolean
+output_dir_ok (const char *cmd, const char *output)
+{
+  g_autofree gchar *dir = g_path_get_dirname (output);
+
+  if (!g_file_test (dir, G_FILE_TEST_IS_DIR)) {
+    vp_cli_fail (cmd, "cannot write %s: there is no directory %s", output, dir);
+    return FALSE;
+  }
+  if (g_access (dir, W_OK) != 0) {
+    vp_cli_fail (cmd, "cannot write %s: %s", output, g_strerror (errno));
+    return FALSE;
+  }
+  return TRUE;
+}
+
 /* Renames partial over output after a good run (rc), removes it otherwise. */
 static int
 finish_output (const char *cmd, const char *partial, const char *output, int rc)
@@ -670,6 +688,8 @@ cmd_animate (int argc, char **argv)
   if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
           "facewarp", NULL }))
     return VP_EXIT_FAILURE;
+  if (!output_dir_ok (cmd, output))
+    return VP_EXIT_FAILURE;
   partial = partial_path (output);
   if ((rc = encoding_for (cmd, output, partial, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
@@ -777,6 +797,8 @@ cmd_dub (int argc, char **argv)
     return VP_EXIT_USAGE;
   if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
           "facetrack", "facewarp", NULL }))
+    return VP_EXIT_FAILURE;
+  if (!output_dir_ok (cmd, output))
     return VP_EXIT_FAILURE;
   partial = partial_path (output);
   if ((rc = encoding_for (cmd, output, partial, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
@@ -903,6 +925,8 @@ cmd_track (int argc, char **argv)
   if (!max_zoom_valid (cmd, max_zoom))
     return VP_EXIT_USAGE;
   if (!vp_cli_require (cmd, (const char *const[]) { "facetrack", NULL }))
+    return VP_EXIT_FAILURE;
+  if (draw != NULL && !output_dir_ok (cmd, draw))
     return VP_EXIT_FAILURE;
   if (draw != NULL)
     partial = partial_path (draw);

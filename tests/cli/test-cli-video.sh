@@ -193,5 +193,7 @@ expect_status 1 "$vp" dub talk.puppet film.mkv notes.txt -o old.mkv
 expect_status 1 "$vp" track notes.txt -o x.csv --draw old.mkv
 cmp -s film.mkv old.mkv || fail "a failed run damaged the video it would have replaced"
 [ -z "$(ls -A | grep '[.]partial$')" ] || fail "a failed run left its temporary"
+expect_status 1 "$vp" animate talk.puppet a.wav --image portrait.png -o nodir/x.mkv
+grep -q "cannot write nodir/x.mkv: there is no directory nodir" err.txt || fail "$(cat err.txt)"
 [ ! -e x.mkv ] && [ ! -e x.csv ] || fail "a refused command wrote its output"
 echo ok
