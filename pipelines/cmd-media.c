@@ -76,6 +76,10 @@ regions_valid (const char *cmd, const char *regions)
   return TRUE;
 }
 
+/* An integer or double option not given (train's, whose -1 is out of range). */
+#define UNSET   G_MININT
+#define UNSET_D (-G_MAXDOUBLE)
+
 /* --max-zoom of train, dub and track: facetrack's max-zoom (0: not given). */
 #define MAX_ZOOM_HELP "Track faces smaller than ~40 px between the outer eye corners on the frame enlarged up to Z times (default 3; 1: never)"
 
@@ -405,9 +409,10 @@ cmd_train (int argc, char **argv)
   const char *cmd = "train";
   g_autofree gchar *output = NULL, *prior = NULL, *kinds = NULL, *rate = NULL;
   g_autofree gchar *landmarks = NULL, *layout = NULL, *context = NULL;
-  gint states = -1, seed = -1, max_it = -1, pca = -1, lpc_order = 0, context_dims = -1;
-  gint network = -1, max_zoom = 0;
-  gdouble pca_var = -1, voice_share = -1;
+  /* UNSET / UNSET_D: not given (so that -1 is a value out of range, not "unset") */
+  gint states = UNSET, seed = UNSET, max_it = UNSET, pca = UNSET, lpc_order = 0;
+  gint context_dims = UNSET, network = UNSET, max_zoom = 0;
+  gdouble pca_var = UNSET_D, voice_share = UNSET_D;
   gboolean split = FALSE, pose = FALSE, anneal = FALSE, no_context = FALSE, no_network = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
@@ -469,15 +474,17 @@ cmd_train (int argc, char **argv)
   if (prior != NULL && !g_str_equal (prior, "entropic") && !g_str_equal (prior, "ml"))
     return vp_cli_usage_error (cmd, "--prior must be entropic or ml");
   /* vptrain's ranges (a value outside would only give a GLib warning and the default) */
-  if ((states != -1 && (states < 1 || states > 256)) || (max_it != -1 && (max_it < 1 || max_it > 100000))
-      || (pca != -1 && (pca < 1 || pca > 272)) || (pca_var != -1 && !(pca_var >= 0.01 && pca_var <= 1)))
+  if ((states != UNSET && (states < 1 || states > 256))
+      || (max_it != UNSET && (max_it < 1 || max_it > 100000))
+      || (pca != UNSET && (pca < 1 || pca > 272))
+      || (pca_var != UNSET_D && !(pca_var >= 0.01 && pca_var <= 1)))
     return vp_cli_usage_error (cmd, "--states takes 1 to 256, --max-iterations 1 to 100000, "
         "--pca-components 1 to 272 and --pca-variance 0.01 to 1");
-  if (seed < -1)
+  if (seed != UNSET && seed < 0)
     return vp_cli_usage_error (cmd, "--seed must be 0 or more");
-  if (context_dims > 1024)
+  if (context_dims != UNSET && (context_dims < 1 || context_dims > 1024))
     return vp_cli_usage_error (cmd, "--context-dims takes 1 to 1024");
-  if (voice_share != -1 && !(voice_share >= 0 && voice_share <= 0.99))
+  if (voice_share != UNSET_D && !(voice_share >= 0 && voice_share <= 0.99))
     return vp_cli_usage_error (cmd, "--pca-voice-share must be in [0, 0.99]");
   if (lpc_order < 0 || lpc_order > 64)
     return vp_cli_usage_error (cmd, "--lpc-order must be between 0 and 64");
@@ -485,13 +492,11 @@ cmd_train (int argc, char **argv)
     return VP_EXIT_USAGE;
   if (landmarks != NULL && (layout != NULL || max_zoom != 0))
     return vp_cli_usage_error (cmd, "--layout and --max-zoom are facetrack's: they do not apply to --landmarks");
-  if (no_context && (context != NULL || context_dims != -1))
+  if (no_context && (context != NULL || context_dims != UNSET))
     return vp_cli_usage_error (cmd, "--no-context cannot be combined with --context or --context-dims");
-  if (context_dims == 0 || context_dims < -1)
-    return vp_cli_usage_error (cmd, "--context-dims must be positive");
-  if (no_network && network != -1)
+  if (no_network && network != UNSET)
     return vp_cli_usage_error (cmd, "--no-network cannot be combined with --network");
-  if (network == 0 || network < -1 || network > 4096)
+  if (network != UNSET && (network < 1 || network > 4096))
     return vp_cli_usage_error (cmd, "--network must be 1 to 4096 hidden units (--no-network for none)");
   if (context != NULL) {
     g_auto (GStrv) offs = g_strsplit (context, ",", -1);

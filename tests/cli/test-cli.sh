@@ -71,8 +71,9 @@ grep -q "not a regular file" err.txt
 expect_status 1 timeout 20 "$vp" train --landmarks in.fifo a.wav -o x.puppet
 grep -q "not a regular file" err.txt
 # vptrain's ranges, checked before anything runs (outside them GLib only warned and the default ran)
-for o in "--states 500" "--states -5" "--max-iterations -3" "--pca-components 300" \
-    "--pca-components -2" "--pca-variance 0.001" "--seed -2" "--context-dims 5000"; do
+for o in "--states 500" "--states -5" "--states -1" "--max-iterations -1" "--pca-components 300" \
+    "--pca-components -1" "--pca-variance 0.001" "--pca-variance -1" "--seed -1" \
+    "--context-dims 5000" "--context-dims -1" "--network -1" "--pca-voice-share -1"; do
   # shellcheck disable=SC2086
   expect_status 2 "$vp" train --landmarks none.csv a.wav -o x.puppet $o
 done
