@@ -197,19 +197,42 @@ save_bytes (const char *path, const char *data, gsize len, guint depth, GError *
 
   if (g_stat (path, &st) == 0) {
     if (S_ISCHR (st.st_mode) || S_ISFIFO (st.st_mode)) {
-      FILE *f = g_fopen (path, "wb");
-      gboolean ok;
+      /* non-blocking open: a FIFO nobody reads is an error, not a wait */
+      int fd = g_open (path, O_WRONLY | O_NONBLOCK | O_CLOEXEC, 0);
+      gsize done = 0;
 
-      if (f == NULL) {
-        g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (errno), "cannot write %s: %s",
-            path, g_strerror (errno));
+      if (fd < 0) {
+        int e = errno;
+
+        if (e == ENXIO)
+          g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_NXIO, "cannot write %s: nothing is "
+              "reading that FIFO", path);
+        else
+          g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (e), "cannot write %s: %s",
+              path, g_strerror (e));
         return FALSE;
       }
-      ok = fwrite (data, 1, len, f) == len;
-      ok = fclose (f) == 0 && ok;
-      if (!ok)
+      fcntl (fd, F_SETFL, fcntl (fd, F_GETFL) & ~O_NONBLOCK);
+      while (done < len) {
+        gssize n = write (fd, data + done, len - done);
+
+        if (n < 0 && errno == EINTR)
+          continue;
+        if (n <= 0) {
+          int e = errno;
+
+          close (fd);
+          g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (e), "writing %s failed: %s",
+              path, g_strerror (e));
+          return FALSE;
+        }
+        done += (gsize) n;
+      }
+      if (close (fd) != 0) {
         g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_IO, "writing %s failed", path);
-      return ok;
+        return FALSE;
+      }
+      return TRUE;
     }
     if (!S_ISREG (st.st_mode)) {
       g_set_error (error, G_FILE_ERROR, S_ISDIR (st.st_mode) ? G_FILE_ERROR_ISDIR : G_FILE_ERROR_INVAL,

@@ -724,6 +724,19 @@ test_save_load (void)
       g_test_message ("no device node check: mknod needs root here");
     }
   }
+  /* a FIFO nobody reads: an error at once, not a wait; it stays a FIFO */
+  {
+    g_autofree gchar *fifo = g_build_filename (dir, "pipe", NULL);
+    GStatBuf st;
+
+    g_assert_cmpint (mkfifo (fifo, 0644), ==, 0);
+    g_assert_false (vp_puppet_save (one, fifo, &error));
+    g_assert_error (error, G_FILE_ERROR, G_FILE_ERROR_NXIO);
+    g_clear_error (&error);
+    g_assert_cmpint (g_lstat (fifo, &st), ==, 0);
+    g_assert_true (S_ISFIFO (st.st_mode));
+    g_unlink (fifo);
+  }
   remove_tmpdir (dir);
 }
 
