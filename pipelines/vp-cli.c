@@ -326,13 +326,16 @@ vp_cli_extension (const char *path)
 
 /* ---- running ------------------------------------------------------------- */
 
+/* The signal that stopped the run (SIGINT, SIGTERM or SIGHUP), or 0: the run
+ * then stops the pipeline and returns, so the command can clean up (a
+ * partial video, a half-trained puppet) and exit 128 + the signal. */
 static volatile sig_atomic_t interrupted = 0;
+static const int stop_signals[] = { SIGINT, SIGTERM, SIGHUP };
 
 static void
-on_sigint (int sig)
+on_stop_signal (int sig)
 {
-  (void) sig;
-  interrupted = 1;
+  interrupted = sig;
 }
 
 static void
@@ -421,7 +424,7 @@ vp_cli_run (const VpCliRun *run, GstElement *pipeline)
   GstPad *ppad = NULL;
   gulong probe_id = 0;
   g_autofree gchar *status = NULL;
-  struct sigaction sa = { 0 }, old_sa;
+  struct sigaction sa = { 0 }, old_sa[G_N_ELEMENTS (stop_signals)];
 
   g_mutex_init (&pp.lock);
   pp.position = 0;
@@ -431,9 +434,10 @@ vp_cli_run (const VpCliRun *run, GstElement *pipeline)
       probe_id = gst_pad_add_probe (ppad, GST_PAD_PROBE_TYPE_BUFFER, position_probe, &pp, NULL);
   }
   interrupted = 0;
-  sa.sa_handler = on_sigint;
+  sa.sa_handler = on_stop_signal;
   sigemptyset (&sa.sa_mask);
-  sigaction (SIGINT, &sa, &old_sa);
+  for (guint i = 0; i < G_N_ELEMENTS (stop_signals); i++)
+    sigaction (stop_signals[i], &sa, &old_sa[i]);
 
   if (gst_element_set_state (pipeline, GST_STATE_PLAYING) == GST_STATE_CHANGE_FAILURE) {
     /* the reason is on the bus */
@@ -446,8 +450,8 @@ vp_cli_run (const VpCliRun *run, GstElement *pipeline)
     if (interrupted) {
       if (drawn)
         fputs ("\r\033[K", stderr);
-      vp_cli_fail (run->cmd, "interrupted");
-      rc = 130;
+      vp_cli_fail (run->cmd, interrupted == SIGINT ? "interrupted" : "terminated");
+      rc = 128 + interrupted;
       break;
     }
     if (msg != NULL) {
@@ -547,8 +551,11 @@ vp_cli_run (const VpCliRun *run, GstElement *pipeline)
   }
   if (drawn)
     fputs ("\r\033[K", stderr);
-  sigaction (SIGINT, &old_sa, NULL);
+  /* (the handlers stay while the pipeline shuts down: a second signal then
+   * only repeats the request) */
   gst_element_set_state (pipeline, GST_STATE_NULL);
+  for (guint i = 0; i < G_N_ELEMENTS (stop_signals); i++)
+    sigaction (stop_signals[i], &old_sa[i], NULL);
   if (ppad != NULL) {
     gst_pad_remove_probe (ppad, probe_id);
     gst_object_unref (ppad);

@@ -193,6 +193,16 @@ expect_status 1 "$vp" dub talk.puppet film.mkv notes.txt -o old.mkv
 expect_status 1 "$vp" track notes.txt -o x.csv --draw old.mkv
 cmp -s film.mkv old.mkv || fail "a failed run damaged the video it would have replaced"
 [ -z "$(ls -A | grep '[.]partial$')" ] || fail "a failed run left its temporary"
+# stopped by SIGTERM (a job runner's timeout): exit 143, the old video whole, no temporary left
+$PY -c "import wave; w = wave.open('long.wav', 'wb'); w.setnchannels(1); w.setsampwidth(2); w.setframerate(16000); w.writeframes(bytes(16000 * 2 * 600)); w.close()"
+"$vp" animate talk.puppet long.wav --image portrait.png -o old.mkv -q 2> err.txt &
+pid=$!
+sleep 2
+kill -TERM "$pid"
+set +e; wait "$pid"; st=$?; set -e
+[ "$st" -eq 143 ] || fail "animate after SIGTERM exited $st: $(cat err.txt)"
+cmp -s film.mkv old.mkv || fail "SIGTERM damaged the video it would have replaced"
+[ -z "$(ls -A | grep '[.]partial$')" ] || fail "SIGTERM left the temporary"
 expect_status 1 "$vp" animate talk.puppet a.wav --image portrait.png -o nodir/x.mkv
 grep -q "cannot write nodir/x.mkv: there is no directory nodir" err.txt || fail "$(cat err.txt)"
 [ ! -e x.mkv ] && [ ! -e x.csv ] || fail "a refused command wrote its output"
