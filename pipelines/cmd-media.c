@@ -227,8 +227,10 @@ encoding_for (const char *cmd, const char *output, const char *location, gboolea
 /* Where a video for output is written while it is made: a hidden file
  * beside it, renamed over it when the run succeeded and removed otherwise
  * (finish_output), so a failed run leaves an existing file whole. NULL
- * (write output itself) for image sequences and for outputs that are not
- * regular files (a FIFO, a link). */
+ * (write output itself) for image sequences, for outputs that are not
+ * regular files (a FIFO, a link), in a directory we may not create files in
+ * (a writable file there is rewritten in place, as before) and for names
+ * too long to take the suffix. */
 static gchar *
 partial_path (const char *output)
 {
@@ -242,11 +244,13 @@ partial_path (const char *output)
   dir = g_path_get_dirname (output);
   base = g_path_get_basename (output);
   name = g_strdup_printf (".%s.%d.partial", base, (int) getpid ());
+  if (strlen (name) > 255 || g_access (dir, W_OK) != 0)
+    return NULL;
   return g_build_filename (dir, name, NULL);
 }
 
-/* FALSE (after a message) when output's directory cannot take a new file:
- * said here, in output's name, not later in the partial file's. */
+/* FALSE (after a message) when output's directory does not exist: said
+ * here, in output's name, not later in the partial file's. */
 static gboolean
 output_dir_ok (const char *cmd, const char *output)
 {
@@ -256,19 +260,22 @@ output_dir_ok (const char *cmd, const char *output)
     vp_cli_fail (cmd, "cannot write %s: there is no directory %s", output, dir);
     return FALSE;
   }
-  if (g_access (dir, W_OK) != 0) {
-    vp_cli_fail (cmd, "cannot write %s: %s", output, g_strerror (errno));
-    return FALSE;
-  }
+  /* (an unwritable directory: the file is written in place, partial_path) */
   return TRUE;
 }
 
-/* Renames partial over output after a good run (rc), removes it otherwise. */
+/* Renames partial over output after a good run (rc), removes it otherwise.
+ * A file replaced keeps its permission bits (a hard link to it keeps the
+ * old contents). */
 static int
 finish_output (const char *cmd, const char *partial, const char *output, int rc)
 {
+  GStatBuf st;
+
   if (partial == NULL)
     return rc;
+  if (rc == VP_EXIT_OK && g_lstat (output, &st) == 0 && S_ISREG (st.st_mode))
+    g_chmod (partial, st.st_mode & 07777);
   if (rc == VP_EXIT_OK && g_rename (partial, output) != 0) {
     int e = errno;
 
@@ -822,7 +829,8 @@ cmd_dub (int argc, char **argv)
   if (uri == NULL)
     return vp_cli_fail (cmd, "%s", error->message);
   {
-    /* the picture ends with the film; say so when the voice goes on long after */
+    /* the picture ends with the film; say so when the voice goes on long after
+     * (the MP4 hint from a quarter, a margin on qtdemux's fifth) */
     GstClockTime fd = vp_cli_media_duration (argv[2]), ad = vp_cli_media_duration (argv[3]);
 
     if (GST_CLOCK_TIME_IS_VALID (fd) && GST_CLOCK_TIME_IS_VALID (ad) && ad > fd + GST_SECOND / 2)
@@ -830,8 +838,9 @@ cmd_dub (int argc, char **argv)
           "(%.1f s): the picture ends with the film and the sound plays on%s\n",
           (double) ad / GST_SECOND, (double) fd / GST_SECOND,
           4 * fd < ad && g_str_equal (vp_cli_extension (output), "mp4")
-          ? " (some players, GStreamer's among them, take an MP4 picture track shorter than a "
-          "fifth of the file for a preview image and skip it: cut the audio, or write .mkv)" : "");
+          ? " (some players, GStreamer's among them, take an MP4 picture track shorter than "
+          "about a fifth of the file for a preview image and skip it: cut the audio, or write "
+          ".mkv)" : "");
   }
   src = vp_cli_audio_source (uri);
 
