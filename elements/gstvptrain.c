@@ -234,6 +234,7 @@ stream_reset (GstVpTrainStream *s)
   g_array_set_size (s->rt, 0);
   g_array_set_size (s->seg, 0);
   g_array_set_size (s->valid, 0);
+  s->n_found = 0;
   g_array_set_size (s->data, 0);
   if (s->pose)
     g_array_set_size (s->pose, 0);
@@ -625,9 +626,10 @@ gst_vp_train_collect (GstVpTrain *self, GstPad *pad, GstBuffer *buf)
       VpFaceHeader hdr = { 0 };
       gfloat pose[4] = { 0, 0, 1, 0 };
 
-      if (valid && (i + 1) * frame_size <= map.size) {
+      if (!gap && (i + 1) * frame_size <= map.size) {
         memcpy (&hdr, frame, sizeof hdr);
-        valid = (hdr.flags & VP_FACE_FLAG_FOUND) != 0;
+        s->n_found += (hdr.flags & VP_FACE_FLAG_FOUND) != 0;
+        valid = valid && (hdr.flags & VP_FACE_FLAG_FOUND) != 0;
         memcpy (&g_array_index (s->data, gfloat, off), frame + sizeof hdr,
             sizeof (gfloat) * n_vals);
         pose[0] = hdr.tx;
@@ -828,10 +830,8 @@ gst_vp_train_train (GstVpTrain *self)
       "%u sequences, %" G_GUINT64_FORMAT " usable frames", self->face.rt->len,
       self->voice.rt->len, paired, n_seq, vp_train_n_frames (tr));
   if (paired == 0) {
-    guint n_found = 0;
+    const guint n_found = self->face.n_found;
 
-    for (guint i = 0; i < self->face.valid->len; i++)
-      n_found += g_array_index (self->face.valid, guint8, i) != 0;
     if (n_found == 0)
       GST_ELEMENT_ERROR (self, STREAM, FAILED,
           ("Cannot train: no face was found in any of the %u face frames (is there a face in "

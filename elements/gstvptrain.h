@@ -24,7 +24,8 @@ G_DECLARE_FINAL_TYPE (GstVpTrain, gst_vp_train, GST, VP_TRAIN, GstElement)
 typedef struct {
   GArray      *rt;        /* GstClockTime running time of each frame */
   GArray      *seg;       /* guint32 segment number of each frame */
-  GArray      *valid;     /* guint8: 1 = usable (a face was found) */
+  GArray      *valid;     /* guint8: 1 = usable (a face was found, a running time) */
+  guint        n_found;   /* face frames that carry a face, whatever their timing */
   GArray      *data;      /* float: per frame 2P points (face) or V features (voice) */
   GArray      *pose;      /* float: 4 per frame (face only) */
   GstSegment   segment;

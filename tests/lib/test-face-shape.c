@@ -220,21 +220,31 @@ follow_expect (const VpPose *pose, double k, double w, const double *z, const do
  * the isotropic mesh uses the mean variance instead. So the measured
  * stretch is followed up and down and resisted across. */
 static void
-springs_two_point_expect (const VpPose *pose, double cxx, double cyy, double w, const double *z,
+springs_two_point_expect (const VpPose *pose, const double *C, double w, const double *z,
     const double *t_face, double *d)
 {
   double co = cos (pose->rotation), si = sin (pose->rotation), s2 = pose->scale * pose->scale;
-  /* K = R diag(1/cxx, 1/cyy) Rᵀ / s² */
-  double kxx = (co * co / cxx + si * si / cyy) / s2, kyy = (si * si / cxx + co * co / cyy) / s2;
-  double kxy = co * si * (1 / cxx - 1 / cyy) / s2;
-  double t[2] = { pose->scale * (co * t_face[0] - si * t_face[1]),
-                  pose->scale * (si * t_face[0] + co * t_face[1]) };
-  double dz[2] = { z[2] - z[0], z[3] - z[1] };
-  double a = w + 2 * kxx, b = 2 * kxy, c = w + 2 * kyy, det = a * c - b * b;
-  double r0 = w * dz[0] + 2 * (kxx * t[0] + kxy * t[1]), r1 = w * dz[1] + 2 * (kxy * t[0] + kyy * t[1]);
+  double R[2][2] = { { co, -si }, { si, co } }, det_c = C[0] * C[2] - C[1] * C[1];
+  double Ci[2][2] = { { C[2] / det_c, -C[1] / det_c }, { -C[1] / det_c, C[0] / det_c } };
+  double K[2][2] = { { 0 } }, t[2] = { 0 }, dz[2] = { z[2] - z[0], z[3] - z[1] }, r[2], a, b, c, det;
 
-  d[0] = (c * r0 - b * r1) / det;
-  d[1] = (a * r1 - b * r0) / det;
+  /* K = R C⁻¹ Rᵀ / s², t = s R t_face */
+  for (guint i = 0; i < 2; i++) {
+    for (guint j = 0; j < 2; j++)
+      for (guint k = 0; k < 2; k++)
+        for (guint l = 0; l < 2; l++)
+          K[i][j] += R[i][k] * Ci[k][l] * R[j][l] / s2;
+    for (guint k = 0; k < 2; k++)
+      t[i] += pose->scale * R[i][k] * t_face[k];
+  }
+  for (guint i = 0; i < 2; i++)
+    r[i] = w * dz[i] + 2 * (K[i][0] * t[0] + K[i][1] * t[1]);
+  a = w + 2 * K[0][0];
+  b = 2 * K[0][1];
+  c = w + 2 * K[1][1];
+  det = a * c - b * b;
+  d[0] = (c * r[0] - b * r[1]) / det;
+  d[1] = (a * r[1] - b * r[0]) / det;
 }
 
 static void
@@ -248,7 +258,7 @@ test_springs_full_covariance (void)
   vp_pose_apply (&pose, m, 2, z);
   for (guint full = 0; full < 2; full++) {
     VpSprings *s = vp_springs_new (rest, 2, 1, 0.05, floor);
-    double cxx = floor * floor, cyy = a * a + floor * floor;
+    double C[3] = { floor * floor, 0, a * a + floor * floor };
 
     vp_springs_set_full_covariance (s, full);
     for (guint it = 0; it < 400; it++) {
@@ -258,8 +268,8 @@ test_springs_full_covariance (void)
     }
     vp_springs_reestimate (s, 0);
     if (!full)
-      cxx = cyy = 0.5 * (cxx + cyy);
-    springs_two_point_expect (&pose, cxx, cyy, w[0], z, r, d);
+      C[0] = C[2] = 0.5 * (C[0] + C[2]);
+    springs_two_point_expect (&pose, C, w[0], z, r, d);
     g_assert_true (vp_springs_relax (s, &pose, z, w, x));
     g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-6 * hypot (d[0], d[1]));
     /* the information-matrix form is the same system */
@@ -277,6 +287,24 @@ test_springs_full_covariance (void)
       moved[full][0] = en[2] - r[0];
       moved[full][1] = en[3] - r[1];
     }
+    vp_springs_free (s);
+  }
+  /* an edge that stretches along the diagonal, (1 ± a, ± a): covariance
+   * a² [[1, 1], [1, 1]] + f² I, its cross term too */
+  {
+    VpSprings *s = vp_springs_new (rest, 2, 1, 0.05, floor);
+    const double C[3] = { a * a + floor * floor, a * a, a * a + floor * floor };
+
+    vp_springs_set_full_covariance (s, TRUE);
+    for (guint it = 0; it < 400; it++) {
+      const double u = it % 2 ? 1 : -1, shape[4] = { -0.5, 0, 0.5 + a * u, a * u };
+
+      vp_springs_observe (s, shape, 1000000);
+    }
+    vp_springs_reestimate (s, 0);
+    springs_two_point_expect (&pose, C, w[0], z, r, d);
+    g_assert_true (vp_springs_relax (s, &pose, z, w, x));
+    g_assert_cmpfloat (fabs (x[2] - x[0] - d[0]) + fabs (x[3] - x[1] - d[1]), <, 1e-6 * hypot (d[0], d[1]));
     vp_springs_free (s);
   }
   g_test_message ("stretch kept of (0.05, 0.08): isotropic (%.4f, %.4f), full (%.4f, %.4f)",
