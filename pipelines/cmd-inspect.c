@@ -385,8 +385,10 @@ cmd_inspect (int argc, char **argv)
   measures = g_new0 (VpMouthMeasure, vp_puppet_total_states (puppet));
   vp_puppet_state_shapes (puppet, NULL, measures, shapes);
   text = summary (puppet, argv[1], shapes, measures, json);
-  fputs (text, stdout);
-  fflush (stdout);
+  if (!common.quiet) {   /* -q: the pictures only */
+    fputs (text, stdout);
+    fflush (stdout);
+  }
 
   if (dir != NULL) {
     if (g_mkdir_with_parents (dir, 0777) != 0)

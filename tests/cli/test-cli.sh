@@ -282,7 +282,8 @@ grep -q "its state columns: 'state.upper', 'state.lower'" err.txt
 [ "$(png_size p.png)" = "800 300" ] || fail "p.png: $(png_size p.png)"
 expect_status 1 env PATH=/nonexistent "$vp" inspect builtin --graph nodot.png
 grep -q "Graphviz 'dot' is not installed" err.txt
-"$vp" inspect builtin --graph g.dot -q > /dev/null
+"$vp" inspect builtin --graph g.dot -q > q.txt
+[ ! -s q.txt ] || fail "inspect -q printed the summary"
 grep -q "digraph" g.dot
 grep -q "penwidth" g.dot
 $PY - "$dir" <<'EOF'
