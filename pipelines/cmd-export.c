@@ -158,6 +158,7 @@ cmd_features (int argc, char **argv)
   guint n_dims = 0;
   gint fn = 0, fd = 1;
   FILE *out;
+  g_autofree gchar *part = NULL;
   int rc;
 
   g_option_context_add_main_entries (ctx, entries, NULL);
@@ -188,7 +189,7 @@ cmd_features (int argc, char **argv)
   rc = vp_cli_collect_features (cmd, &common, argv[1], props, rate, &data, &n_dims, &fn, &fd);
   if (rc != VP_EXIT_OK)
     return rc;
-  out = vp_cli_open_output (cmd, output);
+  out = vp_cli_open_output (cmd, output, &part);
   if (out == NULL)
     return VP_EXIT_FAILURE;
   if (g_str_equal (format, "f32")) {
@@ -217,7 +218,7 @@ cmd_features (int argc, char **argv)
     }
     g_clear_pointer (&names, vp_features_free);
   }
-  if (!vp_cli_close_output (cmd, output, out))
+  if (!vp_cli_close_output (cmd, output, out, part, TRUE))
     return VP_EXIT_FAILURE;
   if (!common.quiet)
     fprintf (stderr, "voicepuppet features: %u frames of %u features (%d/%d fps) written to %s\n",
@@ -477,7 +478,8 @@ cmd_export (int argc, char **argv)
   for (guint i = 0; i < n_out + (states_out ? 1 : 0) && rc == VP_EXIT_OK; i++) {
     const char *path = i < n_out ? outputs[i] : states_out;
     ExportFormat fmt = i < n_out ? fmts[i] : FMT_STATES;
-    FILE *out = vp_cli_open_output (cmd, path);
+    g_autofree gchar *part = NULL;
+    FILE *out = vp_cli_open_output (cmd, path, &part);
     gboolean ok = FALSE;
 
     if (out == NULL) {
@@ -493,7 +495,7 @@ cmd_export (int argc, char **argv)
         break;
       case FMT_STATES: ok = vp_state_track_write_tsv (syn.states, puppet, out, &error); break;
     }
-    if (!vp_cli_close_output (cmd, path, out) || !ok)
+    if (!vp_cli_close_output (cmd, path, out, part, ok))
       rc = VP_EXIT_FAILURE;
   }
   if (rc == VP_EXIT_OK && !common.quiet) {

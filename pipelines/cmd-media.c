@@ -9,9 +9,6 @@
 #include <errno.h>
 #include <math.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <unistd.h>
-#include <glib/gstdio.h>
 #include <gst/app/gstappsrc.h>
 
 #include "export/vp-track.h"
@@ -167,7 +164,7 @@ frame_pattern_ok (const char *s)
 /* The encoding tail of a video pipeline for the output file: sets *video
  * ("videoconvert ! ENC ! queue ! mux.") and *audio ("audioconvert ! ENC ! queue ! mux." or
  * NULL without audio) and *mux ("MUX name=mux ! filesink location=OUT"); the format is
- * output's, the file written location (partial_path) or output. */
+ * output's, the file written location (vp_cli_output_begin) or output. */
 static int
 encoding_for (const char *cmd, const char *output, const char *location, gboolean with_audio,
               gchar **video, gchar **audio, gchar **mux)
@@ -222,69 +219,6 @@ encoding_for (const char *cmd, const char *output, const char *location, gboolea
   vp_cli_usage_error (cmd, "cannot tell the video format of '%s' from its extension "
       "(.mp4, .mkv, .webm, .ogv, .avi, .mov, .y4m, or frames/%%05d.png)", output);
   return VP_EXIT_USAGE;
-}
-
-/* Where a video for output is written while it is made: a hidden file
- * beside it, renamed over it when the run succeeded and removed otherwise
- * (finish_output), so a failed run leaves an existing file whole. NULL
- * (write output itself) for image sequences, for outputs that are not
- * regular files (a FIFO, a link), in a directory we may not create files in
- * (a writable file there is rewritten in place, as before) and for names
- * too long to take the suffix. */
-static gchar *
-partial_path (const char *output)
-{
-  g_autofree gchar *dir = NULL, *base = NULL, *name = NULL;
-  GStatBuf st;
-
-  if (strchr (output, '%') != NULL && g_str_equal (vp_cli_extension (output), "png"))
-    return NULL;
-  if (g_lstat (output, &st) == 0 && !S_ISREG (st.st_mode))
-    return NULL;
-  dir = g_path_get_dirname (output);
-  base = g_path_get_basename (output);
-  name = g_strdup_printf (".%s.%d.partial", base, (int) getpid ());
-  if (strlen (name) > 255 || g_access (dir, W_OK) != 0)
-    return NULL;
-  return g_build_filename (dir, name, NULL);
-}
-
-/* FALSE (after a message) when output's directory does not exist: said
- * here, in output's name, not later in the partial file's. */
-static gboolean
-output_dir_ok (const char *cmd, const char *output)
-{
-  g_autofree gchar *dir = g_path_get_dirname (output);
-
-  if (!g_file_test (dir, G_FILE_TEST_IS_DIR)) {
-    vp_cli_fail (cmd, "cannot write %s: there is no directory %s", output, dir);
-    return FALSE;
-  }
-  /* (an unwritable directory: the file is written in place, partial_path) */
-  return TRUE;
-}
-
-/* Renames partial over output after a good run (rc), removes it otherwise.
- * A file replaced keeps its permission bits (a hard link to it keeps the
- * old contents). */
-static int
-finish_output (const char *cmd, const char *partial, const char *output, int rc)
-{
-  GStatBuf st;
-
-  if (partial == NULL)
-    return rc;
-  if (rc == VP_EXIT_OK && g_lstat (output, &st) == 0 && S_ISREG (st.st_mode))
-    g_chmod (partial, st.st_mode & 07777);
-  if (rc == VP_EXIT_OK && g_rename (partial, output) != 0) {
-    int e = errno;
-
-    g_unlink (partial);
-    return vp_cli_fail (cmd, "cannot write %s: %s", output, g_strerror (e));
-  }
-  if (rc != VP_EXIT_OK)
-    g_unlink (partial);
-  return rc;
 }
 
 /* FALSE (after a usage message) when encoding_for cannot know the format. */
@@ -700,9 +634,8 @@ cmd_animate (int argc, char **argv)
   if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
           "facewarp", NULL }))
     return VP_EXIT_FAILURE;
-  if (!output_dir_ok (cmd, output))
+  if (!vp_cli_output_begin (cmd, output, &partial))
     return VP_EXIT_FAILURE;
-  partial = partial_path (output);
   if ((rc = encoding_for (cmd, output, partial, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
   if (!g_file_test (image, G_FILE_TEST_IS_REGULAR))
@@ -744,7 +677,7 @@ cmd_animate (int argc, char **argv)
         venc);
   g_string_free (warp, TRUE);
   rc = run_pipeline (cmd, &common, desc->str, "animate", "features");
-  rc = finish_output (cmd, partial, output, rc);
+  rc = vp_cli_output_end (cmd, partial, output, rc);
   g_string_free (desc, TRUE);
   if (rc == VP_EXIT_OK && !common.quiet)
     fprintf (stderr, "voicepuppet animate: wrote %s\n", output);
@@ -810,9 +743,8 @@ cmd_dub (int argc, char **argv)
   if (!vp_cli_require (cmd, (const char *const[]) { "vpfeatures", "vpviterbi", "vpgeodesic",
           "facetrack", "facewarp", NULL }))
     return VP_EXIT_FAILURE;
-  if (!output_dir_ok (cmd, output))
+  if (!vp_cli_output_begin (cmd, output, &partial))
     return VP_EXIT_FAILURE;
-  partial = partial_path (output);
   if ((rc = encoding_for (cmd, output, partial, TRUE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
   puppet = vp_cli_load_puppet (cmd, argv[1]);
@@ -869,7 +801,7 @@ cmd_dub (int argc, char **argv)
         venc);
   g_string_free (warp, TRUE);
   rc = run_pipeline (cmd, &common, desc->str, "dub", "track");
-  rc = finish_output (cmd, partial, output, rc);
+  rc = vp_cli_output_end (cmd, partial, output, rc);
   g_string_free (desc, TRUE);
   if (rc == VP_EXIT_OK && !common.quiet)
     fprintf (stderr, "voicepuppet dub: wrote %s\n", output);
@@ -940,10 +872,8 @@ cmd_track (int argc, char **argv)
     return VP_EXIT_USAGE;
   if (!vp_cli_require (cmd, (const char *const[]) { "facetrack", NULL }))
     return VP_EXIT_FAILURE;
-  if (draw != NULL && !output_dir_ok (cmd, draw))
+  if (draw != NULL && !vp_cli_output_begin (cmd, draw, &partial))
     return VP_EXIT_FAILURE;
-  if (draw != NULL)
-    partial = partial_path (draw);
   if (draw != NULL
       && (rc = encoding_for (cmd, draw, partial, FALSE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
@@ -985,9 +915,10 @@ cmd_track (int argc, char **argv)
   if (rc == VP_EXIT_OK && fs.track == NULL)
     rc = vp_cli_fail (cmd, "%s gave no video frames", argv[1]);
   if (draw != NULL)
-    rc = finish_output (cmd, partial, draw, rc);
+    rc = vp_cli_output_end (cmd, partial, draw, rc);
   for (guint i = 0; i < n_out && rc == VP_EXIT_OK; i++) {
-    FILE *out = vp_cli_open_output (cmd, outputs[i]);
+    g_autofree gchar *part = NULL;
+    FILE *out = vp_cli_open_output (cmd, outputs[i], &part);
     gboolean ok;
 
     if (out == NULL) {
@@ -997,7 +928,7 @@ cmd_track (int argc, char **argv)
     ok = g_str_equal (vp_cli_extension (outputs[i]), "json")
         ? vp_face_track_write_json (fs.track, out, &wopts, &error)
         : vp_face_track_write_csv (fs.track, out, &wopts, &error);
-    if (!vp_cli_close_output (cmd, outputs[i], out) || !ok)
+    if (!vp_cli_close_output (cmd, outputs[i], out, part, ok))
       rc = VP_EXIT_FAILURE;
   }
   if (rc == VP_EXIT_OK && !common.quiet) {

@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <stdarg.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 #include <glib/gstdio.h>
 
@@ -582,31 +583,79 @@ vp_cli_launch (const char *cmd, const VpCliCommon *common, const char *descripti
   return p;
 }
 
+gboolean
+vp_cli_output_begin (const char *cmd, const char *output, gchar **partial)
+{
+  g_autofree gchar *dir = g_path_get_dirname (output), *base = NULL, *name = NULL;
+  GStatBuf st;
+
+  *partial = NULL;
+  if (!g_file_test (dir, G_FILE_TEST_IS_DIR)) {
+    vp_cli_fail (cmd, "cannot write %s: there is no directory %s", output, dir);
+    return FALSE;
+  }
+  if ((strchr (output, '%') != NULL && g_str_equal (vp_cli_extension (output), "png"))
+      || (g_lstat (output, &st) == 0 && !S_ISREG (st.st_mode)))
+    return TRUE;
+  base = g_path_get_basename (output);
+  name = g_strdup_printf (".%s.%d.partial", base, (int) getpid ());
+  if (strlen (name) <= 255 && g_access (dir, W_OK) == 0)
+    *partial = g_build_filename (dir, name, NULL);
+  return TRUE;
+}
+
+int
+vp_cli_output_end (const char *cmd, const char *partial, const char *output, int rc)
+{
+  GStatBuf st;
+
+  if (partial == NULL)
+    return rc;
+  if (rc != VP_EXIT_OK) {
+    g_unlink (partial);
+    return rc;
+  }
+  if (g_lstat (output, &st) == 0 && S_ISREG (st.st_mode))
+    g_chmod (partial, st.st_mode & 07777);
+  if (g_rename (partial, output) != 0) {
+    int e = errno;
+
+    g_unlink (partial);
+    return vp_cli_fail (cmd, "cannot write %s: %s", output, g_strerror (e));
+  }
+  return rc;
+}
+
 FILE *
-vp_cli_open_output (const char *cmd, const char *path)
+vp_cli_open_output (const char *cmd, const char *path, gchar **partial)
 {
   FILE *f;
 
+  *partial = NULL;
   if (g_str_equal (path, "-"))
     return stdout;
-  f = fopen (path, "w");
+  if (!vp_cli_output_begin (cmd, path, partial))
+    return NULL;
+  f = fopen (*partial ? *partial : path, "w");
   if (f == NULL)
     vp_cli_fail (cmd, "cannot write %s: %s", path, g_strerror (errno));
   return f;
 }
 
 gboolean
-vp_cli_close_output (const char *cmd, const char *path, FILE *f)
+vp_cli_close_output (const char *cmd, const char *path, FILE *f, const char *partial,
+                     gboolean ok)
 {
-  gboolean ok = !ferror (f);
+  gboolean written = !ferror (f);
 
   if (f == stdout)
-    ok = fflush (f) == 0 && ok;
+    written = fflush (f) == 0 && written;
   else
-    ok = fclose (f) == 0 && ok;
-  if (!ok)
+    written = fclose (f) == 0 && written;
+  if (!written)
     vp_cli_fail (cmd, "writing %s failed: %s", path, g_strerror (errno));
-  return ok;
+  return vp_cli_output_end (cmd, partial, path, ok && written ? VP_EXIT_OK : VP_EXIT_FAILURE)
+      == VP_EXIT_OK;
 }
 
 gboolean

@@ -102,10 +102,28 @@ int vp_cli_run (const VpCliRun *run, GstElement *pipeline);
  * first with --print-pipeline. NULL on failure (message printed). */
 GstElement *vp_cli_launch (const char *cmd, const VpCliCommon *common, const char *description);
 
-/* Opens an output file ("-" = stdout); prints the error. */
-FILE *vp_cli_open_output (const char *cmd, const char *path);
-/* Closes it, reporting write errors; returns FALSE on failure. */
-gboolean vp_cli_close_output (const char *cmd, const char *path, FILE *f);
+/* Every output file (a video, a CSV, cues…) is written to a hidden
+ * ".NAME.PID.partial" beside it and renamed over NAME only when the job
+ * succeeded, so a failed or stopped job leaves an existing file whole; the
+ * new file keeps the old one's permission bits. Written in place instead:
+ * image sequences, outputs that are not regular files (a FIFO, a link),
+ * names too long for the suffix, and directories where no new file may be
+ * made. vp_cli_output_begin checks that output's directory exists (FALSE
+ * after a message in output's name) and sets *partial (the path to write,
+ * or NULL: write output itself); vp_cli_output_end renames or removes it
+ * after a job that returned rc, and returns rc or, when the rename fails,
+ * VP_EXIT_FAILURE. */
+gboolean vp_cli_output_begin (const char *cmd, const char *output, gchar **partial);
+int vp_cli_output_end (const char *cmd, const char *partial, const char *output, int rc);
+
+/* Opens an output file ("-" = stdout) through vp_cli_output_begin (*partial
+ * to hand to the close); prints the error. */
+FILE *vp_cli_open_output (const char *cmd, const char *path, gchar **partial);
+/* Closes it, reporting write errors, and keeps it (renamed over path) only
+ * when ok and the writes succeeded; returns FALSE on failure. partial is
+ * not freed. */
+gboolean vp_cli_close_output (const char *cmd, const char *path, FILE *f, const char *partial,
+                              gboolean ok);
 
 /* Parses "N/D" or "N" into a positive fraction. */
 gboolean vp_cli_parse_fraction (const char *s, gint *n, gint *d);

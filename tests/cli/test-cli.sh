@@ -134,6 +134,17 @@ echo "# export: every format"
   --print-pipeline > log.txt 2> err.txt
 grep -q "vpviterbi" log.txt
 grep -q "wrote m.csv, m.json, cues.tsv, cues.cues.json, st.tsv" err.txt
+# outputs are written beside and renamed over (vp_cli_output_begin; cli-video has the failed
+# and stopped runs): a new file, not the old one rewritten, with the old one's mode and the
+# same contents, and no temporary left
+cp m.csv m0.csv
+chmod 600 m.csv
+ino=$(stat -c %i m.csv)
+"$vp" export talk.puppet b.wav -o m.csv -q
+[ "$(stat -c %i m.csv)" != "$ino" ] || fail "export rewrote m.csv in place"
+[ "$(stat -c %a m.csv)" = 600 ] || fail "export changed the output's mode to $(stat -c %a m.csv)"
+cmp -s m.csv m0.csv || fail "the same export wrote a different m.csv"
+[ -z "$(ls -A | grep '[.]partial$')" ] || fail "an export left its temporary"
 $PY - "$dir" <<'EOF'
 import csv, json, sys
 d = sys.argv[1]
