@@ -71,7 +71,7 @@ vp_cli_collect_features (const char *cmd, const VpCliCommon *common, const char 
 
   if (!vp_cli_require (cmd, needed))
     return VP_EXIT_FAILURE;
-  uri = vp_cli_input_uri (input, VP_CLI_WANT_AUDIO, &error);
+  uri = vp_cli_input_uri (input, VP_CLI_WANT_AUDIO, NULL, &error);
   if (uri == NULL)
     return vp_cli_fail (cmd, "%s", error->message);
   src = vp_cli_audio_source (uri);

@@ -239,10 +239,10 @@ video_output_known (const char *cmd, const char *output)
 }
 
 static gchar *
-quoted_uri (const char *cmd, const char *input, VpCliWants wants)
+quoted_uri (const char *cmd, const char *input, VpCliWants wants, GstClockTime *duration)
 {
   g_autoptr (GError) error = NULL;
-  g_autofree gchar *uri = vp_cli_input_uri (input, wants, &error);
+  g_autofree gchar *uri = vp_cli_input_uri (input, wants, duration, &error);
 
   if (uri == NULL) {
     vp_cli_fail (cmd, "%s", error->message);
@@ -505,7 +505,7 @@ cmd_train (int argc, char **argv)
       g_string_free (desc, TRUE);
       return vp_cli_fail (cmd, "%s", error->message);
     }
-    uri = vp_cli_input_uri (argv[1], VP_CLI_WANT_AUDIO, &error);
+    uri = vp_cli_input_uri (argv[1], VP_CLI_WANT_AUDIO, NULL, &error);
     if (uri == NULL) {
       g_string_free (train, TRUE);
       g_string_free (desc, TRUE);
@@ -553,7 +553,8 @@ cmd_train (int argc, char **argv)
         props, VP_FEATURES_MEDIA_TYPE, fn, fd, train->str);
     g_string_free (train, TRUE);
     for (int i = 1; i < argc; i++) {
-      g_autofree gchar *uq = quoted_uri (cmd, argv[i], VP_CLI_WANT_AUDIO | VP_CLI_WANT_VIDEO);
+      g_autofree gchar *uq = quoted_uri (cmd, argv[i], VP_CLI_WANT_AUDIO | VP_CLI_WANT_VIDEO,
+          NULL);
 
       if (uq == NULL) {
         g_string_free (desc, TRUE);
@@ -647,7 +648,7 @@ cmd_animate (int argc, char **argv)
       guide_weight, rate);
   if (chain == NULL)
     return VP_EXIT_FAILURE;
-  uri = vp_cli_input_uri (argv[2], VP_CLI_WANT_AUDIO, &error);
+  uri = vp_cli_input_uri (argv[2], VP_CLI_WANT_AUDIO, NULL, &error);
   if (uri == NULL)
     return vp_cli_fail (cmd, "%s", error->message);
   src = vp_cli_audio_source (uri);
@@ -690,6 +691,7 @@ int
 cmd_dub (int argc, char **argv)
 {
   const char *cmd = "dub";
+  GstClockTime film_dur, voice_dur;   /* from the inputs' probe */
   g_autofree gchar *partial = NULL;   /* the video while it is written */
   g_autofree gchar *output = NULL, *regions = NULL;
   gdouble exaggeration = 1.0, guide_weight = -1;
@@ -754,16 +756,16 @@ cmd_dub (int argc, char **argv)
       guide_weight, NULL);
   if (chain == NULL)
     return VP_EXIT_FAILURE;
-  film = quoted_uri (cmd, argv[2], VP_CLI_WANT_VIDEO);
+  film = quoted_uri (cmd, argv[2], VP_CLI_WANT_VIDEO, &film_dur);
   if (film == NULL)
     return VP_EXIT_FAILURE;
-  uri = vp_cli_input_uri (argv[3], VP_CLI_WANT_AUDIO, &error);
+  uri = vp_cli_input_uri (argv[3], VP_CLI_WANT_AUDIO, &voice_dur, &error);
   if (uri == NULL)
     return vp_cli_fail (cmd, "%s", error->message);
   {
     /* the picture ends with the film; say so when the voice goes on long after
      * (the MP4 hint from a quarter, a margin on qtdemux's fifth) */
-    GstClockTime fd = vp_cli_media_duration (argv[2]), ad = vp_cli_media_duration (argv[3]);
+    GstClockTime fd = film_dur, ad = voice_dur;
 
     if (GST_CLOCK_TIME_IS_VALID (fd) && GST_CLOCK_TIME_IS_VALID (ad) && ad > fd + GST_SECOND / 2)
       fprintf (stderr, "voicepuppet dub: warning: the new audio (%.1f s) is longer than the film "
@@ -877,7 +879,7 @@ cmd_track (int argc, char **argv)
   if (draw != NULL
       && (rc = encoding_for (cmd, draw, partial, FALSE, &venc, &aenc, &mux)) != VP_EXIT_OK)
     return rc;
-  uq = quoted_uri (cmd, argv[1], VP_CLI_WANT_VIDEO);
+  uq = quoted_uri (cmd, argv[1], VP_CLI_WANT_VIDEO, NULL);
   if (uq == NULL)
     return VP_EXIT_FAILURE;
   track = g_string_new ("facetrack name=track");

@@ -255,7 +255,7 @@ vp_cli_synth_from_audio (VpCliSynth *s, const char *input)
     return VP_EXIT_FAILURE;
   if (!vp_cli_features_props (s->puppet, &props, &error))
     return vp_cli_fail (s->cmd, "%s", error->message);
-  uri = vp_cli_input_uri (input, VP_CLI_WANT_AUDIO, &error);
+  uri = vp_cli_input_uri (input, VP_CLI_WANT_AUDIO, NULL, &error);
   if (uri == NULL)
     return vp_cli_fail (s->cmd, "%s", error->message);
   src = vp_cli_audio_source (uri);

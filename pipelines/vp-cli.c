@@ -130,9 +130,11 @@ vp_cli_require (const char *cmd, const char *const *factories)
   return ok;
 }
 
-/* FALSE with error when the discoverer read uri and it lacks what wants asks for. */
+/* FALSE with error when the discoverer read uri and it lacks what wants
+ * asks for; *duration its duration when it could tell. */
 static gboolean
-check_streams (const char *input, const char *uri, VpCliWants wants, GError **error)
+check_streams (const char *input, const char *uri, VpCliWants wants, GstClockTime *duration,
+               GError **error)
 {
   g_autoptr (GstDiscoverer) disc = gst_discoverer_new (20 * GST_SECOND, NULL);
   g_autoptr (GstDiscovererInfo) info = NULL;
@@ -144,6 +146,7 @@ check_streams (const char *input, const char *uri, VpCliWants wants, GError **er
   info = gst_discoverer_discover_uri (disc, uri, NULL);
   if (info == NULL || gst_discoverer_info_get_result (info) != GST_DISCOVERER_OK)
     return TRUE;
+  *duration = gst_discoverer_info_get_duration (info);
   audio = gst_discoverer_info_get_audio_streams (info);
   video = gst_discoverer_info_get_video_streams (info);
   has_audio = audio != NULL;
@@ -168,28 +171,14 @@ check_streams (const char *input, const char *uri, VpCliWants wants, GError **er
   return TRUE;
 }
 
-GstClockTime
-vp_cli_media_duration (const char *input)
-{
-  g_autoptr (GstDiscoverer) disc = NULL;
-  g_autoptr (GstDiscovererInfo) info = NULL;
-  g_autofree gchar *uri = NULL;
-
-  if (!g_file_test (input, G_FILE_TEST_IS_REGULAR)
-      || (uri = gst_filename_to_uri (input, NULL)) == NULL
-      || (disc = gst_discoverer_new (20 * GST_SECOND, NULL)) == NULL)
-    return GST_CLOCK_TIME_NONE;
-  info = gst_discoverer_discover_uri (disc, uri, NULL);
-  if (info == NULL || gst_discoverer_info_get_result (info) != GST_DISCOVERER_OK)
-    return GST_CLOCK_TIME_NONE;
-  return gst_discoverer_info_get_duration (info);
-}
-
 gchar *
-vp_cli_input_uri (const char *input, VpCliWants wants, GError **error)
+vp_cli_input_uri (const char *input, VpCliWants wants, GstClockTime *duration, GError **error)
 {
+  GstClockTime dur = GST_CLOCK_TIME_NONE;
   gchar *uri;
 
+  if (duration)
+    *duration = GST_CLOCK_TIME_NONE;
   if (gst_uri_is_valid (input) && strstr (input, "://") != NULL)
     return g_strdup (input);
   if (g_access (input, R_OK) != 0) {
@@ -205,8 +194,10 @@ vp_cli_input_uri (const char *input, VpCliWants wants, GError **error)
   }
   uri = gst_filename_to_uri (input, error);
   if (uri != NULL && wants != VP_CLI_WANT_ANY && g_file_test (input, G_FILE_TEST_IS_REGULAR)
-      && !check_streams (input, uri, wants, error))
+      && !check_streams (input, uri, wants, &dur, error))
     g_clear_pointer (&uri, g_free);
+  if (duration)
+    *duration = dur;
   return uri;
 }
 

@@ -54,15 +54,14 @@ typedef enum {
  * track or the pictures wants asks for is an error that says so — a
  * decodebin branch that never links would otherwise wait for ever, or fail
  * as "missing a plug-in". Files the discoverer cannot read pass, for the
- * pipeline to report. */
-gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GError **error);
+ * pipeline to report. duration (may be NULL): the file's duration when the
+ * discoverer told it, else GST_CLOCK_TIME_NONE. */
+gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GstClockTime *duration,
+                         GError **error);
 /* The text of a regular file (a state track, a landmark CSV), read with
  * vp_file_read: a FIFO or device is refused, not waited for, and a file over
  * 2 GiB refused. what names it in messages ("a state track"). */
 gchar *vp_cli_read_text (const char *path, const char *what, GError **error);
-/* The duration of a local media file (GstDiscoverer), or GST_CLOCK_TIME_NONE
- * when it cannot tell. */
-GstClockTime vp_cli_media_duration (const char *input);
 /* A value for a gst-launch property: bare when safe, else double-quoted. */
 gchar *vp_cli_quote (const char *value);
 
