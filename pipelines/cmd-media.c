@@ -22,54 +22,83 @@
 /* A queue that never blocks: the branch waits for another that decodes whole utterances. */
 #define UNBOUNDED_QUEUE "queue max-size-buffers=0 max-size-bytes=0 max-size-time=0"
 
-/* TRUE when the factory's element has the property (loads the plugin). */
+/* The values a property takes, for a message: "1 to 256", "mouth, lower, face". */
+static gchar *
+describe_values (GParamSpec *ps)
+{
+  if (G_IS_PARAM_SPEC_UINT (ps))
+    return g_strdup_printf ("%u to %u", G_PARAM_SPEC_UINT (ps)->minimum,
+        G_PARAM_SPEC_UINT (ps)->maximum);
+  if (G_IS_PARAM_SPEC_INT (ps))
+    return g_strdup_printf ("%d to %d", G_PARAM_SPEC_INT (ps)->minimum,
+        G_PARAM_SPEC_INT (ps)->maximum);
+  if (G_IS_PARAM_SPEC_DOUBLE (ps))
+    return g_strdup_printf ("%g to %g", G_PARAM_SPEC_DOUBLE (ps)->minimum,
+        G_PARAM_SPEC_DOUBLE (ps)->maximum);
+  if (G_IS_PARAM_SPEC_ENUM (ps)) {
+    GEnumClass *ec = G_PARAM_SPEC_ENUM (ps)->enum_class;
+    GString *str = g_string_new (NULL);
+
+    for (guint i = 0; i < ec->n_values; i++)
+      g_string_append_printf (str, "%s%s", i ? ", " : "", ec->values[i].value_nick);
+    return g_string_free (str, FALSE);
+  }
+  return g_strdup (g_type_name (ps->value_type));
+}
+
+/* Whether the factory's element has the property and takes value for it
+ * (its type and range, from the element's own GParamSpec, so the CLI keeps
+ * no copy of the ranges); FALSE after a usage message naming option.
+ * Loads the plugin. */
 static gboolean
-has_property (const char *factory, const char *prop)
+prop_check (const char *cmd, const char *factory, const char *prop, const char *value,
+            const char *option)
 {
   GstElementFactory *f = gst_element_factory_find (factory);
-  GstPluginFeature *loaded;
+  GstPluginFeature *loaded = f ? gst_plugin_feature_load (GST_PLUGIN_FEATURE (f)) : NULL;
   GObjectClass *klass;
-  gboolean ok;
+  GParamSpec *ps;
+  GValue v = G_VALUE_INIT;
+  gboolean ok = TRUE;
 
-  if (f == NULL)
+  if (f)
+    gst_object_unref (f);
+  if (loaded == NULL) {
+    vp_cli_usage_error (cmd, "%s: this build has no %s", option, factory);
     return FALSE;
-  loaded = gst_plugin_feature_load (GST_PLUGIN_FEATURE (f));
-  gst_object_unref (f);
-  if (loaded == NULL)
-    return FALSE;
+  }
   klass = g_type_class_ref (gst_element_factory_get_element_type (GST_ELEMENT_FACTORY (loaded)));
-  ok = g_object_class_find_property (klass, prop) != NULL;
+  ps = g_object_class_find_property (klass, prop);
+  if (ps == NULL) {
+    vp_cli_usage_error (cmd, "%s: this build's %s has no '%s' property", option, factory, prop);
+    ok = FALSE;
+  } else {
+    g_value_init (&v, ps->value_type);
+    if (!gst_value_deserialize (&v, value) || g_param_value_validate (ps, &v)) {
+      g_autofree gchar *range = describe_values (ps);
+
+      vp_cli_usage_error (cmd, "%s takes %s, not '%s'", option, range, value);
+      ok = FALSE;
+    }
+    g_value_unset (&v);
+  }
   g_type_class_unref (klass);
   gst_object_unref (loaded);
   return ok;
 }
 
-/* Appends " prop=value" (quoted) when the element has it; FALSE (after a
- * usage message) when it does not. */
+/* Appends " prop=value" (quoted) when the element has the property and
+ * takes the value; FALSE (after a usage message) when not. */
 static gboolean
 add_prop (GString *s, const char *cmd, const char *factory, const char *prop, const char *value,
           const char *option)
 {
   g_autofree gchar *q = NULL;
 
-  if (!has_property (factory, prop)) {
-    vp_cli_usage_error (cmd, "%s: this build's %s has no '%s' property", option, factory, prop);
+  if (!prop_check (cmd, factory, prop, value, option))
     return FALSE;
-  }
   q = vp_cli_quote (value);
   g_string_append_printf (s, " %s=%s", prop, q);
-  return TRUE;
-}
-
-/* --regions of animate and dub: facewarp's enum (NULL: not given). */
-static gboolean
-regions_valid (const char *cmd, const char *regions)
-{
-  if (regions != NULL && !g_str_equal (regions, "mouth") && !g_str_equal (regions, "lower")
-      && !g_str_equal (regions, "face")) {
-    vp_cli_usage_error (cmd, "--regions takes mouth, lower or face, not '%s'", regions);
-    return FALSE;
-  }
   return TRUE;
 }
 
@@ -414,19 +443,12 @@ cmd_train (int argc, char **argv)
     return vp_cli_usage_error (cmd, "--framerate '%s' is not a frame rate like 30000/1001", rate);
   if (prior != NULL && !g_str_equal (prior, "entropic") && !g_str_equal (prior, "ml"))
     return vp_cli_usage_error (cmd, "--prior must be entropic or ml");
-  /* vptrain's ranges (a value outside would only give a GLib warning and the default) */
-  if ((states != UNSET && (states < 1 || states > 256))
-      || (max_it != UNSET && (max_it < 1 || max_it > 100000))
-      || (pca != UNSET && (pca < 1 || pca > 272))
-      || (pca_var != UNSET_D && !(pca_var >= 0.01 && pca_var <= 1)))
-    return vp_cli_usage_error (cmd, "--states takes 1 to 256, --max-iterations 1 to 100000, "
-        "--pca-components 1 to 272 and --pca-variance 0.01 to 1");
-  if (seed != UNSET && seed < 0)
-    return vp_cli_usage_error (cmd, "--seed must be 0 or more");
-  if (context_dims != UNSET && (context_dims < 1 || context_dims > 1024))
-    return vp_cli_usage_error (cmd, "--context-dims takes 1 to 1024");
-  if (voice_share != UNSET_D && !(voice_share >= 0 && voice_share <= 0.99))
-    return vp_cli_usage_error (cmd, "--pca-voice-share must be in [0, 0.99]");
+  /* (the values given go to vptrain through add_prop, which checks them
+   * against its properties' ranges; these are ints the CLI takes signed) */
+  if ((seed != UNSET && seed < 0) || (states != UNSET && states < 0) || (max_it != UNSET && max_it < 0)
+      || (pca != UNSET && pca < 0) || (context_dims != UNSET && context_dims < 0))
+    return vp_cli_usage_error (cmd, "--seed, --states, --max-iterations, --pca-components and "
+        "--context-dims cannot be negative");
   if (lpc_order < 0 || lpc_order > 64)
     return vp_cli_usage_error (cmd, "--lpc-order must be between 0 and 64");
   if (!max_zoom_valid (cmd, max_zoom))
@@ -470,19 +492,19 @@ cmd_train (int argc, char **argv)
       return VP_EXIT_USAGE; \
     } \
   }
-  TRAIN_PROP (states > 0, "states", "%d", states, "--states");
+  TRAIN_PROP (states != UNSET, "states", "%d", states, "--states");
   TRAIN_PROP (prior != NULL, "prior", "%s", prior, "--prior");
-  TRAIN_PROP (seed >= 0, "seed", "%d", seed, "--seed");
-  TRAIN_PROP (max_it > 0, "max-iterations", "%d", max_it, "--max-iterations");
-  TRAIN_PROP (pca > 0, "pca-components", "%d", pca, "--pca-components");
-  TRAIN_PROP (pca_var > 0, "pca-variance", "%g", pca_var, "--pca-variance");
-  TRAIN_PROP (voice_share >= 0, "pca-voice-share", "%g", voice_share, "--pca-voice-share");
+  TRAIN_PROP (seed != UNSET, "seed", "%d", seed, "--seed");
+  TRAIN_PROP (max_it != UNSET, "max-iterations", "%d", max_it, "--max-iterations");
+  TRAIN_PROP (pca != UNSET, "pca-components", "%d", pca, "--pca-components");
+  TRAIN_PROP (pca_var != UNSET_D, "pca-variance", "%g", pca_var, "--pca-variance");
+  TRAIN_PROP (voice_share != UNSET_D, "pca-voice-share", "%g", voice_share, "--pca-voice-share");
   TRAIN_PROP (split, "split", "%s", "true", "--split");
   TRAIN_PROP (pose, "pose", "%s", "true", "--pose");
   TRAIN_PROP (anneal, "anneal", "%s", "true", "--anneal");
   TRAIN_PROP (context != NULL, "context", "%s", context, "--context");
   TRAIN_PROP (no_context, "context", "%s", "", "--no-context");
-  TRAIN_PROP (context_dims > 0, "context-dims", "%d", context_dims, "--context-dims");
+  TRAIN_PROP (context_dims != UNSET, "context-dims", "%d", context_dims, "--context-dims");
   TRAIN_PROP (network > 0, "network", "%d", network, "--network");
   TRAIN_PROP (no_network, "network", "%d", 0, "--no-network");
 #undef TRAIN_PROP
@@ -618,7 +640,7 @@ cmd_animate (int argc, char **argv)
     return vp_cli_usage_error (cmd, argc < 3 ? "give the puppet and the sound file" : "too many arguments");
   if (output == NULL)
     return vp_cli_usage_error (cmd, "give the video to write with -o FILE");
-  if (!regions_valid (cmd, regions))
+  if (regions != NULL && !prop_check (cmd, "facewarp", "regions", regions, "--regions"))
     return VP_EXIT_USAGE;
   if (image == NULL)
     return vp_cli_usage_error (cmd, "give the portrait with --image FILE");
@@ -730,7 +752,7 @@ cmd_dub (int argc, char **argv)
     return vp_cli_usage_error (cmd, argc < 4 ? "give the puppet, the video and the new audio" : "too many arguments");
   if (output == NULL)
     return vp_cli_usage_error (cmd, "give the video to write with -o FILE");
-  if (!regions_valid (cmd, regions))
+  if (regions != NULL && !prop_check (cmd, "facewarp", "regions", regions, "--regions"))
     return VP_EXIT_USAGE;
   if (!(exaggeration >= 0 && exaggeration <= 10))
     return vp_cli_usage_error (cmd, "--exaggeration must be between 0 and 10");

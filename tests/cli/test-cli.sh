@@ -61,7 +61,7 @@ expect_status 2 "$vp" train -o x.puppet --pca-voice-share 1.5 a.wav
 grep -q -- "--pca-voice-share" err.txt
 expect_status 2 "$vp" export talk.puppet a.wav -o x.csv -e state:1 --expression-weight 1e100
 expect_status 2 "$vp" animate talk.puppet a.wav --image p.png -o x.mkv --regions eyes
-grep -q "regions takes mouth, lower or face" err.txt
+grep -q -- "--regions takes auto, mouth, lower, face, not .eyes." err.txt
 expect_status 2 "$vp" dub talk.puppet f.mkv a.wav -o x.mkv --regions eyes
 expect_status 2 "$vp" export talk.puppet a.wav -o x.csv -r 1/2
 # the CLI's own readers refuse a FIFO instead of waiting on it for ever
