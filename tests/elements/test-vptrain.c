@@ -591,6 +591,23 @@ check_sentinel (const gchar *path)
   fail_unless_equals_string (contents, "previous puppet");
 }
 
+/* After the data pushed into rig: no EOS, an error whose message holds
+ * expect, the sentinel puppet untouched; tears the rig down. */
+static void
+expect_error_keeps_file (Rig *rig, const gchar *expect)
+{
+  GError *err;
+
+  fail_if (rig_eos (rig));
+  err = vp_test_pop_error (rig->bus);
+  fail_unless (err != NULL);
+  fail_unless (strstr (err->message, expect) != NULL, "%s", err->message);
+  g_error_free (err);
+  fail_unless (gst_bus_pop_filtered (rig->bus, GST_MESSAGE_EOS) == NULL);
+  check_sentinel (rig->location);
+  rig_teardown (rig);
+}
+
 GST_START_TEST (test_errors_keep_existing_file)
 {
   g_autoptr (VpPuppet) src = vp_puppet_new_builtin (1);
@@ -600,36 +617,21 @@ GST_START_TEST (test_errors_keep_existing_file)
   /* too few frames */
   {
     Rig rig;
-    GError *err;
 
     rig_setup (&rig, NULL);
     write_sentinel (rig.location);
     rig_push (&rig, &d, 0, 6, 0, NULL, 0);
-    fail_if (rig_eos (&rig));
-    err = vp_test_pop_error (rig.bus);
-    fail_unless (err != NULL);
-    fail_unless (strstr (err->message, "too few frames") != NULL, "%s", err->message);
-    g_error_free (err);
-    fail_unless (gst_bus_pop_filtered (rig.bus, GST_MESSAGE_EOS) == NULL);
-    check_sentinel (rig.location);
-    rig_teardown (&rig);
+    expect_error_keeps_file (&rig, "too few frames");
   }
   /* no voice at all */
   {
     Rig rig;
-    GError *err;
 
     rig_setup (&rig, NULL);
     write_sentinel (rig.location);
     for (guint t = 0; t < 30; t++)
       gst_harness_push (rig.face, face_buffer (d.points + t * 136, 68, TRUE, t));
-    fail_if (rig_eos (&rig));
-    err = vp_test_pop_error (rig.bus);
-    fail_unless (err != NULL);
-    fail_unless (strstr (err->message, "no voice frames") != NULL, "%s", err->message);
-    g_error_free (err);
-    check_sentinel (rig.location);
-    rig_teardown (&rig);
+    expect_error_keeps_file (&rig, "no voice frames");
   }
   /* face frames but no face found in any (a video without a face): says so,
    * not that the streams do not overlap */
@@ -637,19 +639,11 @@ GST_START_TEST (test_errors_keep_existing_file)
     static const guint all[20] = { 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17,
       18, 19 };
     Rig rig;
-    GError *err;
 
     rig_setup (&rig, NULL);
     write_sentinel (rig.location);
     rig_push (&rig, &d, 0, 20, 0, all, 20);
-    fail_if (rig_eos (&rig));
-    err = vp_test_pop_error (rig.bus);
-    fail_unless (err != NULL);
-    fail_unless (strstr (err->message, "no face was found in any of the 20 face frames") != NULL,
-        "%s", err->message);
-    g_error_free (err);
-    check_sentinel (rig.location);
-    rig_teardown (&rig);
+    expect_error_keeps_file (&rig, "no face was found in any of the 20 face frames");
   }
   /* no location */
   {
