@@ -345,11 +345,14 @@ assert len(a) == len(b)
 assert diff[20] > 1e-4, diff[18:23]                   # the edited frame moved
 assert max(diff[:10] + diff[40:]) < 1e-3, max(diff)   # far from it, the guided motion stays
 EOF3
-  # a one-frame edit is a key: on nine frames, one at a time, set to the state
-  # whose mouth opening (held for the whole track) is furthest from the
-  # frame's own state's, the edited frame covers on average more than twice
-  # the way to that opening that the states alone (--guide-weight 0) cover
-  # (measured 0.43 against 0.14; docs/exports.md)
+  # a one-frame edit is a key: on about twenty frames, one at a time, set to
+  # the state whose mouth opening (held for the whole track) is furthest from
+  # the frame's own state's, the edited frame covers on average well over the
+  # way to that opening that the states alone (--guide-weight 0) cover
+  # (docs/exports.md). The trained puppet, and so the figures, depend on the
+  # CPU's BLAS kernels and the seed: over seeds 0-5 and OpenBLAS's SkylakeX
+  # and Zen kernels, keyed 0.38-0.93 against 0.01-0.36, at least 2.1 times
+  # and 0.24 more; the bounds below leave room for that spread.
   $PY - "$dir" "$vp" <<'EOF3'
 import csv, subprocess, sys
 d, vp = sys.argv[1], sys.argv[2]
@@ -378,7 +381,7 @@ for s in range(n_states):
 a, a0 = opening("lg.csv"), opening("lg0.csv")
 state = {int(r[0]): int(r[2]) for r in rows if r[0].isdigit()}
 fk, fa = [], []
-for t in range(8, min(n - 4, 60), 6):
+for t in range(8, n - 4, 3):
     tgt = max(held, key=lambda s: abs(held[s] - held[state[t]]))
     if min(abs(held[tgt] - a[t]), abs(held[tgt] - a0[t])) < 0.01:
         continue   # the frame is there already: no way to measure
@@ -388,7 +391,7 @@ for t in range(8, min(n - 4, 60), 6):
     fa.append((b0[t] - a0[t]) / (held[tgt] - a0[t]))
 mk, ma = sum(fk) / len(fk), sum(fa) / len(fa)
 print("one-frame edits: %.2f of the way keyed, %.2f by the states alone (%d frames)" % (mk, ma, len(fk)))
-assert len(fk) >= 5 and mk > 2 * ma and mk > 0.3, (fk, fa)
+assert len(fk) >= 12 and mk > 0.3 and mk > 1.5 * ma and mk > ma + 0.12, (fk, fa)
 EOF3
   expect_status 2 "$vp" train --landmarks face.csv -o x.puppet
   # the voice context front end: on by default (42 raw features → 20), --no-context, --context
