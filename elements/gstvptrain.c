@@ -20,7 +20,11 @@
  * #GstVpTrain:location is only replaced by a complete new puppet. A training
  * that cannot succeed (too few frames, no voice, …) is an error that says
  * why and leaves the file alone; so does an input that failed (a torn frame,
- * unusable caps): the EOS after such a flow error does not train. The
+ * unusable caps): the EOS after such a flow error does not train. A stream
+ * that ends while the other pad is not linked is an error too, not a wait
+ * for ever. (A linked branch that never carries data, as from a file without
+ * sound, is waited for, as a muxer waits: pipelines/train.sh and
+ * `voicepuppet train` look into their inputs first.) The
  * puppet's voice config records where the voice features' energy is when
  * they follow vpfeatures' layout, for vpviterbi's silence cuts. By default
  * the voice model reads a spliced context of voice frames
@@ -925,6 +929,7 @@ gst_vp_train_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       return TRUE;
     case GST_EVENT_EOS:{
       gboolean both, ok = TRUE;
+      GstPad *other = pad == self->face_pad ? self->voice_pad : self->face_pad;
       guint32 seqnum = gst_event_get_seqnum (event);
 
       gst_event_unref (event);
@@ -932,6 +937,15 @@ gst_vp_train_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       s->eos = TRUE;
       both = self->face.eos && self->voice.eos;
       GST_OBJECT_UNLOCK (self);
+      if (!both && !gst_pad_is_linked (other)) {
+        /* the other stream's EOS can never come */
+        g_atomic_int_set (&self->input_failed, 1);
+        GST_ELEMENT_ERROR (self, CORE, PAD,
+            ("Cannot train: the %s stream ended, but the %s pad is not linked.",
+                pad == self->face_pad ? "face" : "voice",
+                pad == self->face_pad ? "voice" : "face"), (NULL));
+        return FALSE;
+      }
       if (!both)
         return TRUE;
       if (g_atomic_int_get (&self->input_failed)) {

@@ -6,7 +6,7 @@ set -eu
 . "$(dirname "$0")/vp-pipelines.inc"
 [ $# -ge 4 ] && [ $# -le 5 ] || vp_usage "PUPPET AUDIO IMAGE OUT.{mp4,mkv,webm} [IMAGE.points]"
 vp_require vpfeatures vpviterbi vpgeodesic facewarp
-uri=$(vp_uri "$2")
+uri=$(vp_uri "$2" audio)
 [ -r "$3" ] || { echo "$(basename "$0"): cannot read $3" >&2; exit 1; }
 points=${5:+image-points=$5}
 case "$4" in

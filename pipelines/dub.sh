@@ -6,8 +6,8 @@ set -eu
 . "$(dirname "$0")/vp-pipelines.inc"
 [ $# -eq 4 ] || vp_usage "PUPPET FILM AUDIO OUT.{mp4,mkv,webm}"
 vp_require vpfeatures vpviterbi vpgeodesic facetrack facewarp
-film=$(vp_uri "$2")
-uri=$(vp_uri "$3")
+film=$(vp_uri "$2" video)
+uri=$(vp_uri "$3" audio)
 case "$4" in
   *.mp4) vp_require x264enc avenc_aac; venc="x264enc speed-preset=veryfast"; aenc=avenc_aac; mux=mp4mux ;;
   *.mkv) vp_require vp8enc opusenc; venc="vp8enc deadline=1"; aenc=opusenc; mux=matroskamux ;;

@@ -7,7 +7,7 @@ set -eu
 . "$(dirname "$0")/vp-pipelines.inc"
 [ $# -ge 3 ] && [ $# -le 4 ] || vp_usage "PUPPET AUDIO OUT.f32 [FRAMERATE]"
 vp_require vpfeatures vpviterbi vpgeodesic
-uri=$(vp_uri "$2")
+uri=$(vp_uri "$2" audio)
 rate=${4:+,framerate=$4}
 vp_run uridecodebin uri="$uri" caps=audio/x-raw ! audioconvert ! audioresample ! \
   audio/x-raw,format=F32LE,layout=interleaved,channels=1 ! vpfeatures ! \

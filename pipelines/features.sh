@@ -7,7 +7,7 @@ set -eu
 . "$(dirname "$0")/vp-pipelines.inc"
 [ $# -ge 2 ] && [ $# -le 3 ] || vp_usage "AUDIO OUT.f32 [KINDS]"
 vp_require vpfeatures
-uri=$(vp_uri "$1")
+uri=$(vp_uri "$1" audio)
 kinds=${3:+kinds=$3}
 # shellcheck disable=SC2086
 vp_run uridecodebin uri="$uri" caps=audio/x-raw ! audioconvert ! audioresample ! \

@@ -12,7 +12,7 @@ rate=30000/1001
 inputs=""
 i=0
 for f in "$@"; do
-  uri=$(vp_uri "$f")
+  uri=$(vp_uri "$f" video audio)
   inputs="$inputs uridecodebin uri=$uri name=in$i in$i. ! queue ! video/x-raw ! video. in$i. ! queue ! audio/x-raw ! audio."
   i=$((i + 1))
 done

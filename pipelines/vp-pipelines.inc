@@ -25,12 +25,39 @@ vp_require () {
   done
 }
 
-# vp_uri FILE: a file:// URI (files must exist); URIs pass through.
+# vp_streams FILE KIND…: exit 1 unless FILE has a stream of each KIND (audio, video), with
+# "FILE has no sound track" / "FILE has no pictures" or the reason it cannot be read. A
+# branch of a gst-launch line whose stream never comes would wait for it for ever. Only
+# with gst-discoverer-1.0 (gstreamer1.0-plugins-base-apps); without it, nothing is checked.
+vp_streams () {
+  f=$1; shift
+  command -v gst-discoverer-1.0 > /dev/null 2>&1 || return 0
+  info=$(gst-discoverer-1.0 "$f" 2>&1) || return 0
+  if printf '%s\n' "$info" | grep -q "^An error was encountered"; then
+    why=$(printf '%s\n' "$info" | sed -n '/^An error was encountered/{n;s/^ *//;p;q}')
+    echo "$(basename "$0"): cannot read $f: ${why:-not a media file}" >&2
+    exit 1
+  fi
+  for k in "$@"; do
+    printf '%s\n' "$info" | grep -Eq "^ *$k(\([a-z]*\))? #[0-9]+:" && continue
+    case "$k" in
+      audio) echo "$(basename "$0"): $f has no sound track" >&2 ;;
+      *) echo "$(basename "$0"): $f has no pictures" >&2 ;;
+    esac
+    exit 1
+  done
+}
+
+# vp_uri FILE [KIND…]: a file:// URI (files must exist and, with KINDs, hold those streams:
+# vp_streams); URIs pass through unchecked.
 vp_uri () {
   case "$1" in
     *://*) printf '%s' "$1" ;;
     *)
       [ -r "$1" ] || { echo "$(basename "$0"): cannot read $1" >&2; exit 1; }
+      f=$1; shift
+      vp_streams "$f" "$@"
+      set -- "$f"
       case "$1" in
         /*) p="$1" ;;
         *) p="$(pwd)/$1" ;;

@@ -7,7 +7,7 @@ PKGS="
   build-essential meson ninja-build pkg-config
   libglib2.0-dev
   libgstreamer1.0-dev libgstreamer-plugins-base1.0-dev
-  gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-good
+  gstreamer1.0-tools gstreamer1.0-plugins-base gstreamer1.0-plugins-base-apps gstreamer1.0-plugins-good
   gstreamer1.0-plugins-ugly gstreamer1.0-libav gstreamer1.0-opencv
   libopenblas-dev liblapacke-dev libfftw3-dev zlib1g-dev
   libopencv-dev opencv-data libdlib-dev libdlib-data libcairo2-dev libpng-dev libjpeg-dev

@@ -116,4 +116,21 @@ VP_TRAIN_PROPS="states=6 max-iterations=8" "$P/train.sh" film.puppet film.mkv du
   || { cat err.txt; fail "train.sh"; }
 "$vp" inspect film.puppet > summary.txt
 grep -q "source vptrain" summary.txt
+# an input without pictures or without sound: an error that says so, not a wait for ever
+command -v gst-discoverer-1.0 > /dev/null || fail "missing prerequisite: gst-discoverer-1.0 (tools/setup-debian.sh)"
+timeout 120 "$P/train.sh" none.puppet a.wav > out.txt 2>&1 && fail "train.sh on a sound file succeeded"
+[ $? -ne 124 ] || fail "train.sh on a sound file (no pictures) hangs"
+grep -q "a.wav has no pictures" out.txt || { cat out.txt; fail "train.sh: no pictures, no message"; }
+timeout 120 "$P/train.sh" none.puppet portrait.png > out.txt 2>&1 && fail "train.sh on a picture succeeded"
+[ $? -ne 124 ] || fail "train.sh on a picture (no sound) hangs"
+grep -q "portrait.png has no sound track" out.txt || { cat out.txt; fail "train.sh: no sound, no message"; }
+[ ! -e none.puppet ] || fail "train.sh wrote a puppet from a broken input"
+timeout 120 "$P/dub.sh" talk.puppet a.wav b.wav none.mkv > out.txt 2>&1 && fail "dub.sh on a sound file as the film succeeded"
+grep -q "a.wav has no pictures" out.txt || { cat out.txt; fail "dub.sh: no pictures, no message"; }
+timeout 120 "$P/export.sh" talk.puppet portrait.png none.f32 > out.txt 2>&1 && fail "export.sh on a picture succeeded"
+grep -q "portrait.png has no sound track" out.txt || { cat out.txt; fail "export.sh: no sound, no message"; }
+printf 'not media\n' > notes.txt
+timeout 120 "$P/features.sh" notes.txt none.f32 > out.txt 2>&1 && fail "features.sh on a text file succeeded"
+grep -q "cannot read notes.txt: Could not determine type of stream" out.txt || { cat out.txt; fail "features.sh: text file, no reason"; }
+[ ! -e none.mkv ] && [ ! -e none.f32 ] || fail "a pipeline wrote output from a broken input"
 echo ok

@@ -645,6 +645,27 @@ GST_START_TEST (test_errors_keep_existing_file)
     rig_push (&rig, &d, 0, 20, 0, all, 20);
     expect_error_keeps_file (&rig, "no face was found in any of the 20 face frames");
   }
+  /* one stream ends while the other pad is not linked: an error at that
+   * EOS, not a wait for the other EOS for ever */
+  for (guint voice = 0; voice < 2; voice++) {
+    GstHarness *h = gst_harness_new_with_padnames ("vptrain", voice ? "voice" : "face", NULL);
+    GstBus *bus = vp_test_attach_bus (h->element);
+    GError *err;
+
+    gst_harness_set_src_caps_str (h, voice ? VOICE_CAPS : FACE_CAPS);
+    for (guint t = 0; t < 30; t++)
+      fail_unless_equals_int (gst_harness_push (h, voice ? voice_buffer (d.voice + t * 8, 8, t)
+              : face_buffer (d.points + t * 136, 68, TRUE, t)), GST_FLOW_OK);
+    fail_if (gst_harness_push_event (h, gst_event_new_eos ()));
+    err = vp_test_pop_error (bus);
+    fail_unless (err != NULL);
+    fail_unless (strstr (err->message, voice ? "the voice stream ended, but the face pad is not"
+            : "the face stream ended, but the voice pad is not") != NULL, "%s", err->message);
+    g_error_free (err);
+    gst_element_set_bus (h->element, NULL);
+    gst_object_unref (bus);
+    gst_harness_teardown (h);
+  }
   /* no location */
   {
     Rig rig;
