@@ -117,7 +117,7 @@ gst_vp_features_class_init (GstVpFeaturesClass *klass)
 
   g_object_class_install_property (gobject_class, PROP_KINDS,
       g_param_spec_flags ("kinds", "Kinds",
-          "Feature groups to compute, in this order in each vector",
+          "Feature groups to compute, in this order in each vector (none: the default groups)",
           GST_TYPE_VP_FEATURES_KINDS, DEFAULT_KINDS,
           G_PARAM_READWRITE | G_PARAM_STATIC_STRINGS | GST_PARAM_MUTABLE_READY));
   g_object_class_install_property (gobject_class, PROP_LPC_ORDER,
