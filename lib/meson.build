@@ -51,6 +51,7 @@ vp_optional_sources = [
   # exports and animator controls (issue 8)
   'export/vp-track.c',
   'export/vp-cues.c',
+  'export/vp-blendshapes.c',
   'export/vp-controls.c',
   'export/vp-voice-fit.c',
 ]

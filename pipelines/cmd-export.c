@@ -8,6 +8,7 @@
 
 #include "audio/vp-features.h"
 #include "export/vp-controls.h"
+#include "export/vp-blendshapes.h"
 #include "export/vp-cues.h"
 #include "export/vp-track.h"
 #include "vp-caps.h"
@@ -229,7 +230,7 @@ cmd_features (int argc, char **argv)
 /* ---- export -------------------------------------------------------------- */
 
 /* Output formats of export. */
-typedef enum { FMT_CSV, FMT_JSON, FMT_CUES_TSV, FMT_CUES_JSON, FMT_STATES } ExportFormat;
+typedef enum { FMT_CSV, FMT_JSON, FMT_CUES_TSV, FMT_CUES_JSON, FMT_STATES, FMT_BLENDSHAPES } ExportFormat;
 
 static gboolean
 format_from_name (const char *name, ExportFormat *fmt)
@@ -238,6 +239,8 @@ format_from_name (const char *name, ExportFormat *fmt)
     { "csv", FMT_CSV }, { "json", FMT_JSON }, { "tsv", FMT_CUES_TSV }, { "cues", FMT_CUES_TSV },
     { "rhubarb", FMT_CUES_TSV }, { "cues.json", FMT_CUES_JSON }, { "cues-json", FMT_CUES_JSON },
     { "rhubarb-json", FMT_CUES_JSON }, { "states", FMT_STATES },
+    { "blendshapes", FMT_BLENDSHAPES }, { "blendshapes.csv", FMT_BLENDSHAPES },
+    { "arkit", FMT_BLENDSHAPES },
   };
 
   for (guint i = 0; i < G_N_ELEMENTS (names); i++)
@@ -310,8 +313,8 @@ cmd_export (int argc, char **argv)
   gboolean weighted = FALSE, no_project = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
-    { "output", 'o', 0, G_OPTION_ARG_FILENAME_ARRAY, &outputs, "File to write, repeatable; the format comes from the extension: .csv trajectory, .json trajectory, .tsv Rhubarb mouth cues, .cues.json Rhubarb JSON", "FILE" },
-    { "format", 'f', 0, G_OPTION_ARG_STRING, &format, "Force the format of every -o: csv, json, tsv, cues-json, states", "FMT" },
+    { "output", 'o', 0, G_OPTION_ARG_FILENAME_ARRAY, &outputs, "File to write, repeatable; the format comes from the extension: .csv trajectory, .json trajectory, .tsv Rhubarb mouth cues, .cues.json Rhubarb JSON, .arkit.csv ARKit blendshape weights", "FILE" },
+    { "format", 'f', 0, G_OPTION_ARG_STRING, &format, "Force the format of every -o: csv, json, tsv, cues-json, blendshapes, states", "FMT" },
     { "states", 0, 0, G_OPTION_ARG_FILENAME, &states_out, "Also write the state track (TSV with posteriors; edit it and re-synthesise with --from-states)", "FILE" },
     { "from-states", 0, 0, G_OPTION_ARG_FILENAME, &from_states, "Re-synthesise from a state track instead of audio", "FILE" },
     { "framerate", 'r', 0, G_OPTION_ARG_STRING, &rate, "Output frame rate (default: the puppet's)", "N/D" },
@@ -373,8 +376,8 @@ cmd_export (int argc, char **argv)
     const char *f = format ? format : vp_cli_extension (outputs[i]);
 
     if (!format_from_name (f, &fmts[i]))
-      return vp_cli_usage_error (cmd, format ? "unknown --format '%s' (csv, json, tsv, cues-json, states)"
-          : "cannot tell the format of '%s' from its extension (.csv, .json, .tsv, .cues.json), use --format",
+      return vp_cli_usage_error (cmd, format ? "unknown --format '%s' (csv, json, tsv, cues-json, blendshapes, states)"
+          : "cannot tell the format of '%s' from its extension (.csv, .json, .tsv, .cues.json, .arkit.csv), use --format",
           format ? format : outputs[i]);
   }
   if (rate != NULL && !vp_cli_parse_fraction (rate, &fps_n, &fps_d))
@@ -494,7 +497,17 @@ cmd_export (int argc, char **argv)
         ok = vp_mouth_cues_write_json (cues, from_states ? from_states : argv[2], out, &error);
         break;
       case FMT_STATES: ok = vp_state_track_write_tsv (syn.states, puppet, out, &error); break;
+      case FMT_BLENDSHAPES:{
+        /* the neutral face and the mouth at rest from the puppet's states */
+        g_autoptr (VpBlendRef) ref = vp_blend_ref_new_from_puppet (puppet, &error);
+
+        ok = ref != NULL && vp_face_track_write_blendshapes_csv (syn.face, ref, out, &error);
+        break;
+      }
     }
+    if (!ok && error != NULL && !ferror (out))   /* not a write error: close_output tells those */
+      vp_cli_fail (cmd, "cannot write %s: %s", path, error->message);
+    g_clear_error (&error);
     if (!vp_cli_close_output (cmd, path, out, part, ok))
       rc = VP_EXIT_FAILURE;
   }

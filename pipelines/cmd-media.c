@@ -11,6 +11,7 @@
 #include <string.h>
 #include <gst/app/gstappsrc.h>
 
+#include "export/vp-blendshapes.h"
 #include "export/vp-track.h"
 #include "face/vp-layout.h"
 #include "vp-caps.h"
@@ -844,7 +845,7 @@ cmd_track (int argc, char **argv)
   gint max_zoom = 0;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
-    { "output", 'o', 0, G_OPTION_ARG_FILENAME_ARRAY, &outputs, "Landmarks to write, repeatable: .csv or .json", "FILE" },
+    { "output", 'o', 0, G_OPTION_ARG_FILENAME_ARRAY, &outputs, "Landmarks to write, repeatable: .csv or .json; .arkit.csv for ARKit blendshape weights", "FILE" },
     { "coords", 0, 0, G_OPTION_ARG_STRING, &coords, "normalised (default: head pose removed) or image (pixels)", "C" },
     { "layout", 0, 0, G_OPTION_ARG_STRING, &layout, "Point layout (default ibug68)", "NAME" },
     { "init-points", 0, 0, G_OPTION_ARG_FILENAME, &init_points, "Landmarks of the first frame (for faces the detector does not know)", "FILE" },
@@ -869,7 +870,8 @@ cmd_track (int argc, char **argv)
       "Example:\n  voicepuppet track film.mp4 -o landmarks.csv\n\n"
       "Decodes the video, tracks the face with facetrack and writes one row per frame: frame,\n"
       "time, found, confidence, head pose (tx, ty, scale, rotation) and x,y of every landmark\n"
-      "(docs/exports.md). Frames without a face have found = 0.\n");
+      "(docs/exports.md). Frames without a face have found = 0. A .arkit.csv output holds the\n"
+      "52 ARKit blendshape weights of every frame instead, against the video's own neutral face.\n");
   if (!vp_cli_parse (ctx, cmd, &argc, &argv))
     return VP_EXIT_USAGE;
   if (argc != 2)
@@ -880,8 +882,9 @@ cmd_track (int argc, char **argv)
   for (guint i = 0; i < n_out; i++) {
     const char *ext = vp_cli_extension (outputs[i]);
 
-    if (!g_str_equal (ext, "csv") && !g_str_equal (ext, "json"))
-      return vp_cli_usage_error (cmd, "cannot tell the format of '%s': use .csv or .json", outputs[i]);
+    if (!g_str_equal (ext, "csv") && !g_str_equal (ext, "json") && !g_str_equal (ext, "blendshapes.csv"))
+      return vp_cli_usage_error (cmd, "cannot tell the format of '%s': use .csv, .json or .arkit.csv",
+          outputs[i]);
   }
   vp_track_write_options_init (&wopts);
   if (coords != NULL) {
@@ -949,9 +952,19 @@ cmd_track (int argc, char **argv)
       rc = VP_EXIT_FAILURE;
       break;
     }
-    ok = g_str_equal (vp_cli_extension (outputs[i]), "json")
-        ? vp_face_track_write_json (fs.track, out, &wopts, &error)
-        : vp_face_track_write_csv (fs.track, out, &wopts, &error);
+    if (g_str_equal (vp_cli_extension (outputs[i]), "blendshapes.csv")) {
+      /* the neutral face and the mouth at rest from this video's own frames */
+      g_autoptr (VpBlendRef) ref = vp_blend_ref_new_from_track (fs.track, &error);
+
+      ok = ref != NULL && vp_face_track_write_blendshapes_csv (fs.track, ref, out, &error);
+    } else if (g_str_equal (vp_cli_extension (outputs[i]), "json")) {
+      ok = vp_face_track_write_json (fs.track, out, &wopts, &error);
+    } else {
+      ok = vp_face_track_write_csv (fs.track, out, &wopts, &error);
+    }
+    if (!ok && error != NULL && !ferror (out))   /* not a write error: close_output tells those */
+      vp_cli_fail (cmd, "cannot write %s: %s", outputs[i], error->message);
+    g_clear_error (&error);
     if (!vp_cli_close_output (cmd, outputs[i], out, part, ok))
       rc = VP_EXIT_FAILURE;
   }

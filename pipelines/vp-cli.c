@@ -312,6 +312,8 @@ vp_cli_extension (const char *path)
   base = base ? base + 1 : path;
   if (g_str_has_suffix (base, ".cues.json") || g_str_has_suffix (base, ".rhubarb.json"))
     return "cues.json";
+  if (g_str_has_suffix (base, ".arkit.csv") || g_str_has_suffix (base, ".blendshapes.csv"))
+    return "blendshapes.csv";
   dot = strrchr (base, '.');
   return dot ? dot + 1 : "";
 }

@@ -114,6 +114,31 @@ assert j["coordinates"] == "image" and len(j["frames"]) == want
 assert j["frames"][5]["tracked"] is True
 EOF
 "$vp" track film.mkv -o lmn.csv -q
+# ARKit blendshapes of the tracked film against those of the motion it was drawn from
+# (the same puppet and sound): the jaw, the blinks, the funnel and the brows follow it
+"$vp" track film.mkv -o tbs.arkit.csv -q
+"$vp" export talk.puppet a.wav -o truth.arkit.csv -q
+$PY - "$dir" <<'EOF'
+import csv, sys
+d = sys.argv[1]
+a = list(csv.reader(open(d + "/tbs.arkit.csv")))
+b = list(csv.reader(open(d + "/truth.arkit.csv")))
+assert a[0] == b[0] and len(a[0]) == 55
+n = min(len(a), len(b)) - 1
+assert n > 60 and abs(len(a) - len(b)) <= 1, (len(a), len(b))
+def col(rows, name):
+    k = rows[0].index(name)
+    return [float(r[k]) for r in rows[1:n + 1]]
+def corr(x, y):
+    mx, my = sum(x) / n, sum(y) / n
+    sxy = sum((p - mx) * (q - my) for p, q in zip(x, y))
+    return sxy / (sum((p - mx) ** 2 for p in x) * sum((q - my) ** 2 for q in y)) ** 0.5
+for name, low in (("jawOpen", 0.8), ("eyeBlinkLeft", 0.8), ("eyeBlinkRight", 0.8),
+                  ("mouthFunnel", 0.8), ("browInnerUp", 0.7)):
+    c = corr(col(a, name), col(b, name))
+    assert c > low, (name, c)
+assert all(0 <= float(x) <= 1 for r in a[1:] for x in r[3:])
+EOF
 # --max-zoom 1: this film's small face is tracked unenlarged — other points, as many found
 "$vp" track film.mkv -o lm1.csv --coords image --max-zoom 1 -q
 $PY - "$dir" <<'EOF'

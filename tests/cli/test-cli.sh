@@ -394,6 +394,41 @@ print("one-frame edits: %.2f of the way keyed, %.2f by the states alone (%d fram
 assert len(fk) >= 12 and mk > 0.3 and mk > 1.5 * ma and mk > ma + 0.12, (fk, fa)
 EOF3
   expect_status 2 "$vp" train --landmarks face.csv -o x.puppet
+  # ARKit blendshape weights (.arkit.csv): 52 named weights in 0..1 per frame of the
+  # trajectory; jawOpen follows the chin and mouthFunnel the lips' opening
+  "$vp" export learned.puppet b.wav -o lg.csv -o lg.arkit.csv -q
+  "$vp" export learned.puppet b.wav -o lg-bs.txt --format blendshapes -q
+  cmp lg.arkit.csv lg-bs.txt || fail "--format blendshapes differs from .arkit.csv"
+  expect_status 2 "$vp" export learned.puppet b.wav -o x.txt --format arkit-json
+  grep -q "blendshapes" err.txt || fail "the unknown-format message does not list blendshapes"
+  $PY - "$dir" <<'EOF3'
+import csv, sys
+d = sys.argv[1]
+m = list(csv.reader(open(d + "/lg.csv")))
+b = list(csv.reader(open(d + "/lg.arkit.csv")))
+hb = b[0]
+assert hb[:3] == ["frame", "time", "found"] and len(hb) == 55 and len(set(hb)) == 55, hb
+for name in ("jawOpen", "mouthClose", "mouthFunnel", "mouthPucker", "mouthSmileLeft",
+             "eyeBlinkRight", "browInnerUp", "tongueOut"):
+    assert name in hb, name
+assert len(b) == len(m), (len(b), len(m))
+w = [[float(x) for x in r[3:]] for r in b[1:]]
+assert all(0.0 <= x <= 1.0 for r in w for x in r)
+assert all(r[2] == "1" for r in b[1:])
+assert [r[0] for r in b[1:]] == [r[0] for r in m[1:]] and [r[1] for r in b[1:]] == [r[1] for r in m[1:]]
+def corr(a, c):
+    ma, mc = sum(a) / len(a), sum(c) / len(c)
+    sab = sum((x - ma) * (y - mc) for x, y in zip(a, c))
+    return sab / (sum((x - ma) ** 2 for x in a) * sum((y - mc) ** 2 for y in c)) ** 0.5
+hm = m[0]
+chin = [float(r[hm.index("y8")]) for r in m[1:]]
+gap = [float(r[hm.index("y66")]) - float(r[hm.index("y62")]) for r in m[1:]]
+jaw = [r[hb.index("jawOpen") - 3] for r in w]
+assert max(jaw) > 0.1, max(jaw)
+assert corr(jaw, chin) > 0.95, corr(jaw, chin)
+never = [hb.index(n) - 3 for n in ("tongueOut", "cheekPuff", "eyeLookUpLeft", "noseSneerRight")]
+assert all(r[k] == 0.0 for r in w for k in never)
+EOF3
   # the voice context front end: on by default (42 raw features → 20), --no-context, --context
   "$vp" inspect learned.puppet --json > ctx.json
   # the demo cannot sample a context puppet's voice: a clear error, not a crash (a double free)

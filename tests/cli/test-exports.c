@@ -1,16 +1,21 @@
 /* Unit tests of lib/export: mouth measures and Rhubarb cues, the state-track
  * TSV (write, read back, edit forms, errors), trajectory CSV round trips and
- * image coordinates, expression vectors, the loudness-ranked voice fit. */
+ * image coordinates, expression vectors, the loudness-ranked voice fit,
+ * blendshape weights. */
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <glib.h>
 
+#include "core/vp-error.h"
+#include "export/vp-blendshapes.h"
 #include "export/vp-controls.h"
 #include "export/vp-cues.h"
 #include "export/vp-track.h"
 #include "export/vp-voice-fit.h"
+#include "face/vp-layout.h"
 #include "model/vp-puppet.h"
 
 static gchar *
@@ -784,6 +789,288 @@ test_labels (void)
   g_assert_cmpint (vp_puppet_state_part (p, 16), ==, -1);
 }
 
+/* ---- blendshapes ---------------------------------------------------------- */
+
+/* The iBUG mean face, with point displacements in inter-ocular distances. */
+typedef struct {
+  float p[136];
+  double iod;
+} BsFace;
+
+static void
+bs_neutral (BsFace *f)
+{
+  const double *m = vp_layout_ibug68_mean ();
+  double lx, ly, rx, ry;
+
+  for (guint i = 0; i < 136; i++)
+    f->p[i] = (float) m[i];
+  /* between the midpoints of the eyes' corners */
+  rx = (m[2 * 36] + m[2 * 39]) / 2;
+  ry = (m[2 * 36 + 1] + m[2 * 39 + 1]) / 2;
+  lx = (m[2 * 42] + m[2 * 45]) / 2;
+  ly = (m[2 * 42 + 1] + m[2 * 45 + 1]) / 2;
+  f->iod = hypot (lx - rx, ly - ry);
+}
+
+static void
+bs_move (BsFace *f, guint id, double dx, double dy)
+{
+  f->p[2 * id] += (float) (dx * f->iod);
+  f->p[2 * id + 1] += (float) (dy * f->iod);
+}
+
+static double
+bs_weight (const float *w, const gchar *name)
+{
+  gint k = vp_blendshape_index (name);
+
+  g_assert_cmpint (k, >=, 0);
+  return w[k];
+}
+
+/* Every weight below 'small' but those named (NULL-terminated). */
+static void
+bs_assert_only (const float *w, double small, ...)
+{
+  va_list ap;
+  const gchar *name;
+  gboolean named[VP_N_BLENDSHAPES] = { FALSE };
+
+  va_start (ap, small);
+  while ((name = va_arg (ap, const gchar *)) != NULL)
+    named[vp_blendshape_index (name)] = TRUE;
+  va_end (ap);
+  for (guint k = 0; k < VP_N_BLENDSHAPES; k++)
+    if (!named[k] && w[k] >= small)
+      g_error ("%s = %g, expected below %g", vp_blendshape_name (k), w[k], small);
+}
+
+static void
+test_blendshapes (void)
+{
+  guint ids[68];
+  BsFace n, f;
+  float w[VP_N_BLENDSHAPES];
+  g_autoptr (VpBlendRef) ref = NULL;
+  g_autoptr (GError) err = NULL;
+  GHashTable *seen = g_hash_table_new (g_str_hash, g_str_equal);
+
+  /* 52 distinct names, ARKit's spelling */
+  for (guint k = 0; k < VP_N_BLENDSHAPES; k++) {
+    g_assert_nonnull (vp_blendshape_name (k));
+    g_assert_false (g_hash_table_contains (seen, vp_blendshape_name (k)));
+    g_hash_table_add (seen, (gpointer) vp_blendshape_name (k));
+    g_assert_cmpint (vp_blendshape_index (vp_blendshape_name (k)), ==, k);
+  }
+  g_hash_table_unref (seen);
+  g_assert_null (vp_blendshape_name (VP_N_BLENDSHAPES));
+  g_assert_cmpint (vp_blendshape_index ("jawOpen"), >=, 0);
+  g_assert_cmpint (vp_blendshape_index ("mouthSmileLeft"), >=, 0);
+  g_assert_cmpint (vp_blendshape_index ("tongueOut"), >=, 0);
+  g_assert_cmpint (vp_blendshape_index ("JawOpen"), ==, -1);
+
+  for (guint i = 0; i < 68; i++)
+    ids[i] = i;
+  bs_neutral (&n);
+  ref = vp_blend_ref_new (ids, 68, n.p, 1, &err);
+  g_assert_no_error (err);
+
+  /* the neutral face: nothing */
+  g_assert_true (vp_blendshapes (ref, n.p, w));
+  bs_assert_only (w, 1e-5, NULL);
+
+  /* the jaw drops 0.3 (the chin most, the lower lip and the corners with it) */
+  f = n;
+  for (guint i = 3; i <= 13; i++)
+    bs_move (&f, i, 0, 0.30 * exp (-pow ((i - 8) / 3.0, 2)));
+  for (guint i = 55; i <= 59; i++)
+    bs_move (&f, i, 0, 0.22);
+  for (guint i = 65; i <= 67; i++)
+    bs_move (&f, i, 0, 0.22);
+  bs_move (&f, 48, 0, 0.08);
+  bs_move (&f, 54, 0, 0.08);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (bs_weight (w, "jawOpen"), >, 0.95);
+  bs_assert_only (w, 0.15, "jawOpen", "mouthClose", NULL);
+  /* half of it: half the weight */
+  f = n;
+  bs_move (&f, 8, 0, 0.15);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (fabs (bs_weight (w, "jawOpen") - 0.5), <, 0.01);
+  /* the jaw down with the lips kept together: mouthClose */
+  g_assert_cmpfloat (bs_weight (w, "mouthClose"), >, 0.45);
+
+  /* the subject's left eye (42–47, image right) closes: eyeBlinkLeft only */
+  f = n;
+  bs_move (&f, 43, 0, (n.p[2 * 47 + 1] - n.p[2 * 43 + 1]) / n.iod);
+  bs_move (&f, 44, 0, (n.p[2 * 46 + 1] - n.p[2 * 44 + 1]) / n.iod);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (bs_weight (w, "eyeBlinkLeft"), >, 0.99);
+  bs_assert_only (w, 1e-5, "eyeBlinkLeft", NULL);
+  /* the right eye's aperture a fifth larger: eyeWide 0.2 / 0.4 */
+  f = n;
+  bs_move (&f, 37, 0, -0.2 * (n.p[2 * 41 + 1] - n.p[2 * 37 + 1]) / n.iod);
+  bs_move (&f, 38, 0, -0.2 * (n.p[2 * 40 + 1] - n.p[2 * 38 + 1]) / n.iod);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (fabs (bs_weight (w, "eyeWideRight") - 0.5), <, 0.01);
+  bs_assert_only (w, 1e-5, "eyeWideRight", NULL);
+
+  /* the subject's left mouth corner (54) lifts: a one-sided smile */
+  f = n;
+  bs_move (&f, 54, 0, -0.06);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (bs_weight (w, "mouthSmileLeft"), >, 0.95);
+  bs_assert_only (w, 0.05, "mouthSmileLeft", NULL);
+  /* the right corner (48) drops: a frown */
+  f = n;
+  bs_move (&f, 48, 0, 0.03);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (fabs (bs_weight (w, "mouthFrownRight") - 0.5), <, 0.02);
+  bs_assert_only (w, 0.05, "mouthFrownRight", NULL);
+  /* both corners out: stretch */
+  f = n;
+  bs_move (&f, 48, -0.08, 0);
+  bs_move (&f, 54, 0.08, 0);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (bs_weight (w, "mouthStretchLeft"), >, 0.95);
+  g_assert_cmpfloat (bs_weight (w, "mouthStretchRight"), >, 0.95);
+  bs_assert_only (w, 0.05, "mouthStretchLeft", "mouthStretchRight", NULL);
+
+  /* corners in by a quarter of the mouth's width: a pucker; with the lips
+   * apart: a funnel */
+  {
+    double half = (n.p[2 * 54] - n.p[2 * 48]) / n.iod / 2;
+
+    f = n;
+    bs_move (&f, 48, 0.25 * half, 0);
+    bs_move (&f, 54, -0.25 * half, 0);
+    g_assert_true (vp_blendshapes (ref, f.p, w));
+    g_assert_cmpfloat (bs_weight (w, "mouthPucker"), >, 0.95);
+    g_assert_cmpfloat (bs_weight (w, "mouthFunnel"), <, 0.01);
+    for (guint i = 65; i <= 67; i++)
+      bs_move (&f, i, 0, 0.15);
+    g_assert_true (vp_blendshapes (ref, f.p, w));
+    g_assert_cmpfloat (bs_weight (w, "mouthFunnel"), >, 0.95);
+    g_assert_cmpfloat (bs_weight (w, "mouthPucker"), <, 0.01);
+  }
+
+  /* brows up 0.12: inner and outer raises, nothing down */
+  f = n;
+  for (guint i = 17; i <= 26; i++)
+    bs_move (&f, i, 0, -0.12);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (bs_weight (w, "browInnerUp"), >, 0.99);
+  g_assert_cmpfloat (bs_weight (w, "browOuterUpLeft"), >, 0.99);
+  g_assert_cmpfloat (bs_weight (w, "browOuterUpRight"), >, 0.99);
+  bs_assert_only (w, 1e-5, "browInnerUp", "browOuterUpLeft", "browOuterUpRight", NULL);
+  /* the subject's right brow lowered */
+  f = n;
+  for (guint i = 17; i <= 21; i++)
+    bs_move (&f, i, 0, 0.06);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (bs_weight (w, "browDownRight"), >, 0.99);
+  g_assert_cmpfloat (bs_weight (w, "browDownLeft"), <, 1e-5);
+
+  /* the mouth and the chin moved to the subject's left (image right) */
+  f = n;
+  for (guint i = 48; i <= 67; i++)
+    bs_move (&f, i, 0.04, 0);
+  g_assert_true (vp_blendshapes (ref, f.p, w));
+  g_assert_cmpfloat (fabs (bs_weight (w, "mouthLeft") - 0.5), <, 0.01);
+  g_assert_cmpfloat (bs_weight (w, "mouthRight"), <, 1e-5);
+
+  /* a face that is not finite: FALSE, all zero */
+  f = n;
+  f.p[2 * 66 + 1] = NAN;
+  g_assert_false (vp_blendshapes (ref, f.p, w));
+  bs_assert_only (w, 1e-30, NULL);
+
+  /* a layout without the mouth: refused */
+  {
+    g_autoptr (GError) e2 = NULL;
+
+    g_assert_null (vp_blend_ref_new (ids, 48, n.p, 1, &e2));
+    g_assert_error (e2, VP_ERROR, VP_ERROR_INVALID_ARG);
+    g_assert_nonnull (strstr (e2->message, "point 48 is missing"));
+  }
+}
+
+/* The reference from many faces: neutral = the median, the jaw and lips at
+ * rest = the faces with the smallest lip gaps. */
+static void
+test_blendshapes_reference (void)
+{
+  guint ids[68];
+  BsFace n, open;
+  float faces[20 * 136], w[VP_N_BLENDSHAPES];
+  g_autoptr (VpBlendRef) ref = NULL;
+  g_autoptr (GError) err = NULL;
+
+  for (guint i = 0; i < 68; i++)
+    ids[i] = i;
+  bs_neutral (&n);
+  open = n;
+  bs_move (&open, 8, 0, 0.15);
+  for (guint i = 65; i <= 67; i++)
+    bs_move (&open, i, 0, 0.10);
+  /* 18 faces talking (jaw half open), 2 with the mouth shut, one lost */
+  for (guint k = 0; k < 20; k++)
+    memcpy (faces + 136 * k, k < 2 ? n.p : open.p, sizeof n.p);
+  faces[136 * 5] = NAN;
+  ref = vp_blend_ref_new (ids, 68, faces, 20, &err);
+  g_assert_no_error (err);
+  g_assert_true (vp_blendshapes (ref, open.p, w));
+  g_assert_cmpfloat (fabs (bs_weight (w, "jawOpen") - 0.5), <, 0.01);
+  g_assert_true (vp_blendshapes (ref, n.p, w));
+  bs_assert_only (w, 1e-5, NULL);
+
+  /* the CSV: frame, time, found and the 52 names; a lost frame is all zero */
+  {
+    g_autoptr (VpFaceTrack) t = vp_face_track_new (30, 1, "ibug68", 68, ids);
+    VpFaceTrackFrame fr = { 0, 0.0, 1, 1.0f, { 0, 0, 1, 0 } };
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *out = open_memstream (&buf, &len);
+    g_auto (GStrv) lines = NULL, head = NULL, row = NULL;
+
+    vp_face_track_append (t, &fr, open.p);
+    fr.index = 1;
+    fr.time = 1.0 / 30;
+    fr.flags = 0;
+    vp_face_track_append (t, &fr, open.p);
+    g_assert_true (vp_face_track_write_blendshapes_csv (t, ref, out, NULL));
+    fclose (out);
+    lines = g_strsplit (buf, "\n", -1);
+    free (buf);
+    g_assert_cmpuint (g_strv_length (lines), ==, 4);   /* header, 2 rows, "" */
+    head = g_strsplit (lines[0], ",", -1);
+    g_assert_cmpuint (g_strv_length (head), ==, 3 + VP_N_BLENDSHAPES);
+    g_assert_cmpstr (head[0], ==, "frame");
+    g_assert_cmpstr (head[2], ==, "found");
+    g_assert_cmpstr (head[3 + vp_blendshape_index ("jawOpen")], ==, "jawOpen");
+    row = g_strsplit (lines[1], ",", -1);
+    g_assert_cmpstr (row[2], ==, "1");
+    g_assert_cmpfloat (fabs (g_ascii_strtod (row[3 + vp_blendshape_index ("jawOpen")], NULL)
+            - 0.5), <, 0.01);
+    g_strfreev (row);
+    row = g_strsplit (lines[2], ",", -1);
+    g_assert_cmpstr (row[2], ==, "0");
+    for (guint k = 0; k < VP_N_BLENDSHAPES; k++)
+      g_assert_cmpfloat (g_ascii_strtod (row[3 + k], NULL), ==, 0.0);
+  }
+  /* a track in another layout: refused */
+  {
+    g_autoptr (VpFaceTrack) t = vp_face_track_new (30, 1, "custom", 5, NULL);
+    g_autoptr (GError) e2 = NULL;
+    FILE *out = fopen ("/dev/null", "w");
+
+    g_assert_false (vp_face_track_write_blendshapes_csv (t, ref, out, &e2));
+    g_assert_error (e2, VP_ERROR, VP_ERROR_INVALID_ARG);
+    fclose (out);
+  }
+}
+
 int
 main (int argc, char **argv)
 {
@@ -802,5 +1089,7 @@ main (int argc, char **argv)
   g_test_add_func ("/export/controls/expression", test_expression);
   g_test_add_func ("/export/controls/voice-fit", test_voice_fit);
   g_test_add_func ("/export/labels", test_labels);
+  g_test_add_func ("/export/blendshapes/weights", test_blendshapes);
+  g_test_add_func ("/export/blendshapes/reference", test_blendshapes_reference);
   return g_test_run ();
 }

@@ -1,0 +1,415 @@
+/* voicepuppet — ARKit-style blendshape weights from iBUG-68 landmarks.
+ *
+ * Every measure is a distance in the normalised face frame (y down),
+ * divided by the reference's inter-ocular distance (between the midpoints
+ * of the eyes' corners), minus the same measure on the reference, over a full-scale span;
+ * the weight is that, clamped to 0…1. The spans (in inter-ocular distances)
+ * are the shape changes a weight of 1 stands for; docs/exports.md lists
+ * them. */
+#include "vp-blendshapes.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "core/vp-error.h"
+
+/* ARKit's order (alphabetical within the face regions, as Apple lists them). */
+static const gchar *const names[VP_N_BLENDSHAPES] = {
+  "eyeBlinkLeft", "eyeLookDownLeft", "eyeLookInLeft", "eyeLookOutLeft", "eyeLookUpLeft",
+  "eyeSquintLeft", "eyeWideLeft", "eyeBlinkRight", "eyeLookDownRight", "eyeLookInRight",
+  "eyeLookOutRight", "eyeLookUpRight", "eyeSquintRight", "eyeWideRight", "jawForward",
+  "jawLeft", "jawRight", "jawOpen", "mouthClose", "mouthFunnel", "mouthPucker", "mouthLeft",
+  "mouthRight", "mouthSmileLeft", "mouthSmileRight", "mouthFrownLeft", "mouthFrownRight",
+  "mouthDimpleLeft", "mouthDimpleRight", "mouthStretchLeft", "mouthStretchRight",
+  "mouthRollLower", "mouthRollUpper", "mouthShrugLower", "mouthShrugUpper", "mouthPressLeft",
+  "mouthPressRight", "mouthLowerDownLeft", "mouthLowerDownRight", "mouthUpperUpLeft",
+  "mouthUpperUpRight", "browDownLeft", "browDownRight", "browInnerUp", "browOuterUpLeft",
+  "browOuterUpRight", "cheekPuff", "cheekSquintLeft", "cheekSquintRight", "noseSneerLeft",
+  "noseSneerRight", "tongueOut",
+};
+
+enum {
+  EYE_BLINK_L = 0, EYE_WIDE_L = 6, EYE_BLINK_R = 7, EYE_WIDE_R = 13, JAW_LEFT = 15, JAW_RIGHT,
+  JAW_OPEN, MOUTH_CLOSE, MOUTH_FUNNEL, MOUTH_PUCKER, MOUTH_LEFT, MOUTH_RIGHT, SMILE_L, SMILE_R,
+  FROWN_L, FROWN_R, STRETCH_L = 29, STRETCH_R, LOWER_DOWN_L = 37, LOWER_DOWN_R, UPPER_UP_L,
+  UPPER_UP_R, BROW_DOWN_L, BROW_DOWN_R, BROW_INNER_UP, BROW_OUTER_UP_L, BROW_OUTER_UP_R,
+};
+
+/* Full-scale spans, in inter-ocular distances. */
+#define SPAN_JAW       0.30   /* chin drop of a wide-open jaw */
+#define SPAN_LIPS      0.25   /* inner-lip gap of lips that follow a wide-open jaw */
+#define SPAN_ROUND     0.25   /* narrowing of the mouth, as a fraction of its width */
+#define SPAN_OPEN      0.12   /* lip gap from which narrowed lips are a funnel, not a pucker */
+#define SPAN_CORNER_UP 0.06   /* corner raise (smile) or drop (frown) against the lips */
+#define SPAN_STRETCH   0.08   /* corner pulled out sideways */
+#define SPAN_SHIFT     0.08   /* mouth or chin moved sideways */
+#define SPAN_LIP       0.06   /* upper lip raised, lower lip pulled down, beyond the jaw */
+#define SPAN_BROW_UP   0.12   /* brow raise */
+#define SPAN_BROW_DOWN 0.06   /* brow lowering */
+#define SPAN_WIDE      0.40   /* eye aperture grown by this fraction */
+/* Corner drop per chin drop where the faces cannot tell (a typical jaw:
+ * the corners move about a quarter as far as the chin). */
+#define DEFAULT_DRAG   0.27
+
+/* The measures on one face, all in the reference's inter-ocular distances. */
+typedef struct {
+  double chin;          /* chin (8) below the eye line (the eyes' corners) */
+  double chin_x;        /* chin right of the nose tip (33) */
+  double gap;           /* inner-lip gap: mean of 65–67 below mean of 61–63 */
+  double width;         /* mouth corner to corner (48–54) */
+  double mouth_x;       /* corners' midpoint right of the nose tip */
+  double corner_up[2];  /* [subject right 48, left 54]: above the nose tip (negative) */
+  double corner_out[2]; /* distance from the lips' centre line (51, 57) */
+  double upper_lip[2];  /* [50, 52]: above the nose tip, negated (a raise is +) */
+  double lower_lip[2];  /* [58, 56]: below the chin's line, i.e. 58/56 minus chin */
+  double brow_inner[2]; /* [21, 22] above the eye line */
+  double brow_outer[2]; /* [17, 26] */
+  double brow_mid[2];   /* [19–21, 22–24] mean */
+  double aperture[2];   /* [right 36–41, left 42–47] lower lid below upper lid */
+} Measures;
+
+struct _VpBlendRef {
+  guint     n_points;
+  guint    *ids;
+  gint      idx[68];    /* iBUG number → index into the points */
+  double    iod;        /* of the neutral face */
+  double    drag[2];    /* how far the corners drop with the chin (a jaw opening is no frown) */
+  Measures  rest;
+};
+
+const gchar *
+vp_blendshape_name (guint k)
+{
+  return k < VP_N_BLENDSHAPES ? names[k] : NULL;
+}
+
+gint
+vp_blendshape_index (const gchar *name)
+{
+  for (guint k = 0; k < VP_N_BLENDSHAPES; k++)
+    if (g_strcmp0 (names[k], name) == 0)
+      return (gint) k;
+  return -1;
+}
+
+#define X(p, i) ((double) (p)[2 * ref->idx[i]])
+#define Y(p, i) ((double) (p)[2 * ref->idx[i] + 1])
+
+static double
+mean_y (const VpBlendRef *ref, const float *p, guint from, guint to)
+{
+  double s = 0.0;
+
+  for (guint i = from; i <= to; i++)
+    s += Y (p, i);
+  return s / (to - from + 1);
+}
+
+/* The eyes' corners (36, 39, 42, 45), which the lids do not move. */
+static double
+eye_line (const VpBlendRef *ref, const float *p)
+{
+  return 0.25 * (Y (p, 36) + Y (p, 39) + Y (p, 42) + Y (p, 45));
+}
+
+static double
+face_iod (const VpBlendRef *ref, const float *p)
+{
+  return 0.5 * hypot (X (p, 42) + X (p, 45) - X (p, 36) - X (p, 39),
+      Y (p, 42) + Y (p, 45) - Y (p, 36) - Y (p, 39));
+}
+
+/* The measures of p in units of u (an inter-ocular distance). */
+static void
+measure (const VpBlendRef *ref, const float *p, double u, Measures *m)
+{
+  const double eye = eye_line (ref, p), nose_x = X (p, 33), nose_y = Y (p, 33);
+  const double mid_x = 0.5 * (X (p, 51) + X (p, 57));
+  static const guint corner[2] = { 48, 54 }, upper[2] = { 50, 52 }, lower[2] = { 58, 56 };
+  static const guint inner[2] = { 21, 22 }, outer[2] = { 17, 26 }, mid0[2] = { 19, 22 };
+  static const guint lid[2][4] = { { 37, 41, 38, 40 }, { 43, 47, 44, 46 } };
+
+  m->chin = (Y (p, 8) - eye) / u;
+  m->chin_x = (X (p, 8) - nose_x) / u;
+  m->gap = (mean_y (ref, p, 65, 67) - mean_y (ref, p, 61, 63)) / u;
+  m->width = hypot (X (p, 54) - X (p, 48), Y (p, 54) - Y (p, 48)) / u;
+  m->mouth_x = (0.5 * (X (p, 48) + X (p, 54)) - nose_x) / u;
+  for (guint s = 0; s < 2; s++) {
+    m->corner_up[s] = (nose_y - Y (p, corner[s])) / u;
+    m->corner_out[s] = fabs (X (p, corner[s]) - mid_x) / u;
+    m->upper_lip[s] = (nose_y - Y (p, upper[s])) / u;
+    m->lower_lip[s] = (Y (p, lower[s]) - Y (p, 8)) / u;
+    m->brow_inner[s] = (eye - Y (p, inner[s])) / u;
+    m->brow_outer[s] = (eye - Y (p, outer[s])) / u;
+    m->brow_mid[s] = (eye - mean_y (ref, p, mid0[s], mid0[s] + 2)) / u;
+    m->aperture[s] = 0.5 * (Y (p, lid[s][1]) - Y (p, lid[s][0]) + Y (p, lid[s][3])
+        - Y (p, lid[s][2])) / u;
+  }
+}
+
+static int
+cmp_double (gconstpointer a, gconstpointer b)
+{
+  double x = *(const double *) a, y = *(const double *) b;
+
+  return (x > y) - (x < y);
+}
+
+/* Median of v[0..n) (reorders v). */
+static double
+median (double *v, guint n)
+{
+  qsort (v, n, sizeof *v, cmp_double);
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+static gboolean
+face_finite (const float *p, guint n_points)
+{
+  for (guint i = 0; i < 2 * n_points; i++)
+    if (!isfinite (p[i]))
+      return FALSE;
+  return TRUE;
+}
+
+VpBlendRef *
+vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_faces,
+                  GError **error)
+{
+  g_autoptr (VpBlendRef) ref = g_new0 (VpBlendRef, 1);
+  g_autofree float *neutral = g_new (float, 2 * (gsize) n_points);
+  g_autofree double *v = NULL, *gaps = NULL;
+  g_autofree guint *use = NULL;
+  g_autofree Measures *ms = NULL;
+  guint n_use = 0, n_closed;
+
+  ref->n_points = n_points;
+  ref->ids = g_memdup2 (ids, sizeof *ids * n_points);
+  for (guint i = 0; i < 68; i++)
+    ref->idx[i] = -1;
+  for (guint k = 0; k < n_points; k++)
+    if (ids[k] < 68)
+      ref->idx[ids[k]] = (gint) k;
+  for (guint i = 0; i < 68; i++)
+    if (i >= 17 && ref->idx[i] < 0) {   /* the jaw line but the chin is not needed */
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "blendshapes need the iBUG-68 face points 17–67 and the chin (8): point %u is missing",
+          i);
+      return NULL;
+    }
+  if (ref->idx[8] < 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "blendshapes need the iBUG-68 chin point (8)");
+    return NULL;
+  }
+  use = g_new (guint, MAX (n_faces, 1));
+  for (guint f = 0; f < n_faces; f++)
+    if (face_finite (faces + (gsize) f * 2 * n_points, n_points))
+      use[n_use++] = f;
+  if (n_use == 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "no face to take the neutral face from");
+    return NULL;
+  }
+  /* the neutral face: the median of every coordinate */
+  v = g_new (double, n_use);
+  for (guint i = 0; i < 2 * n_points; i++) {
+    for (guint k = 0; k < n_use; k++)
+      v[k] = faces[(gsize) use[k] * 2 * n_points + i];
+    neutral[i] = (float) median (v, n_use);
+  }
+  ref->iod = face_iod (ref, neutral);
+  if (!(ref->iod > 1e-9)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the neutral face has its eyes on top "
+        "of each other");
+    return NULL;
+  }
+  measure (ref, neutral, ref->iod, &ref->rest);
+  /* the mouth at rest: the faces with the smallest lip gaps (a tenth, at
+   * least one), where the jaw is up too */
+  ms = g_new (Measures, n_use);
+  gaps = g_new (double, n_use);
+  for (guint k = 0; k < n_use; k++) {
+    measure (ref, faces + (gsize) use[k] * 2 * n_points, ref->iod, &ms[k]);
+    gaps[k] = ms[k].gap;
+  }
+  qsort (gaps, n_use, sizeof *gaps, cmp_double);
+  n_closed = MAX (1, n_use / 10);
+  {
+    double gap_max = gaps[n_closed - 1];
+    guint n = 0;
+
+    for (guint k = 0; k < n_use; k++)
+      if (ms[k].gap <= gap_max)
+        v[n++] = ms[k].chin;
+    ref->rest.chin = median (v, n);
+    ref->rest.gap = median (gaps, n_closed);
+    n = 0;
+    for (guint k = 0; k < n_use; k++)
+      if (ms[k].gap <= gap_max)
+        v[n++] = ms[k].lower_lip[0] + ms[k].lower_lip[1];
+    /* the lower lip at rest against the chin, both sides alike */
+    ref->rest.lower_lip[0] = ref->rest.lower_lip[1] = 0.5 * median (v, n);
+    for (guint s = 0; s < 2; s++) {
+      n = 0;
+      for (guint k = 0; k < n_use; k++)
+        if (ms[k].gap <= gap_max)
+          v[n++] = ms[k].corner_up[s];
+      ref->rest.corner_up[s] = median (v, n);
+    }
+  }
+  /* The corners ride on the lower lip, so they drop as the jaw opens: by
+   * the least-squares slope of their height on the chin's over these faces
+   * (speech is mostly jaw), DEFAULT_DRAG when the chin hardly moves here. */
+  for (guint s = 0; s < 2; s++) {
+    double mc = 0, mj = 0, sjj = 0, scj = 0;
+
+    for (guint k = 0; k < n_use; k++) {
+      mc += ms[k].corner_up[s] / n_use;
+      mj += ms[k].chin / n_use;
+    }
+    for (guint k = 0; k < n_use; k++) {
+      sjj += (ms[k].chin - mj) * (ms[k].chin - mj);
+      scj += (ms[k].chin - mj) * (ms[k].corner_up[s] - mc);
+    }
+    ref->drag[s] = sjj > n_use * 1e-4 ? CLAMP (-scj / sjj, 0.0, 1.0) : DEFAULT_DRAG;
+  }
+  return g_steal_pointer (&ref);
+}
+
+VpBlendRef *
+vp_blend_ref_new_from_puppet (const VpPuppet *puppet, GError **error)
+{
+  guint K = vp_puppet_total_states (puppet), f = 0;
+  gsize size = 2 * (gsize) puppet->n_points;
+  g_autofree float *faces = g_new (float, size * MAX (K, 1));
+  g_autofree const double **coeffs = g_new0 (const double *, puppet->n_parts);
+
+  for (guint p = 0; p < puppet->n_parts; p++)
+    for (guint j = 0; j < puppet->parts[p].n_states; j++) {
+      coeffs[p] = puppet->parts[p].face[j].mean;
+      vp_puppet_points (puppet, coeffs, 1.0, faces + size * f++);
+      coeffs[p] = NULL;
+    }
+  return vp_blend_ref_new (puppet->point_ids, puppet->n_points, faces, f, error);
+}
+
+VpBlendRef *
+vp_blend_ref_new_from_track (const VpFaceTrack *track, GError **error)
+{
+  guint n = vp_face_track_n_frames (track);
+  gsize size = 2 * (gsize) track->n_points;
+  g_autofree float *faces = g_new (float, size * MAX (n, 1));
+
+  for (guint i = 0; i < n; i++) {
+    if (vp_face_track_frame (track, i)->flags & 1)
+      memcpy (faces + size * i, vp_face_track_points (track, i), sizeof (float) * size);
+    else
+      faces[size * i] = NAN;   /* no face: skipped */
+  }
+  return vp_blend_ref_new (track->point_ids, track->n_points, faces, n, error);
+}
+
+void
+vp_blend_ref_free (VpBlendRef *ref)
+{
+  if (ref == NULL)
+    return;
+  g_free (ref->ids);
+  g_free (ref);
+}
+
+static float
+unit (double x)
+{
+  return (float) CLAMP (x, 0.0, 1.0);
+}
+
+gboolean
+vp_blendshapes (const VpBlendRef *ref, const float *points, float out[VP_N_BLENDSHAPES])
+{
+  const Measures *r = &ref->rest;
+  Measures m;
+  double jaw, lips, narrow, open;
+
+  memset (out, 0, sizeof (float) * VP_N_BLENDSHAPES);
+  if (!face_finite (points, ref->n_points))
+    return FALSE;
+  measure (ref, points, ref->iod, &m);
+
+  jaw = (m.chin - r->chin) / SPAN_JAW;
+  lips = (m.gap - r->gap) / SPAN_LIPS;
+  out[JAW_OPEN] = unit (jaw);
+  /* ARKit's mouthClose closes the lips against an open jaw */
+  out[MOUTH_CLOSE] = unit (MIN (jaw, 1.0) - MAX (lips, 0.0));
+  narrow = unit ((1.0 - m.width / r->width) / SPAN_ROUND);
+  open = unit ((m.gap - r->gap) / SPAN_OPEN);
+  out[MOUTH_PUCKER] = (float) (narrow * (1.0 - open));
+  out[MOUTH_FUNNEL] = (float) (narrow * open);
+  out[MOUTH_LEFT] = unit ((m.mouth_x - r->mouth_x) / SPAN_SHIFT);
+  out[MOUTH_RIGHT] = unit (-(m.mouth_x - r->mouth_x) / SPAN_SHIFT);
+  out[JAW_LEFT] = unit ((m.chin_x - r->chin_x) / SPAN_SHIFT);
+  out[JAW_RIGHT] = unit (-(m.chin_x - r->chin_x) / SPAN_SHIFT);
+  for (guint s = 0; s < 2; s++) {
+    /* s = 0: the subject's right (ARKit "Right"), s = 1: left */
+    const guint R = s == 0;
+    double up = m.corner_up[s] - r->corner_up[s] + ref->drag[s] * (m.chin - r->chin);
+
+    out[R ? SMILE_R : SMILE_L] = unit (up / SPAN_CORNER_UP);
+    out[R ? FROWN_R : FROWN_L] = unit (-up / SPAN_CORNER_UP);
+    out[R ? STRETCH_R : STRETCH_L] = unit ((m.corner_out[s] - r->corner_out[s]) / SPAN_STRETCH);
+    out[R ? UPPER_UP_R : UPPER_UP_L] = unit ((m.upper_lip[s] - r->upper_lip[s]) / SPAN_LIP);
+    out[R ? LOWER_DOWN_R : LOWER_DOWN_L] = unit ((m.lower_lip[s] - r->lower_lip[s]) / SPAN_LIP);
+    out[R ? BROW_OUTER_UP_R : BROW_OUTER_UP_L] =
+        unit ((m.brow_outer[s] - r->brow_outer[s]) / SPAN_BROW_UP);
+    out[R ? BROW_DOWN_R : BROW_DOWN_L] = unit (-(m.brow_mid[s] - r->brow_mid[s]) / SPAN_BROW_DOWN);
+    if (r->aperture[s] > 1e-9) {
+      out[R ? EYE_BLINK_R : EYE_BLINK_L] = unit (1.0 - m.aperture[s] / r->aperture[s]);
+      out[R ? EYE_WIDE_R : EYE_WIDE_L] = unit ((m.aperture[s] / r->aperture[s] - 1.0) / SPAN_WIDE);
+    }
+  }
+  out[BROW_INNER_UP] = unit (0.5 * (m.brow_inner[0] - r->brow_inner[0] + m.brow_inner[1]
+          - r->brow_inner[1]) / SPAN_BROW_UP);
+  return TRUE;
+}
+
+gboolean
+vp_face_track_write_blendshapes_csv (const VpFaceTrack *track, const VpBlendRef *ref, FILE *out,
+                                     GError **error)
+{
+  float w[VP_N_BLENDSHAPES];
+
+  if (track->n_points != ref->n_points
+      || memcmp (track->point_ids, ref->ids, sizeof (guint) * ref->n_points) != 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "the track's points are not those of the blendshapes' neutral face");
+    return FALSE;
+  }
+  fprintf (out, "frame,time,found");
+  for (guint k = 0; k < VP_N_BLENDSHAPES; k++)
+    fprintf (out, ",%s", names[k]);
+  fputc ('\n', out);
+  for (guint i = 0; i < vp_face_track_n_frames (track); i++) {
+    const VpFaceTrackFrame *f = vp_face_track_frame (track, i);
+    gboolean found = (f->flags & 1) != 0
+        && vp_blendshapes (ref, vp_face_track_points (track, i), w);
+
+    if (!found)
+      memset (w, 0, sizeof w);
+    fprintf (out, "%" G_GUINT64_FORMAT ",", f->index);
+    vp_write_number (out, f->time, 6, FALSE);
+    fprintf (out, ",%d", found ? 1 : 0);
+    for (guint k = 0; k < VP_N_BLENDSHAPES; k++) {
+      fputc (',', out);
+      vp_write_number (out, w[k], 4, FALSE);
+    }
+    fputc ('\n', out);
+  }
+  if (ferror (out)) {
+    g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (errno), "write failed: %s",
+        g_strerror (errno));
+    return FALSE;
+  }
+  return TRUE;
+}
