@@ -842,6 +842,7 @@ cmd_track (int argc, char **argv)
   g_autofree gchar *partial = NULL;   /* the video while it is written */
   g_auto (GStrv) outputs = NULL;
   g_autofree gchar *coords = NULL, *layout = NULL, *init_points = NULL, *draw = NULL;
+  g_autofree gchar *landmarks = NULL;
   gint max_zoom = 0;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
@@ -851,13 +852,14 @@ cmd_track (int argc, char **argv)
     { "init-points", 0, 0, G_OPTION_ARG_FILENAME, &init_points, "Landmarks of the first frame (for faces the detector does not know)", "FILE" },
     { "draw", 0, 0, G_OPTION_ARG_FILENAME, &draw, "Also write the video with the landmarks drawn on it", "VIDEO" },
     { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, MAX_ZOOM_HELP, "Z" },
+    { "landmarks", 0, 0, G_OPTION_ARG_FILENAME, &landmarks, "Read the landmarks from a CSV (this command's, or another tracker's in that format) instead of tracking a video, e.g. to write them as blendshapes", "CSV" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("VIDEO - facial landmarks and head pose of a video");
   g_autoptr (GError) error = NULL;
   g_autofree gchar *uq = NULL, *venc = NULL, *aenc = NULL, *mux = NULL;
   VpTrackWriteOptions wopts;
-  VpCliFaceSink fs;
+  VpCliFaceSink fs = { 0 };
   VpCliRun run = { 0 };
   GstElement *pipeline, *sink, *trk;
   GString *desc, *track;
@@ -867,15 +869,21 @@ cmd_track (int argc, char **argv)
   g_option_context_add_main_entries (ctx, entries, NULL);
   vp_cli_add_common (ctx, &common);
   g_option_context_set_description (ctx,
-      "Example:\n  voicepuppet track film.mp4 -o landmarks.csv\n\n"
+      "Example:\n  voicepuppet track film.mp4 -o landmarks.csv\n"
+      "  voicepuppet track --landmarks landmarks.csv -o face.arkit.csv\n\n"
       "Decodes the video, tracks the face with facetrack and writes one row per frame: frame,\n"
       "time, found, confidence, head pose (tx, ty, scale, rotation) and x,y of every landmark\n"
       "(docs/exports.md). Frames without a face have found = 0. A .arkit.csv output holds the\n"
       "52 ARKit blendshape weights of every frame instead, against the video's own neutral face.\n");
   if (!vp_cli_parse (ctx, cmd, &argc, &argv))
     return VP_EXIT_USAGE;
-  if (argc != 2)
+  if (landmarks == NULL && argc != 2)
     return vp_cli_usage_error (cmd, argc < 2 ? "give the video to track" : "too many arguments");
+  if (landmarks != NULL && argc != 1)
+    return vp_cli_usage_error (cmd, "--landmarks replaces the video: give no video");
+  if (landmarks != NULL && (draw || layout || init_points || max_zoom))
+    return vp_cli_usage_error (cmd, "--draw, --layout, --init-points and --max-zoom track a video: "
+        "they do not apply to --landmarks");
   n_out = outputs ? g_strv_length (outputs) : 0;
   if (n_out == 0 && draw == NULL)
     return vp_cli_usage_error (cmd, "give the file to write with -o FILE");
@@ -897,6 +905,15 @@ cmd_track (int argc, char **argv)
     return VP_EXIT_USAGE;
   if (!max_zoom_valid (cmd, max_zoom))
     return VP_EXIT_USAGE;
+  if (landmarks != NULL) {
+    g_autofree gchar *text = vp_cli_read_text (landmarks, "a landmark file", &error);
+
+    if (text == NULL || (fs.track = vp_face_track_read_csv (text, landmarks, 0, 1, &error)) == NULL)
+      return vp_cli_fail (cmd, "%s", error->message);
+    g_mutex_init (&fs.lock);   /* cleared at the end, as the sink's */
+    rc = VP_EXIT_OK;
+    goto write;
+  }
   if (!vp_cli_require (cmd, (const char *const[]) { "facetrack", NULL }))
     return VP_EXIT_FAILURE;
   if (draw != NULL && !vp_cli_output_begin (cmd, draw, &partial))
@@ -943,6 +960,7 @@ cmd_track (int argc, char **argv)
     rc = vp_cli_fail (cmd, "%s gave no video frames", argv[1]);
   if (draw != NULL)
     rc = vp_cli_output_end (cmd, partial, draw, rc);
+write:
   for (guint i = 0; i < n_out && rc == VP_EXIT_OK; i++) {
     g_autofree gchar *part = NULL;
     FILE *out = vp_cli_open_output (cmd, outputs[i], &part);

@@ -231,7 +231,8 @@ vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_
   ms = g_new (Measures, n_use);
   gaps = g_new (double, n_use);
   for (guint k = 0; k < n_use; k++) {
-    measure (ref, faces + (gsize) use[k] * 2 * n_points, ref->iod, &ms[k]);
+    measure (ref, faces + (gsize) use[k] * 2 * n_points,
+        face_iod (ref, faces + (gsize) use[k] * 2 * n_points), &ms[k]);
     gaps[k] = ms[k].gap;
   }
   qsort (gaps, n_use, sizeof *gaps, cmp_double);
@@ -240,10 +241,12 @@ vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_
     double gap_max = gaps[n_closed - 1];
     guint n = 0;
 
+    /* the jaw at rest: as high as it goes (the 5th percentile of the chin's
+     * drop; lips also shut with the jaw part open, as for m, b, p in speech) */
     for (guint k = 0; k < n_use; k++)
-      if (ms[k].gap <= gap_max)
-        v[n++] = ms[k].chin;
-    ref->rest.chin = median (v, n);
+      v[k] = ms[k].chin;
+    qsort (v, n_use, sizeof *v, cmp_double);
+    ref->rest.chin = v[(n_use - 1) / 20];
     ref->rest.gap = median (gaps, n_closed);
     n = 0;
     for (guint k = 0; k < n_use; k++)
@@ -331,12 +334,15 @@ vp_blendshapes (const VpBlendRef *ref, const float *points, float out[VP_N_BLEND
 {
   const Measures *r = &ref->rest;
   Measures m;
-  double jaw, lips, narrow, open;
+  double iod, jaw, lips, narrow, open;
 
   memset (out, 0, sizeof (float) * VP_N_BLENDSHAPES);
   if (!face_finite (points, ref->n_points))
     return FALSE;
-  measure (ref, points, ref->iod, &m);
+  iod = face_iod (ref, points);
+  if (!(iod > 1e-9))
+    return FALSE;
+  measure (ref, points, iod, &m);
 
   jaw = (m.chin - r->chin) / SPAN_JAW;
   lips = (m.gap - r->gap) / SPAN_LIPS;

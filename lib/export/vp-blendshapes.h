@@ -31,8 +31,9 @@ typedef struct _VpBlendRef VpBlendRef;
 
 /* From a set of faces of one person (n_faces × 2·n_points floats,
  * normalised frame; NaN marks a face to skip): the neutral face is their
- * per-coordinate median, the mouth's rest (lips together, jaw up) the
- * median of the tenth of them with the smallest lip gap. NULL with an error
+ * per-coordinate median, the jaw at rest their 5th percentile of the chin's
+ * drop, the lips and corners at rest the median of the tenth of them with
+ * the smallest lip gap. NULL with an error
  * when the points are not iBUG-68 (they need the eyes, brows, nose tip,
  * chin and lips) or no face is usable. */
 VpBlendRef *vp_blend_ref_new (const guint *ids, guint n_points, const float *faces,

@@ -8,6 +8,9 @@
  *   <id>.csv   exact ground-truth face at 30000/1001 fps: frame, time, head
  *              pose (tx, ty, scale, rotation), then x,y of the 68 iBUG points
  *              in the normalised face frame (pose removed)
+ *   <id>.art.csv the articulation weights that made that face, per frame:
+ *              frame, time, jaw, open, width, round, brow, blink (the
+ *              displacement modes' weights; blink 1 = lids shut)
  * and corpus.tsv: id, voice, sentence, split (train | test-sentence |
  * test-voice), text.
  *
@@ -716,13 +719,14 @@ main (int argc, char **argv)
       g_autofree gchar *wav = g_strconcat (base, ".wav", NULL);
       g_autofree gchar *phn = g_strconcat (base, ".phn", NULL);
       g_autofree gchar *csv = g_strconcat (base, ".csv", NULL);
+      g_autofree gchar *art = g_strconcat (base, ".art.csv", NULL);
       g_autofree gchar *y4m = g_strconcat (base, ".y4m", NULL);
       FILE *fv = NULL;
       g_autoptr (GRand) rnd = g_rand_new_with_seed ((guint32) (seed * 1000003 + v * 101 + s));
       Synth sy = { g_array_new (FALSE, FALSE, sizeof (gint16)), g_array_new (FALSE, FALSE, sizeof (Phone)), FALSE };
       double dur, blink_at, ph[4], fr[4], amp[4];
       guint n_frames;
-      FILE *f;
+      FILE *f, *fa;
       const Phone *phones;
       guint n_ph;
       g_autofree double *brow_at = NULL;
@@ -770,6 +774,12 @@ main (int argc, char **argv)
       for (int i = 0; i < NP; i++)
         fprintf (f, ",x%d,y%d", i, i);
       fprintf (f, "\n");
+      fa = g_fopen (art, "w");
+      if (fa == NULL) {
+        fprintf (stderr, "vp-corpus: cannot write %s\n", art);
+        return 1;
+      }
+      fprintf (fa, "frame,time,jaw,open,width,round,brow,blink\n");
       if (video) {
         fv = g_fopen (y4m, "wb");
         if (fv == NULL) {
@@ -807,6 +817,10 @@ main (int argc, char **argv)
         w[M_ROUND] = a.round;
         w[M_BROW] = brow;
         w[M_BLINK] = blink;
+        fprintf (fa, "%u,%.6f", k, t);
+        for (int mo = 0; mo < N_MODES; mo++)
+          fprintf (fa, ",%.6f", w[mo]);
+        fprintf (fa, "\n");
         /* slow head motion, plus a nod with the brows */
         pose[0] = 0.02 * amp[0] * sin (2 * G_PI * fr[0] * t + ph[0]);
         pose[1] = 0.02 * amp[1] * sin (2 * G_PI * fr[1] * t + ph[1]) + 0.01 * brow;
@@ -828,6 +842,10 @@ main (int argc, char **argv)
           video_frame (&vd, fv, fpts, fpose);
       }
       fclose (f);
+      if (fclose (fa) != 0) {
+        fprintf (stderr, "vp-corpus: cannot write %s\n", art);
+        return 1;
+      }
       if (fv != NULL && fclose (fv) != 0) {
         fprintf (stderr, "vp-corpus: cannot write %s\n", y4m);
         return 1;
