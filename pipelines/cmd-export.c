@@ -306,6 +306,7 @@ cmd_export (int argc, char **argv)
   const char *cmd = "export";
   g_auto (GStrv) outputs = NULL;
   g_autofree gchar *format = NULL, *states_out = NULL, *from_states = NULL, *rate = NULL;
+  g_autofree gchar *neutral = NULL;
   g_autofree gchar *expression = NULL, *coords = NULL, *image_size = NULL, *cue_map = NULL;
   g_autofree gchar *shapes = NULL, *cues_from = NULL;
   gdouble exaggeration = 1.0, expr_weight = 1.0, min_cue = 0.05, guide_weight = -1;
@@ -317,6 +318,7 @@ cmd_export (int argc, char **argv)
     { "format", 'f', 0, G_OPTION_ARG_STRING, &format, "Force the format of every -o: csv, json, tsv, cues-json, blendshapes, states", "FMT" },
     { "states", 0, 0, G_OPTION_ARG_FILENAME, &states_out, "Also write the state track (TSV with posteriors; edit it and re-synthesise with --from-states)", "FILE" },
     { "from-states", 0, 0, G_OPTION_ARG_FILENAME, &from_states, "Re-synthesise from a state track instead of audio", "FILE" },
+    { "neutral", 0, 0, G_OPTION_ARG_FILENAME, &neutral, "The face at rest the blendshapes count from: frame FRAME (default 0) of a landmark CSV (default: from the puppet's states)", "FILE.csv[:FRAME]" },
     { "framerate", 'r', 0, G_OPTION_ARG_STRING, &rate, "Output frame rate (default: the puppet's)", "N/D" },
     { "exaggeration", 'x', 0, G_OPTION_ARG_DOUBLE, &exaggeration, "Scale the motion away from the mean face (default 1)", "X" },
     { "expression", 'e', 0, G_OPTION_ARG_STRING, &expression, "Add a whole-face expression: state:N, state:LABEL, or FILE.csv:FRAME (a frame of a trajectory)", "SPEC" },
@@ -379,6 +381,14 @@ cmd_export (int argc, char **argv)
       return vp_cli_usage_error (cmd, format ? "unknown --format '%s' (csv, json, tsv, cues-json, blendshapes, states)"
           : "cannot tell the format of '%s' from its extension (.csv, .json, .tsv, .cues.json, .arkit.csv), use --format",
           format ? format : outputs[i]);
+  }
+  if (neutral != NULL) {
+    gboolean any = FALSE;
+
+    for (guint i = 0; i < n_out; i++)
+      any |= fmts[i] == FMT_BLENDSHAPES;
+    if (!any)
+      return vp_cli_usage_error (cmd, "--neutral sets the blendshapes' face at rest: give a .arkit.csv output");
   }
   if (rate != NULL && !vp_cli_parse_fraction (rate, &fps_n, &fps_d))
     return vp_cli_usage_error (cmd, "--framerate '%s' is not a frame rate like 60/1", rate);
@@ -498,8 +508,10 @@ cmd_export (int argc, char **argv)
         break;
       case FMT_STATES: ok = vp_state_track_write_tsv (syn.states, puppet, out, &error); break;
       case FMT_BLENDSHAPES:{
-        /* the neutral face and the mouth at rest from the puppet's states */
-        g_autoptr (VpBlendRef) ref = vp_blend_ref_new_from_puppet (puppet, &error);
+        /* the neutral face and the mouth at rest from --neutral, else from the puppet's states */
+        g_autoptr (VpBlendRef) ref = neutral
+            ? vp_cli_neutral_face (neutral, puppet->point_ids, puppet->n_points, &error)
+            : vp_blend_ref_new_from_puppet (puppet, &error);
 
         ok = ref != NULL && vp_face_track_write_blendshapes_csv (syn.face, ref, out, &error);
         break;

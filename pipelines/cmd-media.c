@@ -842,7 +842,7 @@ cmd_track (int argc, char **argv)
   g_autofree gchar *partial = NULL;   /* the video while it is written */
   g_auto (GStrv) outputs = NULL;
   g_autofree gchar *coords = NULL, *layout = NULL, *init_points = NULL, *draw = NULL;
-  g_autofree gchar *landmarks = NULL;
+  g_autofree gchar *landmarks = NULL, *neutral = NULL;
   gint max_zoom = 0;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
@@ -853,6 +853,7 @@ cmd_track (int argc, char **argv)
     { "draw", 0, 0, G_OPTION_ARG_FILENAME, &draw, "Also write the video with the landmarks drawn on it", "VIDEO" },
     { "max-zoom", 0, 0, G_OPTION_ARG_INT, &max_zoom, MAX_ZOOM_HELP, "Z" },
     { "landmarks", 0, 0, G_OPTION_ARG_FILENAME, &landmarks, "Read the landmarks from a CSV (this command's, or another tracker's in that format) instead of tracking a video, e.g. to write them as blendshapes", "CSV" },
+    { "neutral", 0, 0, G_OPTION_ARG_FILENAME, &neutral, "The face at rest the blendshapes count from: frame FRAME (default 0) of a landmark CSV (default: from the video's own frames)", "FILE.csv[:FRAME]" },
     { NULL }
   };
   g_autoptr (GOptionContext) ctx = g_option_context_new ("VIDEO - facial landmarks and head pose of a video");
@@ -864,6 +865,7 @@ cmd_track (int argc, char **argv)
   GstElement *pipeline, *sink, *trk;
   GString *desc, *track;
   guint n_out;
+  gboolean blendshapes = FALSE;
   int rc;
 
   g_option_context_add_main_entries (ctx, entries, NULL);
@@ -893,7 +895,10 @@ cmd_track (int argc, char **argv)
     if (!g_str_equal (ext, "csv") && !g_str_equal (ext, "json") && !g_str_equal (ext, "blendshapes.csv"))
       return vp_cli_usage_error (cmd, "cannot tell the format of '%s': use .csv, .json or .arkit.csv",
           outputs[i]);
+    blendshapes |= g_str_equal (ext, "blendshapes.csv");
   }
+  if (neutral != NULL && !blendshapes)
+    return vp_cli_usage_error (cmd, "--neutral sets the blendshapes' face at rest: give a .arkit.csv output");
   vp_track_write_options_init (&wopts);
   if (coords != NULL) {
     if (g_str_equal (coords, "image"))
@@ -971,8 +976,10 @@ write:
       break;
     }
     if (g_str_equal (vp_cli_extension (outputs[i]), "blendshapes.csv")) {
-      /* the neutral face and the mouth at rest from this video's own frames */
-      g_autoptr (VpBlendRef) ref = vp_blend_ref_new_from_track (fs.track, &error);
+      /* the neutral face and the mouth at rest from --neutral, else this video's own frames */
+      g_autoptr (VpBlendRef) ref = neutral
+          ? vp_cli_neutral_face (neutral, fs.track->point_ids, fs.track->n_points, &error)
+          : vp_blend_ref_new_from_track (fs.track, &error);
 
       ok = ref != NULL && vp_face_track_write_blendshapes_csv (fs.track, ref, out, &error);
     } else if (g_str_equal (vp_cli_extension (outputs[i]), "json")) {

@@ -15,6 +15,7 @@
 
 #include "audio/vp-features.h"
 #include "core/vp-file.h"
+#include "export/vp-track.h"
 #include "model/vp-analyzer.h"
 #include "vp-common.h"
 
@@ -316,6 +317,42 @@ vp_cli_extension (const char *path)
     return "blendshapes.csv";
   dot = strrchr (base, '.');
   return dot ? dot + 1 : "";
+}
+
+VpBlendRef *
+vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError **error)
+{
+  const char *colon = strrchr (spec, ':');
+  g_autofree gchar *path = NULL, *text = NULL;
+  g_autoptr (VpFaceTrack) track = NULL;
+  guint64 frame = 0;
+
+  /* FILE:FRAME when what follows the last colon is a frame number */
+  if (colon != NULL && colon[1] != '\0' && strspn (colon + 1, "0123456789") == strlen (colon + 1)) {
+    path = g_strndup (spec, colon - spec);
+    frame = g_ascii_strtoull (colon + 1, NULL, 10);
+  } else {
+    path = g_strdup (spec);
+  }
+  if ((text = vp_cli_read_text (path, "a landmark file", error)) == NULL
+      || (track = vp_face_track_read_csv (text, path, 0, 1, error)) == NULL)
+    return NULL;
+  if (track->n_points != n_points || memcmp (track->point_ids, ids, n_points * sizeof *ids) != 0) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL,
+        "%s: its landmarks are not the %u points of the face to measure", path, n_points);
+    return NULL;
+  }
+  if (frame >= vp_face_track_n_frames (track)) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no frame %" G_GUINT64_FORMAT
+        " (it has %u)", path, frame, vp_face_track_n_frames (track));
+    return NULL;
+  }
+  if (!(vp_face_track_frame (track, (guint) frame)->flags & 1)) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL,
+        "%s: frame %" G_GUINT64_FORMAT " has no face", path, frame);
+    return NULL;
+  }
+  return vp_blend_ref_new (ids, n_points, vp_face_track_points (track, (guint) frame), 1, error);
 }
 
 /* ---- running ------------------------------------------------------------- */

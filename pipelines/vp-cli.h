@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <gst/gst.h>
 
+#include "export/vp-blendshapes.h"
 #include "model/vp-puppet.h"
 
 G_BEGIN_DECLS
@@ -62,6 +63,11 @@ gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GstClockTime *dura
  * vp_file_read: a FIFO or device is refused, not waited for, and a file over
  * 2 GiB refused. what names it in messages ("a state track"). */
 gchar *vp_cli_read_text (const char *path, const char *what, GError **error);
+
+/* The blendshapes' reference from --neutral FILE.csv[:FRAME]: that frame (default 0) of a
+ * landmark CSV, which must have the points ids[0..n_points) and a face. */
+VpBlendRef *vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points,
+                                 GError **error);
 /* A value for a gst-launch property: bare when safe, else double-quoted. */
 gchar *vp_cli_quote (const char *value);
 

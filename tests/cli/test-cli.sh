@@ -429,6 +429,31 @@ assert corr(jaw, chin) > 0.95, corr(jaw, chin)
 never = [hb.index(n) - 3 for n in ("tongueOut", "cheekPuff", "eyeLookUpLeft", "noseSneerRight")]
 assert all(r[k] == 0.0 for r in w for k in never)
 EOF3
+  # a landmark CSV converted without a video (track --landmarks), against a given
+  # face at rest (--neutral FILE:FRAME): that frame itself then weighs nothing
+  "$vp" track --landmarks lg.csv -o lg2.arkit.csv -o lg2.json -q
+  "$vp" track --landmarks lg.csv -o lgn.arkit.csv --neutral lg.csv:5 -q
+  "$vp" export learned.puppet b.wav -o lgn2.arkit.csv --neutral lg.csv:5 -q
+  $PY - "$dir" <<'EOF3'
+import csv, json, sys
+d = sys.argv[1]
+a = list(csv.reader(open(d + "/lgn.arkit.csv")))
+assert all(float(x) == 0.0 for x in a[6][3:]), a[6]
+assert any(float(x) > 0.05 for r in a[1:] for x in r[3:])
+assert len(json.load(open(d + "/lg2.json"))["frames"]) == len(a) - 1
+# export's own faces give the same weights (the CSV's points carry 6 decimals)
+b = list(csv.reader(open(d + "/lgn2.arkit.csv")))
+assert len(a) == len(b) and a[0] == b[0]
+assert max(abs(float(x) - float(y)) for r, q in zip(a[1:], b[1:]) for x, y in zip(r[3:], q[3:])) < 1e-3
+EOF3
+  expect_status 1 "$vp" track --landmarks lg.csv -o x.arkit.csv --neutral lg.csv:100000
+  grep -q "has no frame 100000" err.txt || fail "--neutral past the end: $(cat err.txt)"
+  expect_status 1 "$vp" export learned.puppet b.wav -o x.arkit.csv --neutral b.wav
+  expect_status 2 "$vp" track --landmarks lg.csv -o x.csv --neutral lg.csv
+  grep -q "give a .arkit.csv output" err.txt || fail "--neutral without blendshapes: $(cat err.txt)"
+  expect_status 2 "$vp" export learned.puppet b.wav -o x.csv --neutral lg.csv
+  expect_status 2 "$vp" track --landmarks lg.csv film.mkv -o x.csv
+  expect_status 2 "$vp" track --landmarks lg.csv -o x.csv --max-zoom 2
   # the voice context front end: on by default (42 raw features → 20), --no-context, --context
   "$vp" inspect learned.puppet --json > ctx.json
   # the demo cannot sample a context puppet's voice: a clear error, not a crash (a double free)

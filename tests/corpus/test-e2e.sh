@@ -172,3 +172,54 @@ for id in v0_s00 v0_s01; do
     || { echo "FAILED: $id tracked through video: RMSE $3 face units, lip r $4, lip slope $5"; exit 1; }
   echo "ok: $id tracked through rendered video: $1 frames, RMSE $3 face units, lip r $4, lip slope $5"
 done
+
+# ARKit blendshape weights against the generator's own articulation weights
+# (<id>.art.csv; docs/results.md, log item 30): on the true landmarks, measured
+# against the corpus's face at rest, jawOpen is the jaw (r 1.000) and the blinks
+# the blinks (1.000), the lips' narrowing the rounding (0.965), the brows the
+# brows (0.964); voice-driven on the held-out sentences jawOpen follows the jaw
+# at r 0.78 (0.81 on c50); tracked from the rendered videos against their own
+# neutral face jaw 0.99, brows 0.98, rounding 0.92-0.94, blinks 0.85-0.98
+ids=$(awk -F'\t' '$4 == "test-sentence" { print $1 }' "$dir/c/corpus.tsv")
+mkdir "$dir/bs"
+for id in $ids; do
+  "$cli_bin" track --landmarks "$dir/c/$id.csv" --neutral "$dir/c/rest.csv" -o "$dir/bs/$id.true.arkit.csv" -q
+  "$cli_bin" export "$dir/p.puppet" "$dir/c/$id.wav" -o "$dir/bs/$id.voice.arkit.csv" -q
+done
+for id in v0_s00 v0_s01; do
+  "$cli_bin" track "$dir/v/$id.y4m" -o "$dir/bs/$id.tracked.arkit.csv" -q
+done
+/usr/bin/python3 - "$dir" $ids <<'EOF'
+import csv, sys
+d, ids = sys.argv[1], sys.argv[2:]
+PAIRS = {"jaw": ["jawOpen"], "round": ["mouthFunnel", "mouthPucker"], "brow": ["browInnerUp"],
+         "blink": ["eyeBlinkLeft", "eyeBlinkRight"]}
+def cols(path):
+    rows = list(csv.reader(open(path)))
+    return {h: [float(r[k]) for r in rows[1:]] for k, h in enumerate(rows[0])}
+def corr(x, y):
+    n = len(x); mx, my = sum(x) / n, sum(y) / n
+    sxy = sum((a - mx) * (b - my) for a, b in zip(x, y))
+    return sxy / (sum((a - mx) ** 2 for a in x) * sum((b - my) ** 2 for b in y)) ** 0.5
+def score(pairs):   # pairs: [(blendshape csv, art csv)] -> {articulation: r}, pooled
+    got = {k: ([], []) for k in PAIRS}
+    for b, a in pairs:
+        w, t = cols(b), cols(a)
+        assert all(0 <= v <= 1 for k in w if k not in ("frame", "time", "found") for v in w[k])
+        n = min(len(w["frame"]), len(t["frame"]))
+        assert n > 30 and abs(len(w["frame"]) - len(t["frame"])) <= 1, (b, n)
+        for k, chans in PAIRS.items():
+            got[k][0].extend(sum(w[c][i] for c in chans) for i in range(n))
+            got[k][1].extend(t[k][:n])
+    return {k: corr(*got[k]) for k in PAIRS}
+true = score([("%s/bs/%s.true.arkit.csv" % (d, i), "%s/c/%s.art.csv" % (d, i)) for i in ids])
+voice = score([("%s/bs/%s.voice.arkit.csv" % (d, i), "%s/c/%s.art.csv" % (d, i)) for i in ids])
+print("ok: blendshapes of the true face: " + ", ".join("%s r %.3f" % kv for kv in true.items()))
+assert true["jaw"] > 0.99 and true["blink"] > 0.99 and true["round"] > 0.9 and true["brow"] > 0.9, true
+print("ok: voice-driven jawOpen follows the true jaw: r %.3f" % voice["jaw"])
+assert voice["jaw"] > 0.65, voice
+for i in ("v0_s00", "v0_s01"):
+    t = score([("%s/bs/%s.tracked.arkit.csv" % (d, i), "%s/v/%s.art.csv" % (d, i))])
+    print("ok: %s tracked from video: " % i + ", ".join("%s r %.3f" % kv for kv in t.items()))
+    assert t["jaw"] > 0.95 and t["brow"] > 0.9 and t["round"] > 0.85 and t["blink"] > 0.7, t
+EOF

@@ -11,7 +11,8 @@
  *   <id>.art.csv the articulation weights that made that face, per frame:
  *              frame, time, jaw, open, width, round, brow, blink (the
  *              displacement modes' weights; blink 1 = lids shut)
- * and corpus.tsv: id, voice, sentence, split (train | test-sentence |
+ * rest.csv, the face with every weight 0 (the layout's mean face), in the
+ * same format; and corpus.tsv: id, voice, sentence, split (train | test-sentence |
  * test-voice), text.
  *
  * With --video, also <id>.y4m: the portrait (scikit-image's astronaut,
@@ -864,6 +865,23 @@ main (int argc, char **argv)
     return 1;
   }
   g_string_free (tsv, TRUE);
+  /* the face at rest (every articulation weight 0), in the <id>.csv format */
+  {
+    g_autofree gchar *rest_csv = g_build_filename (out, "rest.csv", NULL);
+    GString *r = g_string_new ("frame,time,tx,ty,scale,rotation");
+
+    for (int i = 0; i < NP; i++)
+      g_string_append_printf (r, ",x%d,y%d", i, i);
+    g_string_append (r, "\n0,0.000000,0.000000,0.000000,1.000000,0.000000");
+    for (int i = 0; i < 2 * NP; i++)
+      g_string_append_printf (r, ",%.6f", mean[i]);
+    g_string_append_c (r, '\n');
+    if (!g_file_set_contents (rest_csv, r->str, -1, &error)) {
+      fprintf (stderr, "vp-corpus: %s\n", error->message);
+      return 1;
+    }
+    g_string_free (r, TRUE);
+  }
   printf ("vp-corpus: %d voices × %d sentences written to %s (iod %.3f face units)\n", n_voice,
       n_sent, out, iod);
   g_free (out);

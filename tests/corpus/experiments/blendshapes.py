@@ -7,7 +7,8 @@ CORPUS is a vp-corpus directory (its <id>.art.csv hold the generator's articulat
 weights per frame), PUPPET a puppet trained on it (vp-eval --save-puppet), VOICEPUPPET the
 CLI (with GST_PLUGIN_PATH_1_0 set). For every held-out utterance (test-sentence and
 test-voice) it writes the blendshapes of the true face (`voicepuppet track --landmarks
-X.csv -o X.arkit.csv`: how well the measures themselves isolate the articulations), of
+X.csv -o X.arkit.csv`: how well the measures themselves isolate the articulations; again
+with the corpus's face at rest as the neutral face, --neutral rest.csv), of
 the voice-driven face (`voicepuppet export PUPPET WAV -o X.arkit.csv`) and, where the corpus
 has the utterance's video (vp-corpus --video), of the tracked face (`voicepuppet track X.y4m
 -o X.arkit.csv`). Each is measured against its own neutral face: the utterance's frames, or
@@ -59,13 +60,16 @@ def main():
             splits.setdefault(f[3], []).append(f[0])
     tmp = tempfile.mkdtemp()
     for split, ids in sorted(splits.items()):
-        for source in ("true landmarks", "voice-driven", "tracked"):
+        for source in ("true landmarks", "true, --neutral rest.csv", "voice-driven", "tracked"):
             got = {name: ([], []) for name, _, _ in PAIRS}
             n_utt = 0
             for uid in ids:
                 out = os.path.join(tmp, uid + ".arkit.csv")
                 if source == "true landmarks":
                     cmd = [vp, "track", "--landmarks", os.path.join(corpus, uid + ".csv")]
+                elif source == "true, --neutral rest.csv":
+                    cmd = [vp, "track", "--landmarks", os.path.join(corpus, uid + ".csv"),
+                           "--neutral", os.path.join(corpus, "rest.csv")]
                 elif source == "voice-driven":
                     cmd = [vp, "export", puppet, os.path.join(corpus, uid + ".wav")]
                 else:
