@@ -690,6 +690,8 @@ gst_vp_viterbi_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       return gst_pad_push_event (self->srcpad, event);
     }
     case GST_EVENT_EOS:
+    case GST_EVENT_SEGMENT_DONE:
+      /* the end of the stream or of a segment seek's segment: every held frame out first */
       gst_vp_viterbi_finish_utterance (self);
       return gst_pad_push_event (self->srcpad, event);
     case GST_EVENT_FLUSH_STOP:

@@ -806,6 +806,43 @@ GST_START_TEST (test_silence_splits_utterances)
 }
 GST_END_TEST;
 
+/* The end of a segment seek's segment (SEGMENT_DONE) brings out every held
+ * frame before it, as EOS does: whole-utterance and fixed-lag decoding, and
+ * vpgeodesic after it. */
+GST_START_TEST (test_segment_done_drains)
+{
+  static const gchar *const descs[] = {
+    "vpviterbi puppet=builtin", "vpviterbi puppet=builtin latency=500",
+    "vpviterbi puppet=builtin latency=500 ! vpgeodesic puppet=builtin latency=500",
+    "vpviterbi puppet=builtin ! vpgeodesic puppet=builtin",
+  };
+  g_autoptr (VpPuppet) pp = builtin (1);
+  const guint T = 60;
+  g_autofree float *feat = g_new (float, T * 8);
+
+  vp_puppet_sample_voice (pp, 9, T, feat, NULL);
+  for (guint k = 0; k < G_N_ELEMENTS (descs); k++) {
+    GstHarness *h = gst_harness_new_parse (descs[k]);
+    GstEvent *ev, *last = NULL;
+
+    gst_harness_set_src_caps_str (h, FEATURE_CAPS);
+    fail_unless_equals_int (vp_test_push_frames (h, feat, T, 8, FPS_N, FPS_D), GST_FLOW_OK);
+    fail_unless (gst_harness_push_event (h, gst_event_new_segment_done (GST_FORMAT_TIME,
+                vp_frame_to_time (T, FPS_N, FPS_D))));
+    fail_unless (gst_harness_buffers_received (h) == T, "%s: %u frames of %u", descs[k],
+        gst_harness_buffers_received (h), T);
+    while ((ev = gst_harness_try_pull_event (h)) != NULL) {
+      if (last != NULL)
+        gst_event_unref (last);
+      last = ev;
+    }
+    fail_unless (last != NULL && GST_EVENT_TYPE (last) == GST_EVENT_SEGMENT_DONE, "%s", descs[k]);
+    gst_event_unref (last);
+    gst_harness_teardown (h);
+  }
+}
+GST_END_TEST;
+
 static Suite *
 vpviterbi_suite (void)
 {
@@ -818,6 +855,7 @@ vpviterbi_suite (void)
   tcase_add_test (tc, test_emission_scale);
   tcase_add_test (tc, test_fixed_lag_matches_segment);
   tcase_add_test (tc, test_fixed_lag_streams_and_reports_latency);
+  tcase_add_test (tc, test_segment_done_drains);
   tcase_add_test (tc, test_network_puppet);
   tcase_add_test (tc, test_context_puppet);
   tcase_add_test (tc, test_wrong_dims_fails_negotiation);
