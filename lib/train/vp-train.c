@@ -626,6 +626,14 @@ voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice
 /* Builds the scaled observations of part p and trains its HMM. zvoice: the
  * z-scored voice of the used frames (U × V), for the voice test (and the
  * remapping done by the caller). */
+/* The part as a message names it: "face", "upper face", "lower face". */
+static const char *
+part_what (const char *name)
+{
+  return g_str_equal (name, "upper") ? "upper face" : g_str_equal (name, "lower") ? "lower face"
+      : name;
+}
+
 static gboolean
 train_part (VpTrain *tr, Part *p, guint index, const double *zvoice, guint V, ProgressFwd *fwd,
             GError **error)
@@ -669,7 +677,8 @@ train_part (VpTrain *tr, Part *p, guint index, const double *zvoice, guint V, Pr
           MAX (n_all - 1, 1)));
   if (p->pca == NULL || p->pca->n_comp == 0) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-        "the %s face never moves in the training data (no shape variation to model)", p->name);
+        "the %s never moves in the training data (no shape variation to model)",
+        part_what (p->name));
     return FALSE;
   }
   p->C = p->pca->n_comp;
@@ -764,7 +773,8 @@ train_part (VpTrain *tr, Part *p, guint index, const double *zvoice, guint V, Pr
       if (!(sc > 1e-12)) {
         if (g == 0)
           g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-              "the %s face never moves within a sequence (no velocity to model)", p->name);
+              "the %s never moves within a sequence (no velocity to model)",
+              part_what (p->name));
         else
           g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
               "pose modelling is on, but the head %s never changes%s in the training data; "

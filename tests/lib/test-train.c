@@ -1613,6 +1613,23 @@ test_puppet_errors (void)
     g_assert_null (vp_train_run (tr, NULL, NULL, &err));
     g_assert_nonnull (strstr (err->message, "no training data"));
   }
+  /* a face that never moves: said once, of the whole face (and, split, of the part) */
+  for (guint split = 0; split < 2; split++) {
+    g_autoptr (GError) err = NULL;
+    g_autoptr (VpTrain) tr = NULL;
+    g_autofree float *still = g_new (float, 200 * (gsize) src->n_points * 2);
+
+    for (guint t = 0; t < 200; t++)
+      memcpy (still + (gsize) t * src->n_points * 2, seq.points, sizeof (float) * src->n_points * 2);
+    cfg.split = split;
+    tr = vp_train_new (&cfg, NULL);
+    g_assert_true (vp_train_add_sequence (tr, still, NULL, seq.voice, 200, NULL));
+    g_assert_null (vp_train_run (tr, NULL, NULL, &err));
+    g_assert_cmpstr (err->message, ==, split ? "the upper face never moves in the training data "
+        "(no shape variation to model)" : "the face never moves in the training data (no shape "
+        "variation to model)");
+    cfg.split = FALSE;
+  }
   /* constant head pose with pose modelling */
   {
     g_autoptr (GError) err = NULL;
