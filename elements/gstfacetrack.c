@@ -52,6 +52,7 @@
 #include <cairo.h>
 
 #include "face/vp-layout.h"
+#include "face/vp-shape.h"
 #include "vp-face-meta.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_face_track_debug);
@@ -318,6 +319,7 @@ gst_face_track_finalize (GObject *object)
   g_free (self->init_points);
   g_free (self->layout);
   g_free (self->layout_name);
+  g_free (self->init_xy);
   g_free (self->stream_id);
   g_free (self->points_f);
   g_free (self->image_f);
@@ -522,6 +524,9 @@ gst_face_track_open (GstFaceTrack *self)
   }
   g_free (self->layout_name);
   self->layout_name = g_strdup (layout);
+  g_free (self->init_xy);
+  self->init_xy = g_steal_pointer (&init);
+  self->n_init = n_init;
   g_free (self->points_f);
   g_free (self->image_f);
   g_free (self->face_payload);
@@ -541,6 +546,7 @@ gst_face_track_reset_stream (GstFaceTrack *self)
   self->frame_index = 0;
   self->warned_draw = FALSE;
   self->warned_track = FALSE;
+  self->warned_rate = FALSE;
   self->face_need_start = self->face_need_caps = self->face_need_segment = TRUE;
   gst_flow_combiner_reset (self->combiner);
   if (self->tracker)
@@ -741,6 +747,30 @@ gst_face_track_set_caps (GstFaceTrack *self, GstCaps *caps)
   }
   if (self->tracker == NULL)
     return FALSE;
+  if (self->init_xy != NULL) {
+    g_autoptr (GError) error = NULL;
+
+    if (!vp_shape_points_fit_frame (self->init_xy, self->n_init, GST_VIDEO_INFO_WIDTH (&info),
+            GST_VIDEO_INFO_HEIGHT (&info), &error)) {
+      g_autofree gchar *path = NULL;
+
+      g_object_get (self, "init-points", &path, NULL);
+      GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
+          ("The init-points of “%s” do not fit this video: %s. Are they for another image size?",
+              path, error->message), (NULL));
+      return FALSE;
+    }
+  }
+  if ((GST_VIDEO_INFO_FPS_N (&info) != 0 && (gst_util_fraction_compare (GST_VIDEO_INFO_FPS_N
+                  (&info), GST_VIDEO_INFO_FPS_D (&info), 1000, 1) > 0
+              || gst_util_fraction_compare (GST_VIDEO_INFO_FPS_N (&info),
+                  GST_VIDEO_INFO_FPS_D (&info), 1, 1) < 0)) && !self->warned_rate) {
+    GST_ELEMENT_WARNING (self, STREAM, FORMAT,
+        ("The video's frame rate %d/%d is outside the face stream's 1 to 1000 frames per second: "
+            "the face stream says 30/1, and its buffers keep the video's timestamps.",
+            GST_VIDEO_INFO_FPS_N (&info), GST_VIDEO_INFO_FPS_D (&info)), (NULL));
+    self->warned_rate = TRUE;
+  }
   self->vinfo = info;
   vp_face_info_clear (&self->face_info);
   self->face_info.n_points = (gint) vp_tracker_n_points (self->tracker);

@@ -37,6 +37,8 @@ struct _GstFaceTrack {
   VpTracker    *tracker;
   VpCvShapeModel *shape_model; /* shared by the elements of the process (READY and up) */
   gchar        *layout_name;  /* what the face caps say */
+  gdouble      *init_xy;      /* the init-points (pixels), checked against each frame size */
+  guint         n_init;
   GstVideoInfo  vinfo;
   gboolean      negotiated;
   VpFaceInfo    face_info;
@@ -44,7 +46,7 @@ struct _GstFaceTrack {
   gchar        *stream_id;
   gboolean      face_need_start, face_need_caps, face_need_segment;
   guint64       frame_index;
-  gboolean      warned_draw, warned_track;
+  gboolean      warned_draw, warned_track, warned_rate;
   gfloat       *points_f, *image_f;
   guint8       *face_payload;
 };

@@ -280,3 +280,18 @@ bad:
   g_array_free (pts, TRUE);
   return NULL;
 }
+
+gboolean
+vp_shape_points_fit_frame (const double *pts, guint n, gint width, gint height, GError **error)
+{
+  for (guint i = 0; i < n; i++) {
+    double x = pts[2 * i], y = pts[2 * i + 1];
+
+    if (!(x >= -0.5 * width && x <= 1.5 * width && y >= -0.5 * height && y <= 1.5 * height)) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "point %u (%.1f, %.1f) lies far outside the %d × %d frame", i, x, y, width, height);
+      return FALSE;
+    }
+  }
+  return TRUE;
+}

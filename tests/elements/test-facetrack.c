@@ -690,6 +690,72 @@ GST_START_TEST (test_errors)
     g_unlink (path);
     g_free (path);
   }
+  /* init-points for another image size (far outside the frame): refused at the
+   * caps, with the file and the point named; a frame rate the face stream cannot
+   * carry: a warning, and the face stream says 30/1 */
+  for (guint c = 0; c < 2; c++) {
+    GstElement *e = gst_element_factory_make ("facetrack", NULL);
+    GstBus *bus = vp_test_attach_bus (e);
+    GstHarness *h;
+    gchar *path = NULL;
+    gint fd = g_file_open_tmp ("vp-points-XXXXXX.txt", &path, NULL);
+    GstMessage *msg;
+
+    fail_unless (fd >= 0);
+    close (fd);
+    fail_unless (g_file_set_contents (path, c == 0 ? "580 487\n620 487\n600 530\n"
+            : "80 87\n120 87\n100 130\n", -1, NULL));
+    g_object_set (e, "init-points", path, "layout", "custom", "cascade", "", "predictor", "",
+        NULL);
+    h = gst_harness_new_with_element (e, "sink", "src");
+    gst_harness_set_src_caps_str (h, c == 0
+        ? "video/x-raw,format=GRAY8,width=256,height=256,framerate=30/1"
+        : "video/x-raw,format=GRAY8,width=256,height=256,framerate=1/2");
+    if (c == 0) {
+      GError *err = vp_test_pop_error (bus);
+
+      fail_unless (err != NULL);
+      fail_unless (strstr (err->message, "do not fit this video: point 0 (580.0, 487.0) lies far "
+              "outside the 256 × 256 frame") != NULL, "%s", err->message);
+      g_error_free (err);
+    } else {
+      GError *err = NULL;
+      GstCaps *caps;
+      gint n = 0, d = 0;
+
+      msg = gst_bus_pop_filtered (bus, GST_MESSAGE_WARNING);
+      fail_unless (msg != NULL);
+      gst_message_parse_warning (msg, &err, NULL);
+      fail_unless (strstr (err->message, "frame rate 1/2 is outside") != NULL, "%s", err->message);
+      g_error_free (err);
+      gst_message_unref (msg);
+      fail_unless (vp_test_pop_error (bus) == NULL);
+      /* the face caps (sent with the first frame) say 30/1 */
+      {
+        GstPad *fp = gst_element_request_pad_simple (e, "face");
+        GstHarness *hf = gst_harness_new_with_element (e, NULL, "face");
+
+        GstBuffer *frame = gst_harness_create_buffer (h, 256 * 256);
+
+        gst_buffer_memset (frame, 0, 128, 256 * 256);
+        gst_harness_push (h, frame);
+        caps = gst_pad_get_current_caps (hf->sinkpad);
+        fail_unless (caps != NULL);
+        fail_unless (gst_structure_get_fraction (gst_caps_get_structure (caps, 0), "framerate",
+                &n, &d));
+        fail_unless (n == 30 && d == 1, "%d/%d", n, d);
+        gst_caps_unref (caps);
+        gst_harness_teardown (hf);
+        gst_object_unref (fp);
+      }
+    }
+    gst_harness_teardown (h);
+    gst_element_set_bus (e, NULL);
+    gst_object_unref (bus);
+    gst_object_unref (e);
+    g_unlink (path);
+    g_free (path);
+  }
   /* layout=custom needs points */
   {
     GstElement *e = gst_element_factory_make ("facetrack", NULL);
