@@ -287,6 +287,8 @@ gst_face_warp_finalize (GObject *object)
 {
   GstFaceWarp *self = GST_FACE_WARP (object);
 
+  vp_caps_refused_clear (&self->refused_caps[0]);
+  vp_caps_refused_clear (&self->refused_caps[1]);
   g_free (self->image_location);
   g_free (self->points_location);
   g_free (self->puppet_location);
@@ -665,6 +667,8 @@ gst_face_warp_stop (GstAggregator *agg)
   self->have_out_info = FALSE;
   self->have_pose = FALSE;
   self->video_fps_n = self->video_fps_d = 0;
+  vp_caps_refused_clear (&self->refused_caps[0]);
+  vp_caps_refused_clear (&self->refused_caps[1]);
   return TRUE;
 }
 
@@ -774,8 +778,15 @@ gst_face_warp_sink_event (GstAggregator *agg, GstAggregatorPad *pad, GstEvent *e
       GstCaps *caps;
 
       gst_event_parse_caps (event, &caps);
+      if (vp_caps_refused_again (&self->refused_caps[is_face ? 0 : 1], caps)) {
+        gst_event_unref (event);   /* said once already */
+        return FALSE;
+      }
       if (is_face) {
-        if (!gst_face_warp_set_face_caps (self, caps)) {
+        gboolean ok = gst_face_warp_set_face_caps (self, caps);
+
+        vp_caps_note (&self->refused_caps[0], caps, ok);
+        if (!ok) {
           gst_event_unref (event);
           return FALSE;
         }
@@ -787,9 +798,11 @@ gst_face_warp_sink_event (GstAggregator *agg, GstAggregatorPad *pad, GstEvent *e
         if (!gst_video_info_from_caps (&info, caps)) {
           GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
               ("The video input's format is not usable."), ("caps %" GST_PTR_FORMAT, caps));
+          vp_caps_note (&self->refused_caps[1], caps, FALSE);
           gst_event_unref (event);
           return FALSE;
         }
+        vp_caps_note (&self->refused_caps[1], caps, TRUE);
         if (info.fps_n != self->video_fps_n || info.fps_d != self->video_fps_d) {
           GstClockTime frame = info.fps_n > 0 && info.fps_d > 0
               ? gst_util_uint64_scale_int (GST_SECOND, info.fps_d, info.fps_n) : 40 * GST_MSECOND;
@@ -1485,8 +1498,9 @@ gst_face_warp_aggregate_still (GstFaceWarp *self)
     return gst_aggregator_pad_is_eos (self->face_pad) ? GST_FLOW_EOS : GST_AGGREGATOR_FLOW_NEED_DATA;
   if (self->image_mesh == NULL || self->source == NULL || self->retarget == NULL) {
     gst_buffer_unref (buf);
-    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
-        ("No output format was negotiated before the face data arrived."), (NULL));
+    if (self->refused_caps[0] == NULL && self->refused_caps[1] == NULL)   /* else said */
+      GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
+          ("No output format was negotiated before the face data arrived."), (NULL));
     return GST_FLOW_NOT_NEGOTIATED;
   }
   gap = GST_BUFFER_FLAG_IS_SET (buf, GST_BUFFER_FLAG_GAP);
@@ -1630,8 +1644,9 @@ gst_face_warp_aggregate_video (GstFaceWarp *self, GstAggregatorPad *video, gbool
         : timeout ? GST_FLOW_OK : GST_AGGREGATOR_FLOW_NEED_DATA;
   if (!self->have_out_info || !self->video_mode) {
     gst_buffer_unref (buf);
-    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
-        ("No output format was negotiated before the video arrived."), (NULL));
+    if (self->refused_caps[0] == NULL && self->refused_caps[1] == NULL)   /* else said */
+      GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
+          ("No output format was negotiated before the video arrived."), (NULL));
     return GST_FLOW_NOT_NEGOTIATED;
   }
   pts = GST_BUFFER_PTS (buf);

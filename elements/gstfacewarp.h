@@ -63,6 +63,7 @@ struct _GstFaceWarp {
   gboolean     video_mode;         /* negotiated for the video pad */
   GstVideoInfo out_info;
   gboolean     have_out_info;
+  GstCaps     *refused_caps[2];    /* [face, video]: vp_caps_note, refused once and said once */
   GstBuffer   *source;             /* the portrait in the output format, image size */
   GstVideoInfo source_info;
   gint         video_fps_n, video_fps_d;

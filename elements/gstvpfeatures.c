@@ -40,6 +40,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "vp-common.h"
+
 GST_DEBUG_CATEGORY_STATIC (gst_vp_features_debug);
 #define GST_CAT_DEFAULT gst_vp_features_debug
 
@@ -170,6 +172,7 @@ gst_vp_features_finalize (GObject *object)
 {
   GstVpFeatures *self = GST_VP_FEATURES (object);
 
+  vp_caps_refused_clear (&self->refused_caps);
   g_clear_pointer (&self->analyser, vp_features_free);
   g_clear_pointer (&self->frame, g_free);
   vp_features_info_clear (&self->out_info);
@@ -462,8 +465,9 @@ gst_vp_features_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
   GstMapInfo map;
 
   if (self->analyser == NULL) {
-    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
-        ("No audio format was negotiated before data arrived."), (NULL));
+    if (self->refused_caps == NULL)   /* else the refusal was the error */
+      GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
+          ("No audio format was negotiated before data arrived."), (NULL));
     gst_buffer_unref (buf);
     return GST_FLOW_NOT_NEGOTIATED;
   }
@@ -520,7 +524,12 @@ gst_vp_features_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gboolean ok;
 
       gst_event_parse_caps (event, &caps);
+      if (vp_caps_refused_again (&self->refused_caps, caps)) {
+        gst_event_unref (event);   /* said once already */
+        return FALSE;
+      }
       ok = gst_vp_features_set_caps (self, caps);
+      vp_caps_note (&self->refused_caps, caps, ok);
       gst_event_unref (event);
       return ok;
     }
@@ -636,6 +645,7 @@ gst_vp_features_change_state (GstElement *element, GstStateChange transition)
 
   switch (transition) {
     case GST_STATE_CHANGE_PAUSED_TO_READY:
+      vp_caps_refused_clear (&self->refused_caps);
       g_clear_pointer (&self->analyser, vp_features_free);
       g_clear_pointer (&self->frame, g_free);
       vp_features_info_clear (&self->out_info);

@@ -32,6 +32,7 @@ struct _GstVpFeatures {
   VpFeatures    *analyser;       /* for in_info's rate; NULL until caps */
   gfloat        *frame;          /* n_dims scratch */
   GstSegment     segment;
+  GstCaps       *refused_caps;  /* vp_caps_note: refused once, not reported again */
   gboolean       running;        /* the analyser has a start time */
   GstClockTime   run_start;      /* PTS of the first sample of the run */
   guint64        run_samples;    /* samples pushed in this run */

@@ -159,6 +159,7 @@ gst_vp_geodesic_finalize (GObject *object)
 {
   GstVpGeodesic *self = GST_VP_GEODESIC (object);
 
+  vp_caps_refused_clear (&self->refused_caps);
   g_free (self->puppet_location);
   vp_face_info_clear (&self->out_info);
   G_OBJECT_CLASS (parent_class)->finalize (object);
@@ -272,6 +273,7 @@ gst_vp_geodesic_change_state (GstElement *element, GstStateChange transition)
 
   switch (transition) {
     case GST_STATE_CHANGE_PAUSED_TO_READY:
+      vp_caps_refused_clear (&self->refused_caps);
       g_clear_pointer (&self->synth, vp_synthesizer_free);
       self->negotiated = FALSE;
       break;
@@ -390,7 +392,8 @@ gst_vp_geodesic_set_caps (GstVpGeodesic *self, GstCaps *caps)
   out_caps = gst_vp_geodesic_fixate_src_caps (self);
   if (out_caps == NULL || !vp_face_info_from_caps (&self->out_info, out_caps)) {
     GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
-        ("Downstream does not accept %u-point faces in the \"%s\" layout.", pp->n_points,
+        ("Downstream does not accept %u-point faces in the \"%s\" layout at any frame rate "
+            "(check the caps after vpgeodesic: layout, n-points, framerate).", pp->n_points,
             pp->layout), (NULL));
     return FALSE;
   }
@@ -543,8 +546,9 @@ gst_vp_geodesic_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
   g_autoptr (GError) error = NULL;
 
   if (!self->negotiated || self->synth == NULL) {
-    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
-        ("No facial state format was negotiated before data arrived."), (NULL));
+    if (self->refused_caps == NULL)   /* else the refusal was the error */
+      GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
+          ("No facial state format was negotiated before data arrived."), (NULL));
     gst_buffer_unref (buf);
     return GST_FLOW_NOT_NEGOTIATED;
   }
@@ -647,7 +651,12 @@ gst_vp_geodesic_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gboolean ok;
 
       gst_event_parse_caps (event, &caps);
+      if (vp_caps_refused_again (&self->refused_caps, caps)) {
+        gst_event_unref (event);   /* said once already */
+        return FALSE;
+      }
       ok = gst_vp_geodesic_set_caps (self, caps);
+      vp_caps_note (&self->refused_caps, caps, ok);
       gst_event_unref (event);
       return ok;
     }

@@ -50,6 +50,7 @@
 #include <string.h>
 
 #include "train/vp-train.h"
+#include "vp-common.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_vp_train_debug);
 #define GST_CAT_DEFAULT gst_vp_train_debug
@@ -247,6 +248,7 @@ stream_reset (GstVpTrainStream *s)
   s->base_pts = GST_CLOCK_TIME_NONE;
   s->base_frames = 0;
   s->eos = FALSE;
+  vp_caps_refused_clear (&s->refused_caps);
 }
 
 static void
@@ -258,6 +260,7 @@ stream_clear (GstVpTrainStream *s)
   g_array_unref (s->data);
   if (s->pose)
     g_array_unref (s->pose);
+  vp_caps_refused_clear (&s->refused_caps);
 }
 
 static void
@@ -900,7 +903,12 @@ gst_vp_train_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gboolean ok;
 
       gst_event_parse_caps (event, &caps);
+      if (vp_caps_refused_again (&s->refused_caps, caps)) {
+        gst_event_unref (event);   /* said once already */
+        return FALSE;
+      }
       ok = gst_vp_train_set_caps (self, pad, caps);
+      vp_caps_note (&s->refused_caps, caps, ok);
       if (!ok)
         g_atomic_int_set (&self->input_failed, 1);
       gst_event_unref (event);

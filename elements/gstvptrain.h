@@ -33,6 +33,7 @@ typedef struct {
   GstClockTime base_pts;  /* PTS of the last timestamped buffer */
   guint64      base_frames;
   gboolean     eos;
+  GstCaps     *refused_caps;  /* vp_caps_note: refused once, not reported again */
 } GstVpTrainStream;
 
 struct _GstVpTrain {

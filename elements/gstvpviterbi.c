@@ -183,6 +183,7 @@ gst_vp_viterbi_finalize (GObject *object)
 {
   GstVpViterbi *self = GST_VP_VITERBI (object);
 
+  vp_caps_refused_clear (&self->refused_caps);
   g_free (self->puppet_location);
   g_array_unref (self->pending_pts);
   vp_features_info_clear (&self->in_info);
@@ -347,6 +348,7 @@ gst_vp_viterbi_change_state (GstElement *element, GstStateChange transition)
 
   switch (transition) {
     case GST_STATE_CHANGE_PAUSED_TO_READY:
+      vp_caps_refused_clear (&self->refused_caps);
       g_clear_pointer (&self->analyzer, vp_analyzer_free);
       self->negotiated = FALSE;
       break;
@@ -574,8 +576,9 @@ gst_vp_viterbi_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
   gsize frame_size, n_frames;
 
   if (!self->negotiated || self->analyzer == NULL) {
-    GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
-        ("No voice feature format was negotiated before data arrived."), (NULL));
+    if (self->refused_caps == NULL)   /* else the refusal was the error */
+      GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
+          ("No voice feature format was negotiated before data arrived."), (NULL));
     gst_buffer_unref (buf);
     return GST_FLOW_NOT_NEGOTIATED;
   }
@@ -668,7 +671,12 @@ gst_vp_viterbi_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gboolean ok;
 
       gst_event_parse_caps (event, &caps);
+      if (vp_caps_refused_again (&self->refused_caps, caps)) {
+        gst_event_unref (event);   /* said once already */
+        return FALSE;
+      }
       ok = gst_vp_viterbi_set_caps (self, caps);
+      vp_caps_note (&self->refused_caps, caps, ok);
       gst_event_unref (event);
       return ok;
     }

@@ -58,3 +58,21 @@ vp_event_is_utterance_end (GstEvent *event)
   return GST_EVENT_TYPE (event) == GST_EVENT_CUSTOM_DOWNSTREAM
       && gst_event_has_name (event, VP_EVENT_UTTERANCE_END);
 }
+
+gboolean
+vp_caps_refused_again (GstCaps *const *refused, GstCaps *caps)
+{
+  return *refused != NULL && gst_caps_is_equal (*refused, caps);
+}
+
+void
+vp_caps_note (GstCaps **refused, GstCaps *caps, gboolean ok)
+{
+  gst_caps_replace (refused, ok ? NULL : caps);
+}
+
+void
+vp_caps_refused_clear (GstCaps **refused)
+{
+  gst_caps_replace (refused, NULL);
+}

@@ -726,7 +726,8 @@ harness_done (GstHarness *h, GstBus *bus)
 }
 
 /* Pushes caps (as a sticky event, after stream-start); the element must post
- * the NEGOTIATION error, then refuse data with NOT_NEGOTIATED. */
+ * the NEGOTIATION error, then refuse data with NOT_NEGOTIATED, and not post
+ * the error again as the refused caps are offered with each buffer. */
 static gchar *
 refuse_caps (const gchar *launch, const gchar *caps_str, gsize frame_bytes, const gchar *needle)
 {
@@ -744,8 +745,14 @@ refuse_caps (const gchar *launch, const gchar *caps_str, gsize frame_bytes, cons
   msg = vp_rel_expect_error (bus, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION, needle);
   gst_segment_init (&seg, GST_FORMAT_TIME);
   gst_harness_push_event (h, gst_event_new_segment (&seg));
-  fail_unless_equals_int (gst_harness_push (h, gst_buffer_new_memdup (zeros, frame_bytes)),
-      GST_FLOW_NOT_NEGOTIATED);
+  for (guint k = 0; k < 3; k++)
+    fail_unless_equals_int (gst_harness_push (h, gst_buffer_new_memdup (zeros, frame_bytes)),
+        GST_FLOW_NOT_NEGOTIATED);
+  {
+    GstMessage *again = gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR);
+
+    fail_unless (again == NULL, "%s: the error was posted again", launch);
+  }
   harness_done (h, bus);
   return msg;
 }
@@ -815,7 +822,7 @@ GST_START_TEST (test_face_layout_mismatch)
     gst_harness_push_event (h, gst_event_new_caps (caps));
     gst_caps_unref (caps);
     msg = vp_rel_expect_error (bus, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION,
-        "Downstream does not accept 68-point faces in the \"ibug68\" layout.");
+        "Downstream does not accept 68-point faces in the \"ibug68\" layout at any frame rate");
     g_print ("  %-30s %s\n", sinks[i], msg);
     harness_done (h, bus);
   }
