@@ -471,6 +471,7 @@ gst_vp_features_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     gst_buffer_unref (buf);
     return GST_FLOW_NOT_NEGOTIATED;
   }
+  vp_check_reconfigure (GST_ELEMENT (self), self->srcpad, &self->warned_reconfigure);
   if (!gst_buffer_map (buf, &map, GST_MAP_READ)) {
     GST_ELEMENT_ERROR (self, RESOURCE, READ, ("Could not read an input buffer."), (NULL));
     gst_buffer_unref (buf);
@@ -646,6 +647,7 @@ gst_vp_features_change_state (GstElement *element, GstStateChange transition)
   switch (transition) {
     case GST_STATE_CHANGE_PAUSED_TO_READY:
       vp_caps_refused_clear (&self->refused_caps);
+      self->warned_reconfigure = FALSE;
       g_clear_pointer (&self->analyser, vp_features_free);
       g_clear_pointer (&self->frame, g_free);
       vp_features_info_clear (&self->out_info);

@@ -33,6 +33,7 @@ struct _GstVpFeatures {
   gfloat        *frame;          /* n_dims scratch */
   GstSegment     segment;
   GstCaps       *refused_caps;  /* vp_caps_note: refused once, not reported again */
+  gboolean       warned_reconfigure;  /* vp_check_reconfigure */
   gboolean       running;        /* the analyser has a start time */
   GstClockTime   run_start;      /* PTS of the first sample of the run */
   guint64        run_samples;    /* samples pushed in this run */

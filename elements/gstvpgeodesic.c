@@ -274,6 +274,7 @@ gst_vp_geodesic_change_state (GstElement *element, GstStateChange transition)
   switch (transition) {
     case GST_STATE_CHANGE_PAUSED_TO_READY:
       vp_caps_refused_clear (&self->refused_caps);
+      self->warned_reconfigure = FALSE;
       g_clear_pointer (&self->synth, vp_synthesizer_free);
       self->negotiated = FALSE;
       break;
@@ -552,6 +553,7 @@ gst_vp_geodesic_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     gst_buffer_unref (buf);
     return GST_FLOW_NOT_NEGOTIATED;
   }
+  vp_check_reconfigure (GST_ELEMENT (self), self->srcpad, &self->warned_reconfigure);
   frame_size = vp_states_info_frame_size (&self->in_info);
   state_bytes = (gsize) self->in_info.n_parts * sizeof (guint32);
   frame_dur = gst_util_uint64_scale (GST_SECOND, self->in_info.fps_d, self->in_info.fps_n);

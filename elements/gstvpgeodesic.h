@@ -33,6 +33,7 @@ struct _GstVpGeodesic {
   guint          lag;               /* output frames, or VP_DECODER_WHOLE */
   GstSegment     segment;
   GstCaps       *refused_caps;  /* vp_caps_note: refused once, not reported again */
+  gboolean       warned_reconfigure;  /* vp_check_reconfigure */
   gboolean       in_utterance;
   GstClockTime   utt_pts;           /* PTS of the current utterance's first frame */
   guint64        utt_index;         /* output index of the utterance's first frame */

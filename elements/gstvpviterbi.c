@@ -349,6 +349,7 @@ gst_vp_viterbi_change_state (GstElement *element, GstStateChange transition)
   switch (transition) {
     case GST_STATE_CHANGE_PAUSED_TO_READY:
       vp_caps_refused_clear (&self->refused_caps);
+      self->warned_reconfigure = FALSE;
       g_clear_pointer (&self->analyzer, vp_analyzer_free);
       self->negotiated = FALSE;
       break;
@@ -582,6 +583,7 @@ gst_vp_viterbi_chain (GstPad *pad, GstObject *parent, GstBuffer *buf)
     gst_buffer_unref (buf);
     return GST_FLOW_NOT_NEGOTIATED;
   }
+  vp_check_reconfigure (GST_ELEMENT (self), self->srcpad, &self->warned_reconfigure);
   if (GST_BUFFER_FLAG_IS_SET (buf, GST_BUFFER_FLAG_DISCONT))
     self->discont = TRUE;
 

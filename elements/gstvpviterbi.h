@@ -41,6 +41,7 @@ struct _GstVpViterbi {
   guint          lag;            /* frames; VP_DECODER_WHOLE in segment mode */
   GstSegment     segment;
   GstCaps       *refused_caps;  /* vp_caps_note: refused once, not reported again */
+  gboolean       warned_reconfigure;  /* vp_check_reconfigure */
   gboolean       need_segment;
   GArray        *pending_pts;    /* GstClockTime of frames pushed but not decided */
   guint          pending_head;

@@ -76,3 +76,20 @@ vp_caps_refused_clear (GstCaps **refused)
 {
   gst_caps_replace (refused, NULL);
 }
+
+void
+vp_check_reconfigure (GstElement *element, GstPad *srcpad, gboolean *warned)
+{
+  g_autoptr (GstCaps) current = NULL;
+
+  if (!gst_pad_check_reconfigure (srcpad) || *warned)
+    return;
+  current = gst_pad_get_current_caps (srcpad);
+  if (current != NULL && !gst_pad_peer_query_accept_caps (srcpad, current)) {
+    GST_ELEMENT_WARNING (element, CORE, NEGOTIATION,
+        ("Downstream asked for another format while the stream runs; %s keeps its output "
+            "format for the whole stream (set the caps before it starts).",
+            GST_ELEMENT_NAME (element)), ("current caps %" GST_PTR_FORMAT, current));
+    *warned = TRUE;
+  }
+}

@@ -32,6 +32,12 @@ gboolean vp_event_is_utterance_end (GstEvent *event);
  * vp_caps_refused_again: TRUE when caps are the ones refused before.
  * vp_caps_note: remembers caps when ok is FALSE, forgets them when TRUE.
  * vp_caps_refused_clear: at a state change to READY. */
+/* Called before each output buffer: when downstream asked to renegotiate
+ * (a reconfigure event, e.g. a capsfilter's caps changed while playing) and
+ * no longer accepts srcpad's current caps, warns once (*warned) that the
+ * element keeps its output format for the whole stream. */
+void vp_check_reconfigure (GstElement *element, GstPad *srcpad, gboolean *warned);
+
 gboolean vp_caps_refused_again (GstCaps *const *refused, GstCaps *caps);
 void vp_caps_note (GstCaps **refused, GstCaps *caps, gboolean ok);
 void vp_caps_refused_clear (GstCaps **refused);

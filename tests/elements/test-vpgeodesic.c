@@ -489,6 +489,54 @@ GST_START_TEST (test_utterance_end_keeps_face_continuous)
 }
 GST_END_TEST;
 
+/* Downstream asks for another frame rate while the stream runs (a
+ * reconfigure, as a capsfilter whose caps change): vpgeodesic keeps its
+ * format, and says so once, instead of streaming under caps downstream no
+ * longer accepts without a word. */
+GST_START_TEST (test_reconfigure_mid_stream_warns)
+{
+  GstElement *e = gst_element_factory_make ("vpgeodesic", NULL);
+  g_autoptr (VpPuppet) pp = builtin ();
+  g_autofree guint *path = sample_path (pp, 40, 4);
+  GstHarness *h;
+  GstBus *bus;
+  GstMessage *msg;
+  guint warnings = 0;
+
+  g_object_set (e, "puppet", "builtin", "latency", 100, NULL);
+  h = gst_harness_new_with_element (e, "sink", "src");
+  bus = vp_test_attach_bus (e);
+  gst_harness_set_sink_caps_str (h, "application/x-vp-face,framerate=30000/1001");
+  gst_harness_set_src_caps_str (h, STATE_CAPS);
+  for (guint t = 0; t < 40; t++) {
+    guint32 st = path[t];
+    GstBuffer *buf = gst_buffer_new_memdup (&st, sizeof st);
+
+    if (t == 20)   /* downstream now wants 60/1 */
+      gst_harness_set_sink_caps_str (h, "application/x-vp-face,framerate=60/1");
+    GST_BUFFER_PTS (buf) = vp_frame_to_time (t, FPS_N, FPS_D);
+    GST_BUFFER_DURATION (buf) = vp_frame_duration (t, FPS_N, FPS_D);
+    fail_unless_equals_int (gst_harness_push (h, buf), GST_FLOW_OK);
+    if (t == 19)
+      fail_unless (gst_bus_pop_filtered (bus, GST_MESSAGE_WARNING) == NULL);
+  }
+  while ((msg = gst_bus_pop_filtered (bus, GST_MESSAGE_WARNING)) != NULL) {
+    GError *err = NULL;
+
+    gst_message_parse_warning (msg, &err, NULL);
+    fail_unless (strstr (err->message, "keeps its output format") != NULL, "%s", err->message);
+    g_error_free (err);
+    gst_message_unref (msg);
+    warnings++;
+  }
+  fail_unless_equals_int (warnings, 1);
+  gst_element_set_bus (e, NULL);
+  gst_object_unref (bus);
+  gst_object_unref (e);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
 static Suite *
 vpgeodesic_suite (void)
 {
@@ -507,6 +555,7 @@ vpgeodesic_suite (void)
   tcase_add_test (tc, test_guide_of_another_puppet_fails);
   tcase_add_test (tc, test_bad_state_index_is_an_error);
   tcase_add_test (tc, test_eos_without_data);
+  tcase_add_test (tc, test_reconfigure_mid_stream_warns);
   tcase_add_test (tc, test_utterance_end_keeps_face_continuous);
   return s;
 }
