@@ -53,6 +53,7 @@
 
 #include "face/vp-layout.h"
 #include "face/vp-shape.h"
+#include "vp-common.h"
 #include "vp-face-meta.h"
 
 GST_DEBUG_CATEGORY_STATIC (gst_face_track_debug);
@@ -320,6 +321,7 @@ gst_face_track_finalize (GObject *object)
   g_free (self->layout);
   g_free (self->layout_name);
   g_free (self->init_xy);
+  vp_caps_refused_clear (&self->refused_caps);
   g_free (self->stream_id);
   g_free (self->points_f);
   g_free (self->image_f);
@@ -547,6 +549,8 @@ gst_face_track_reset_stream (GstFaceTrack *self)
   self->warned_draw = FALSE;
   self->warned_track = FALSE;
   self->warned_rate = FALSE;
+  self->init_checked = FALSE;
+  vp_caps_refused_clear (&self->refused_caps);
   self->face_need_start = self->face_need_caps = self->face_need_segment = TRUE;
   gst_flow_combiner_reset (self->combiner);
   if (self->tracker)
@@ -747,7 +751,9 @@ gst_face_track_set_caps (GstFaceTrack *self, GstCaps *caps)
   }
   if (self->tracker == NULL)
     return FALSE;
-  if (self->init_xy != NULL) {
+  if (self->init_xy != NULL && !self->init_checked) {
+    /* the first frame's points, against the first frame's size (a later size
+     * change does not matter: they are used once) */
     g_autoptr (GError) error = NULL;
 
     if (!vp_shape_points_fit_frame (self->init_xy, self->n_init, GST_VIDEO_INFO_WIDTH (&info),
@@ -760,6 +766,7 @@ gst_face_track_set_caps (GstFaceTrack *self, GstCaps *caps)
               path, error->message), (NULL));
       return FALSE;
     }
+    self->init_checked = TRUE;
   }
   if ((GST_VIDEO_INFO_FPS_N (&info) != 0 && (gst_util_fraction_compare (GST_VIDEO_INFO_FPS_N
                   (&info), GST_VIDEO_INFO_FPS_D (&info), 1000, 1) > 0
@@ -1151,7 +1158,12 @@ gst_face_track_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gboolean ok;
 
       gst_event_parse_caps (event, &caps);
+      if (vp_caps_refused_again (&self->refused_caps, caps, self->srcpad)) {
+        gst_event_unref (event);   /* said once already */
+        return FALSE;
+      }
       ok = gst_face_track_set_caps (self, caps);
+      vp_caps_note (&self->refused_caps, caps, ok, self->srcpad);
       gst_event_unref (event);
       return ok;
     }

@@ -37,8 +37,10 @@ struct _GstFaceTrack {
   VpTracker    *tracker;
   VpCvShapeModel *shape_model; /* shared by the elements of the process (READY and up) */
   gchar        *layout_name;  /* what the face caps say */
-  gdouble      *init_xy;      /* the init-points (pixels), checked against each frame size */
+  gdouble      *init_xy;      /* the init-points (pixels), checked against the first frame size */
   guint         n_init;
+  gboolean      init_checked;
+  GstCaps      *refused_caps; /* vp_caps_note: refused once, not reported again */
   GstVideoInfo  vinfo;
   gboolean      negotiated;
   VpFaceInfo    face_info;

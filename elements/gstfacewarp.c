@@ -778,14 +778,15 @@ gst_face_warp_sink_event (GstAggregator *agg, GstAggregatorPad *pad, GstEvent *e
       GstCaps *caps;
 
       gst_event_parse_caps (event, &caps);
-      if (vp_caps_refused_again (&self->refused_caps[is_face ? 0 : 1], caps)) {
+      if (vp_caps_refused_again (&self->refused_caps[is_face ? 0 : 1], caps,
+              GST_AGGREGATOR_SRC_PAD (agg))) {
         gst_event_unref (event);   /* said once already */
         return FALSE;
       }
       if (is_face) {
         gboolean ok = gst_face_warp_set_face_caps (self, caps);
 
-        vp_caps_note (&self->refused_caps[0], caps, ok);
+        vp_caps_note (&self->refused_caps[0], caps, ok, GST_AGGREGATOR_SRC_PAD (agg));
         if (!ok) {
           gst_event_unref (event);
           return FALSE;
@@ -798,11 +799,11 @@ gst_face_warp_sink_event (GstAggregator *agg, GstAggregatorPad *pad, GstEvent *e
         if (!gst_video_info_from_caps (&info, caps)) {
           GST_ELEMENT_ERROR (self, CORE, NEGOTIATION,
               ("The video input's format is not usable."), ("caps %" GST_PTR_FORMAT, caps));
-          vp_caps_note (&self->refused_caps[1], caps, FALSE);
+          vp_caps_note (&self->refused_caps[1], caps, FALSE, GST_AGGREGATOR_SRC_PAD (agg));
           gst_event_unref (event);
           return FALSE;
         }
-        vp_caps_note (&self->refused_caps[1], caps, TRUE);
+        vp_caps_note (&self->refused_caps[1], caps, TRUE, NULL);
         if (info.fps_n != self->video_fps_n || info.fps_d != self->video_fps_d) {
           GstClockTime frame = info.fps_n > 0 && info.fps_d > 0
               ? gst_util_uint64_scale_int (GST_SECOND, info.fps_d, info.fps_n) : 40 * GST_MSECOND;

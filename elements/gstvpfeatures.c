@@ -525,12 +525,12 @@ gst_vp_features_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gboolean ok;
 
       gst_event_parse_caps (event, &caps);
-      if (vp_caps_refused_again (&self->refused_caps, caps)) {
+      if (vp_caps_refused_again (&self->refused_caps, caps, self->srcpad)) {
         gst_event_unref (event);   /* said once already */
         return FALSE;
       }
       ok = gst_vp_features_set_caps (self, caps);
-      vp_caps_note (&self->refused_caps, caps, ok);
+      vp_caps_note (&self->refused_caps, caps, ok, self->srcpad);
       gst_event_unref (event);
       return ok;
     }
@@ -556,6 +556,8 @@ gst_vp_features_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gst_event_unref (event);
       return TRUE;
     case GST_EVENT_EOS:
+    case GST_EVENT_SEGMENT_DONE:
+      /* the end of the stream or of a segment seek's segment: the last frames first */
       gst_vp_features_finish_run (self);
       return gst_pad_push_event (self->srcpad, event);
     case GST_EVENT_FLUSH_STOP:

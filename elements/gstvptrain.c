@@ -903,12 +903,15 @@ gst_vp_train_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gboolean ok;
 
       gst_event_parse_caps (event, &caps);
-      if (vp_caps_refused_again (&s->refused_caps, caps)) {
+      if (vp_caps_refused_again (&s->refused_caps, caps, NULL)) {
         gst_event_unref (event);   /* said once already */
         return FALSE;
       }
       ok = gst_vp_train_set_caps (self, pad, caps);
-      vp_caps_note (&s->refused_caps, caps, ok);
+      vp_caps_note (&s->refused_caps, caps, ok, NULL);
+      if (ok)   /* the other pad's caps may have been refused against these */
+        vp_caps_refused_clear (s == &self->face ? &self->voice.refused_caps
+            : &self->face.refused_caps);
       if (!ok)
         g_atomic_int_set (&self->input_failed, 1);
       gst_event_unref (event);

@@ -673,12 +673,12 @@ gst_vp_viterbi_sink_event (GstPad *pad, GstObject *parent, GstEvent *event)
       gboolean ok;
 
       gst_event_parse_caps (event, &caps);
-      if (vp_caps_refused_again (&self->refused_caps, caps)) {
+      if (vp_caps_refused_again (&self->refused_caps, caps, self->srcpad)) {
         gst_event_unref (event);   /* said once already */
         return FALSE;
       }
       ok = gst_vp_viterbi_set_caps (self, caps);
-      vp_caps_note (&self->refused_caps, caps, ok);
+      vp_caps_note (&self->refused_caps, caps, ok, self->srcpad);
       gst_event_unref (event);
       return ok;
     }

@@ -60,15 +60,20 @@ vp_event_is_utterance_end (GstEvent *event)
 }
 
 gboolean
-vp_caps_refused_again (GstCaps *const *refused, GstCaps *caps)
+vp_caps_refused_again (GstCaps **refused, GstCaps *caps, GstPad *srcpad)
 {
+  if (*refused != NULL && srcpad != NULL && gst_pad_needs_reconfigure (srcpad))
+    gst_caps_replace (refused, NULL);   /* downstream changed: try again */
   return *refused != NULL && gst_caps_is_equal (*refused, caps);
 }
 
 void
-vp_caps_note (GstCaps **refused, GstCaps *caps, gboolean ok)
+vp_caps_note (GstCaps **refused, GstCaps *caps, gboolean ok, GstPad *srcpad)
 {
   gst_caps_replace (refused, ok ? NULL : caps);
+  /* a reconfigure from before the refusal is spent: only a later one retries */
+  if (!ok && srcpad != NULL)
+    gst_pad_check_reconfigure (srcpad);
 }
 
 void

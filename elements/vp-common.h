@@ -26,20 +26,23 @@ void vp_element_post_puppet_error (GstElement *element, const gchar *location,
 GstEvent *vp_event_new_utterance_end (void);
 gboolean vp_event_is_utterance_end (GstEvent *event);
 
-/* Caps a sink pad refused with an error message. GStreamer offers a refused
- * sticky caps event again with every later buffer: the same caps are then
- * refused without posting the error again (one failure, one message).
- * vp_caps_refused_again: TRUE when caps are the ones refused before.
- * vp_caps_note: remembers caps when ok is FALSE, forgets them when TRUE.
- * vp_caps_refused_clear: at a state change to READY. */
 /* Called before each output buffer: when downstream asked to renegotiate
  * (a reconfigure event, e.g. a capsfilter's caps changed while playing) and
  * no longer accepts srcpad's current caps, warns once (*warned) that the
  * element keeps its output format for the whole stream. */
 void vp_check_reconfigure (GstElement *element, GstPad *srcpad, gboolean *warned);
 
-gboolean vp_caps_refused_again (GstCaps *const *refused, GstCaps *caps);
-void vp_caps_note (GstCaps **refused, GstCaps *caps, gboolean ok);
+/* Caps a sink pad refused with an error message. GStreamer offers a refused
+ * sticky caps event again with every later buffer: the same caps are then
+ * refused without posting the error again (one failure, one message).
+ * vp_caps_refused_again: TRUE when caps are the ones refused before, and
+ * downstream has not asked to renegotiate since (srcpad, may be NULL: a
+ * reconfigure there forgets the refusal, for refusals that depend on what
+ * downstream accepts).
+ * vp_caps_note: remembers caps when ok is FALSE, forgets them when TRUE.
+ * vp_caps_refused_clear: at a state change to READY. */
+gboolean vp_caps_refused_again (GstCaps **refused, GstCaps *caps, GstPad *srcpad);
+void vp_caps_note (GstCaps **refused, GstCaps *caps, gboolean ok, GstPad *srcpad);
 void vp_caps_refused_clear (GstCaps **refused);
 
 G_END_DECLS

@@ -307,6 +307,7 @@ cmd_export (int argc, char **argv)
   g_auto (GStrv) outputs = NULL;
   g_autofree gchar *format = NULL, *states_out = NULL, *from_states = NULL, *rate = NULL;
   g_autofree gchar *neutral = NULL;
+  g_autoptr (VpBlendRef) bref = NULL;   /* the blendshapes' neutral face */
   g_autofree gchar *expression = NULL, *coords = NULL, *image_size = NULL, *cue_map = NULL;
   g_autofree gchar *shapes = NULL, *cues_from = NULL;
   gdouble exaggeration = 1.0, expr_weight = 1.0, min_cue = 0.05, guide_weight = -1;
@@ -428,6 +429,15 @@ cmd_export (int argc, char **argv)
   puppet = vp_cli_load_puppet (cmd, argv[1]);
   if (puppet == NULL)
     return VP_EXIT_FAILURE;
+  /* the blendshapes' neutral face before the synthesis: a bad --neutral stops at once */
+  for (guint i = 0; i < n_out && bref == NULL; i++)
+    if (fmts[i] == FMT_BLENDSHAPES) {
+      bref = neutral ? vp_cli_neutral_face (neutral, puppet->point_ids, puppet->n_points, &error)
+          : vp_blend_ref_new_from_puppet (puppet, &error);
+      if (bref == NULL)
+        return vp_cli_fail (cmd, neutral ? "--neutral %s: %s" : "no blendshapes from %s: %s",
+            neutral ? neutral : argv[1], error->message);
+    }
   state_shapes = g_new0 (VpMouthShape, vp_puppet_total_states (puppet));
   vp_puppet_state_shapes (puppet, &rules, NULL, state_shapes);
   if (cue_map != NULL && !vp_cue_map_parse (puppet, cue_map, state_shapes, &error))
@@ -488,7 +498,8 @@ cmd_export (int argc, char **argv)
     cues = vp_mouth_cues_from_states (syn.states, puppet, state_shapes, min_cue);
 
   rc = VP_EXIT_OK;
-  for (guint i = 0; i < n_out + (states_out ? 1 : 0) && rc == VP_EXIT_OK; i++) {
+  /* every output is written even when another fails */
+  for (guint i = 0; i < n_out + (states_out ? 1 : 0); i++) {
     const char *path = i < n_out ? outputs[i] : states_out;
     ExportFormat fmt = i < n_out ? fmts[i] : FMT_STATES;
     g_autofree gchar *part = NULL;
@@ -497,7 +508,7 @@ cmd_export (int argc, char **argv)
 
     if (out == NULL) {
       rc = VP_EXIT_FAILURE;
-      break;
+      continue;
     }
     switch (fmt) {
       case FMT_CSV: ok = vp_face_track_write_csv (syn.face, out, &wopts, &error); break;
@@ -507,15 +518,9 @@ cmd_export (int argc, char **argv)
         ok = vp_mouth_cues_write_json (cues, from_states ? from_states : argv[2], out, &error);
         break;
       case FMT_STATES: ok = vp_state_track_write_tsv (syn.states, puppet, out, &error); break;
-      case FMT_BLENDSHAPES:{
-        /* the neutral face and the mouth at rest from --neutral, else from the puppet's states */
-        g_autoptr (VpBlendRef) ref = neutral
-            ? vp_cli_neutral_face (neutral, puppet->point_ids, puppet->n_points, &error)
-            : vp_blend_ref_new_from_puppet (puppet, &error);
-
-        ok = ref != NULL && vp_face_track_write_blendshapes_csv (syn.face, ref, out, &error);
+      case FMT_BLENDSHAPES:
+        ok = vp_face_track_write_blendshapes_csv (syn.face, bref, out, &error);
         break;
-      }
     }
     if (!ok && error != NULL && !ferror (out))   /* not a write error: close_output tells those */
       vp_cli_fail (cmd, "cannot write %s: %s", path, error->message);

@@ -862,6 +862,7 @@ cmd_track (int argc, char **argv)
   VpTrackWriteOptions wopts;
   VpCliFaceSink fs = { 0 };
   VpCliRun run = { 0 };
+  g_autoptr (VpBlendRef) bref = NULL;   /* the blendshapes' neutral face */
   GstElement *pipeline, *sink, *trk;
   GString *desc, *track;
   guint n_out;
@@ -880,7 +881,8 @@ cmd_track (int argc, char **argv)
   if (!vp_cli_parse (ctx, cmd, &argc, &argv))
     return VP_EXIT_USAGE;
   if (landmarks == NULL && argc != 2)
-    return vp_cli_usage_error (cmd, argc < 2 ? "give the video to track" : "too many arguments");
+    return vp_cli_usage_error (cmd, argc < 2 ? "give the video to track (or --landmarks CSV)"
+        : "too many arguments");
   if (landmarks != NULL && argc != 1)
     return vp_cli_usage_error (cmd, "--landmarks replaces the video: give no video");
   if (landmarks != NULL && (draw || layout || init_points || max_zoom))
@@ -910,11 +912,27 @@ cmd_track (int argc, char **argv)
     return VP_EXIT_USAGE;
   if (!max_zoom_valid (cmd, max_zoom))
     return VP_EXIT_USAGE;
+  if (blendshapes && landmarks == NULL) {
+    /* the layout and a --neutral face are checked before the video is tracked */
+    guint ids[VP_IBUG68_N_POINTS], n = vp_layout_subset (layout ? layout : "ibug68", ids);
+
+    if (n == 0 || !vp_blendshapes_layout_ok (ids, n, &error))
+      return vp_cli_usage_error (cmd, "blendshapes (.arkit.csv) need an iBUG-68 layout: %s",
+          n == 0 ? "custom points are not one" : error->message);
+    if (neutral != NULL && (bref = vp_cli_neutral_face (neutral, ids, n, &error)) == NULL)
+      return vp_cli_fail (cmd, "--neutral %s: %s", neutral, error->message);
+  }
   if (landmarks != NULL) {
     g_autofree gchar *text = vp_cli_read_text (landmarks, "a landmark file", &error);
 
     if (text == NULL || (fs.track = vp_face_track_read_csv (text, landmarks, 0, 1, &error)) == NULL)
       return vp_cli_fail (cmd, "%s", error->message);
+    if (blendshapes && neutral != NULL
+        && (bref = vp_cli_neutral_face (neutral, fs.track->point_ids, fs.track->n_points,
+                &error)) == NULL) {
+      g_clear_pointer (&fs.track, vp_face_track_free);
+      return vp_cli_fail (cmd, "--neutral %s: %s", neutral, error->message);
+    }
     g_mutex_init (&fs.lock);   /* cleared at the end, as the sink's */
     rc = VP_EXIT_OK;
     goto write;
@@ -966,22 +984,30 @@ cmd_track (int argc, char **argv)
   if (draw != NULL)
     rc = vp_cli_output_end (cmd, partial, draw, rc);
 write:
-  for (guint i = 0; i < n_out && rc == VP_EXIT_OK; i++) {
+  /* without --neutral, the blendshapes' neutral face is this video's own */
+  if (rc == VP_EXIT_OK && blendshapes && bref == NULL
+      && (bref = vp_blend_ref_new_from_track (fs.track, &error)) == NULL) {
+    vp_cli_fail (cmd, "no blendshapes from %s: %s", landmarks ? landmarks : argv[1],
+        error->message);
+    g_clear_error (&error);
+  }
+  /* after a good run, every output is written even when another fails */
+  for (guint i = 0, run_ok = rc == VP_EXIT_OK; i < n_out && run_ok; i++) {
     g_autofree gchar *part = NULL;
-    FILE *out = vp_cli_open_output (cmd, outputs[i], &part);
+    gboolean bs = g_str_equal (vp_cli_extension (outputs[i]), "blendshapes.csv");
+    FILE *out;
     gboolean ok;
 
-    if (out == NULL) {
+    if (bs && bref == NULL) {   /* said above */
       rc = VP_EXIT_FAILURE;
-      break;
+      continue;
     }
-    if (g_str_equal (vp_cli_extension (outputs[i]), "blendshapes.csv")) {
-      /* the neutral face and the mouth at rest from --neutral, else this video's own frames */
-      g_autoptr (VpBlendRef) ref = neutral
-          ? vp_cli_neutral_face (neutral, fs.track->point_ids, fs.track->n_points, &error)
-          : vp_blend_ref_new_from_track (fs.track, &error);
-
-      ok = ref != NULL && vp_face_track_write_blendshapes_csv (fs.track, ref, out, &error);
+    if ((out = vp_cli_open_output (cmd, outputs[i], &part)) == NULL) {
+      rc = VP_EXIT_FAILURE;
+      continue;
+    }
+    if (bs) {
+      ok = vp_face_track_write_blendshapes_csv (fs.track, bref, out, &error);
     } else if (g_str_equal (vp_cli_extension (outputs[i]), "json")) {
       ok = vp_face_track_write_json (fs.track, out, &wopts, &error);
     } else {

@@ -326,6 +326,7 @@ vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError 
   g_autofree gchar *path = NULL, *text = NULL;
   g_autoptr (VpFaceTrack) track = NULL;
   guint64 frame = 0;
+  guint row;
 
   /* FILE:FRAME when what follows the last colon is a frame number */
   if (colon != NULL && colon[1] != '\0' && strspn (colon + 1, "0123456789") == strlen (colon + 1)) {
@@ -342,17 +343,21 @@ vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError 
         "%s: its landmarks are not the %u points of the face to measure", path, n_points);
     return NULL;
   }
-  if (frame >= vp_face_track_n_frames (track)) {
-    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no frame %" G_GUINT64_FORMAT
-        " (it has %u)", path, frame, vp_face_track_n_frames (track));
+  /* the row whose `frame` column is FRAME (as --expression FILE.csv:FRAME) */
+  for (row = 0; row < vp_face_track_n_frames (track); row++)
+    if (vp_face_track_frame (track, row)->index == frame)
+      break;
+  if (row == vp_face_track_n_frames (track)) {
+    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no frame %" G_GUINT64_FORMAT,
+        path, frame);
     return NULL;
   }
-  if (!(vp_face_track_frame (track, (guint) frame)->flags & 1)) {
+  if (!(vp_face_track_frame (track, row)->flags & 1)) {
     g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL,
         "%s: frame %" G_GUINT64_FORMAT " has no face", path, frame);
     return NULL;
   }
-  return vp_blend_ref_new (ids, n_points, vp_face_track_points (track, (guint) frame), 1, error);
+  return vp_blend_ref_new (ids, n_points, vp_face_track_points (track, row), 1, error);
 }
 
 /* ---- running ------------------------------------------------------------- */

@@ -64,8 +64,9 @@ gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GstClockTime *dura
  * 2 GiB refused. what names it in messages ("a state track"). */
 gchar *vp_cli_read_text (const char *path, const char *what, GError **error);
 
-/* The blendshapes' reference from --neutral FILE.csv[:FRAME]: that frame (default 0) of a
- * landmark CSV, which must have the points ids[0..n_points) and a face. */
+/* The blendshapes' reference from --neutral FILE.csv[:FRAME]: the row of a landmark CSV whose
+ * `frame` column is FRAME (default 0), which must have the points ids[0..n_points) in that
+ * order and a face. */
 VpBlendRef *vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points,
                                  GError **error);
 /* A value for a gst-launch property: bare when safe, else double-quoted. */

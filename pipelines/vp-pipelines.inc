@@ -28,16 +28,22 @@ vp_require () {
 # vp_streams FILE KIND…: exit 1 unless FILE has a stream of each KIND (audio, video), with
 # "FILE has no sound track" / "FILE has no pictures" or the reason it cannot be read. A
 # branch of a gst-launch line whose stream never comes would wait for it for ever. Only
-# with gst-discoverer-1.0 (gstreamer1.0-plugins-base-apps); without it, nothing is checked.
+# regular files, only with gst-discoverer-1.0 (gstreamer1.0-plugins-base-apps), and only
+# when it could tell (no timeout, no missing plug-in); otherwise nothing is checked.
 vp_streams () {
   f=$1; shift
+  # regular files only: the discoverer would block on a FIFO, or eat what it carries
+  [ -f "$f" ] || return 0
   command -v gst-discoverer-1.0 > /dev/null 2>&1 || return 0
   info=$(gst-discoverer-1.0 "$f" 2>&1) || return 0
+  # a timeout or a missing plug-in tells nothing about the streams: leave it to the pipeline
+  printf '%s\n' "$info" | grep -q "timed out\|Missing plugins" && return 0
   if printf '%s\n' "$info" | grep -q "^An error was encountered"; then
     why=$(printf '%s\n' "$info" | sed -n '/^An error was encountered/{n;s/^ *//;p;q}')
     echo "$(basename "$0"): cannot read $f: ${why:-not a media file}" >&2
     exit 1
   fi
+  printf '%s\n' "$info" | grep -q "^Properties:" || return 0
   for k in "$@"; do
     printf '%s\n' "$info" | grep -Eq "^ *$k(\([a-z]*\))? #[0-9]+:" && continue
     case "$k" in

@@ -1,7 +1,7 @@
 /* voicepuppet — ARKit-style blendshape weights from iBUG-68 landmarks.
  *
  * Every measure is a distance in the normalised face frame (y down),
- * divided by the reference's inter-ocular distance (between the midpoints
+ * divided by the face's own inter-ocular distance (between the midpoints
  * of the eyes' corners), minus the same measure on the reference, over a full-scale span;
  * the weight is that, clamped to 0…1. The spans (in inter-ocular distances)
  * are the shape changes a weight of 1 stands for; docs/exports.md lists
@@ -49,11 +49,14 @@ enum {
 #define SPAN_BROW_UP   0.12   /* brow raise */
 #define SPAN_BROW_DOWN 0.06   /* brow lowering */
 #define SPAN_WIDE      0.40   /* eye aperture grown by this fraction */
-/* Corner drop per chin drop where the faces cannot tell (a typical jaw:
- * the corners move about a quarter as far as the chin). */
+/* Corner (and lower-lip) drop per chin drop where the faces cannot tell (a
+ * typical jaw: they lag the chin by about a quarter of its drop). */
 #define DEFAULT_DRAG   0.27
+/* A face whose inter-ocular distance is under this fraction of the neutral
+ * face's (or over its inverse) is not measured: collapsed or broken points. */
+#define IOD_MIN        0.2
 
-/* The measures on one face, all in the reference's inter-ocular distances. */
+/* The measures on one face, in its own inter-ocular distance. */
 typedef struct {
   double chin;          /* chin (8) below the eye line (the eyes' corners) */
   double chin_x;        /* chin right of the nose tip (33) */
@@ -76,6 +79,7 @@ struct _VpBlendRef {
   gint      idx[68];    /* iBUG number → index into the points */
   double    iod;        /* of the neutral face */
   double    drag[2];    /* how far the corners drop with the chin (a jaw opening is no frown) */
+  double    lip_drag[2];/* how far the lower lip lags the chin (a jaw closing is no lowerDown) */
   Measures  rest;
 };
 
@@ -157,12 +161,42 @@ cmp_double (gconstpointer a, gconstpointer b)
   return (x > y) - (x < y);
 }
 
-/* Median of v[0..n) (reorders v). */
+/* Median of v[0..n), n ≥ 1 (reorders v). */
 static double
 median (double *v, guint n)
 {
+  g_assert (n > 0);
   qsort (v, n, sizeof *v, cmp_double);
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* The least-squares slope of y on x, clamped to 0…1; DEFAULT_DRAG when x
+ * hardly varies (a single face, a still jaw). */
+static double
+fit_drag (const double *x, const double *y, guint n)
+{
+  double mx = 0, my = 0, sxx = 0, sxy = 0;
+
+  for (guint k = 0; k < n; k++) {
+    mx += x[k] / n;
+    my += y[k] / n;
+  }
+  for (guint k = 0; k < n; k++) {
+    sxx += (x[k] - mx) * (x[k] - mx);
+    sxy += (x[k] - mx) * (y[k] - my);
+  }
+  return sxx > n * 1e-4 ? CLAMP (sxy / sxx, 0.0, 1.0) : DEFAULT_DRAG;
+}
+
+static gboolean
+measures_finite (const Measures *m)
+{
+  const double *d = (const double *) m;
+
+  for (guint i = 0; i < sizeof *m / sizeof (double); i++)
+    if (!isfinite (d[i]))
+      return FALSE;
+  return TRUE;
 }
 
 static gboolean
@@ -174,17 +208,38 @@ face_finite (const float *p, guint n_points)
   return TRUE;
 }
 
+gboolean
+vp_blendshapes_layout_ok (const guint *ids, guint n_points, GError **error)
+{
+  /* the jaw line is not needed but for the chin */
+  for (guint i = 8; i < 68; i = i == 8 ? 17 : i + 1) {
+    gboolean have = FALSE;
+
+    for (guint k = 0; k < n_points && !have; k++)
+      have = ids[k] == i;
+    if (!have) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "blendshapes need the iBUG-68 face points 17–67 and the chin (8): point %u is missing",
+          i);
+      return FALSE;
+    }
+  }
+  return TRUE;
+}
+
 VpBlendRef *
 vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_faces,
                   GError **error)
 {
   g_autoptr (VpBlendRef) ref = g_new0 (VpBlendRef, 1);
   g_autofree float *neutral = g_new (float, 2 * (gsize) n_points);
-  g_autofree double *v = NULL, *gaps = NULL;
+  g_autofree double *v = NULL, *x = NULL, *y = NULL, *gaps = NULL;
   g_autofree guint *use = NULL;
   g_autofree Measures *ms = NULL;
-  guint n_use = 0, n_closed;
+  guint n_use = 0, n_ok = 0, n_closed;
 
+  if (!vp_blendshapes_layout_ok (ids, n_points, error))
+    return NULL;
   ref->n_points = n_points;
   ref->ids = g_memdup2 (ids, sizeof *ids * n_points);
   for (guint i = 0; i < 68; i++)
@@ -192,18 +247,6 @@ vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_
   for (guint k = 0; k < n_points; k++)
     if (ids[k] < 68)
       ref->idx[ids[k]] = (gint) k;
-  for (guint i = 0; i < 68; i++)
-    if (i >= 17 && ref->idx[i] < 0) {   /* the jaw line but the chin is not needed */
-      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-          "blendshapes need the iBUG-68 face points 17–67 and the chin (8): point %u is missing",
-          i);
-      return NULL;
-    }
-  if (ref->idx[8] < 0) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-        "blendshapes need the iBUG-68 chin point (8)");
-    return NULL;
-  }
   use = g_new (guint, MAX (n_faces, 1));
   for (guint f = 0; f < n_faces; f++)
     if (face_finite (faces + (gsize) f * 2 * n_points, n_points))
@@ -226,57 +269,65 @@ vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_
     return NULL;
   }
   measure (ref, neutral, ref->iod, &ref->rest);
-  /* the mouth at rest: the faces with the smallest lip gaps (a tenth, at
-   * least one), where the jaw is up too */
+  /* every usable face, measured in its own inter-ocular distance; faces whose
+   * eyes collapse (a tracker's 0, 0 for a failed detection) are left out */
   ms = g_new (Measures, n_use);
-  gaps = g_new (double, n_use);
   for (guint k = 0; k < n_use; k++) {
-    measure (ref, faces + (gsize) use[k] * 2 * n_points,
-        face_iod (ref, faces + (gsize) use[k] * 2 * n_points), &ms[k]);
-    gaps[k] = ms[k].gap;
-  }
-  qsort (gaps, n_use, sizeof *gaps, cmp_double);
-  n_closed = MAX (1, n_use / 10);
-  {
-    double gap_max = gaps[n_closed - 1];
-    guint n = 0;
+    const float *p = faces + (gsize) use[k] * 2 * n_points;
+    double u = face_iod (ref, p);
 
-    /* the jaw at rest: as high as it goes (the 5th percentile of the chin's
-     * drop; lips also shut with the jaw part open, as for m, b, p in speech) */
-    for (guint k = 0; k < n_use; k++)
-      v[k] = ms[k].chin;
-    qsort (v, n_use, sizeof *v, cmp_double);
-    ref->rest.chin = v[(n_use - 1) / 20];
-    ref->rest.gap = median (gaps, n_closed);
-    n = 0;
-    for (guint k = 0; k < n_use; k++)
-      if (ms[k].gap <= gap_max)
-        v[n++] = ms[k].lower_lip[0] + ms[k].lower_lip[1];
-    /* the lower lip at rest against the chin, both sides alike */
-    ref->rest.lower_lip[0] = ref->rest.lower_lip[1] = 0.5 * median (v, n);
-    for (guint s = 0; s < 2; s++) {
-      n = 0;
-      for (guint k = 0; k < n_use; k++)
-        if (ms[k].gap <= gap_max)
-          v[n++] = ms[k].corner_up[s];
-      ref->rest.corner_up[s] = median (v, n);
+    if (u > IOD_MIN * ref->iod && u < ref->iod / IOD_MIN) {
+      measure (ref, p, u, &ms[n_ok]);
+      n_ok += measures_finite (&ms[n_ok]);
     }
   }
-  /* The corners ride on the lower lip, so they drop as the jaw opens: by
-   * the least-squares slope of their height on the chin's over these faces
-   * (speech is mostly jaw), DEFAULT_DRAG when the chin hardly moves here. */
+  if (n_ok == 0) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "no usable face to take the neutral face from (the eyes of every face collapse)");
+    return NULL;
+  }
+  x = g_new (double, n_ok);
+  y = g_new (double, n_ok);
+  gaps = g_new (double, n_ok);
+  /* the jaw at rest: as high as it goes (the 5th percentile of the chin's
+   * drop; lips also shut with the jaw part open, as for m, b, p in speech) */
+  for (guint k = 0; k < n_ok; k++)
+    x[k] = ms[k].chin;
+  qsort (x, n_ok, sizeof *x, cmp_double);
+  ref->rest.chin = x[(n_ok - 1) / 20];
+  /* The corners and the lower lip ride on the jaw: how far they drop as it
+   * opens is the least-squares slope of their height on the chin's over
+   * these faces (speech is mostly jaw), DEFAULT_DRAG when the chin hardly
+   * moves here. */
+  for (guint k = 0; k < n_ok; k++)
+    x[k] = ms[k].chin;
   for (guint s = 0; s < 2; s++) {
-    double mc = 0, mj = 0, sjj = 0, scj = 0;
+    for (guint k = 0; k < n_ok; k++)
+      y[k] = -ms[k].corner_up[s];
+    ref->drag[s] = fit_drag (x, y, n_ok);
+    for (guint k = 0; k < n_ok; k++)
+      y[k] = -ms[k].lower_lip[s];
+    ref->lip_drag[s] = fit_drag (x, y, n_ok);
+  }
+  /* the lips and the corners at rest: over the tenth of the faces with the
+   * smallest lip gap (at least one), each taken back to the jaw at rest */
+  for (guint k = 0; k < n_ok; k++)
+    gaps[k] = ms[k].gap;
+  qsort (gaps, n_ok, sizeof *gaps, cmp_double);
+  n_closed = MAX (1, n_ok / 10);
+  ref->rest.gap = median (gaps, n_closed);
+  for (guint s = 0; s < 2; s++) {
+    guint n = 0, m = 0;
 
-    for (guint k = 0; k < n_use; k++) {
-      mc += ms[k].corner_up[s] / n_use;
-      mj += ms[k].chin / n_use;
-    }
-    for (guint k = 0; k < n_use; k++) {
-      sjj += (ms[k].chin - mj) * (ms[k].chin - mj);
-      scj += (ms[k].chin - mj) * (ms[k].corner_up[s] - mc);
-    }
-    ref->drag[s] = sjj > n_use * 1e-4 ? CLAMP (-scj / sjj, 0.0, 1.0) : DEFAULT_DRAG;
+    for (guint k = 0; k < n_ok; k++)
+      if (ms[k].gap <= gaps[n_closed - 1]) {
+        double back = ms[k].chin - ref->rest.chin;
+
+        x[n++] = ms[k].corner_up[s] + ref->drag[s] * back;
+        y[m++] = ms[k].lower_lip[s] + ref->lip_drag[s] * back;
+      }
+    ref->rest.corner_up[s] = median (x, n);
+    ref->rest.lower_lip[s] = median (y, m);
   }
   return g_steal_pointer (&ref);
 }
@@ -340,9 +391,11 @@ vp_blendshapes (const VpBlendRef *ref, const float *points, float out[VP_N_BLEND
   if (!face_finite (points, ref->n_points))
     return FALSE;
   iod = face_iod (ref, points);
-  if (!(iod > 1e-9))
-    return FALSE;
+  if (!(iod > IOD_MIN * ref->iod && iod < ref->iod / IOD_MIN))
+    return FALSE;   /* collapsed or broken points */
   measure (ref, points, iod, &m);
+  if (!measures_finite (&m))
+    return FALSE;
 
   jaw = (m.chin - r->chin) / SPAN_JAW;
   lips = (m.gap - r->gap) / SPAN_LIPS;
@@ -366,7 +419,8 @@ vp_blendshapes (const VpBlendRef *ref, const float *points, float out[VP_N_BLEND
     out[R ? FROWN_R : FROWN_L] = unit (-up / SPAN_CORNER_UP);
     out[R ? STRETCH_R : STRETCH_L] = unit ((m.corner_out[s] - r->corner_out[s]) / SPAN_STRETCH);
     out[R ? UPPER_UP_R : UPPER_UP_L] = unit ((m.upper_lip[s] - r->upper_lip[s]) / SPAN_LIP);
-    out[R ? LOWER_DOWN_R : LOWER_DOWN_L] = unit ((m.lower_lip[s] - r->lower_lip[s]) / SPAN_LIP);
+    out[R ? LOWER_DOWN_R : LOWER_DOWN_L] = unit ((m.lower_lip[s] - r->lower_lip[s]
+            + ref->lip_drag[s] * (m.chin - r->chin)) / SPAN_LIP);
     out[R ? BROW_OUTER_UP_R : BROW_OUTER_UP_L] =
         unit ((m.brow_outer[s] - r->brow_outer[s]) / SPAN_BROW_UP);
     out[R ? BROW_DOWN_R : BROW_DOWN_L] = unit (-(m.brow_mid[s] - r->brow_mid[s]) / SPAN_BROW_DOWN);

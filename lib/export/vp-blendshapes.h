@@ -26,6 +26,10 @@ const gchar *vp_blendshape_name (guint k);
 /* The index of a name, or −1. */
 gint vp_blendshape_index (const gchar *name);
 
+/* TRUE when a layout (its iBUG numbers) has the points blendshapes need:
+ * 8 and 17–67; else FALSE with an error naming the first one missing. */
+gboolean vp_blendshapes_layout_ok (const guint *ids, guint n_points, GError **error);
+
 /* The neutral face and the rest measures the weights count from. */
 typedef struct _VpBlendRef VpBlendRef;
 

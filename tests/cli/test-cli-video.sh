@@ -132,7 +132,8 @@ def col(rows, name):
 def corr(x, y):
     mx, my = sum(x) / n, sum(y) / n
     sxy = sum((p - mx) * (q - my) for p, q in zip(x, y))
-    return sxy / (sum((p - mx) ** 2 for p in x) * sum((q - my) ** 2 for q in y)) ** 0.5
+    sxx, syy = sum((p - mx) ** 2 for p in x), sum((q - my) ** 2 for q in y)
+    return sxy / (sxx * syy) ** 0.5 if sxx > 0 and syy > 0 else 0.0   # a flat channel: no r
 for name, low in (("jawOpen", 0.8), ("eyeBlinkLeft", 0.8), ("eyeBlinkRight", 0.8),
                   ("mouthFunnel", 0.8), ("browInnerUp", 0.7)):
     c = corr(col(a, name), col(b, name))

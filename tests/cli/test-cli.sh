@@ -419,7 +419,8 @@ assert [r[0] for r in b[1:]] == [r[0] for r in m[1:]] and [r[1] for r in b[1:]] 
 def corr(a, c):
     ma, mc = sum(a) / len(a), sum(c) / len(c)
     sab = sum((x - ma) * (y - mc) for x, y in zip(a, c))
-    return sab / (sum((x - ma) ** 2 for x in a) * sum((y - mc) ** 2 for y in c)) ** 0.5
+    saa, scc = sum((x - ma) ** 2 for x in a), sum((y - mc) ** 2 for y in c)
+    return sab / (saa * scc) ** 0.5 if saa > 0 and scc > 0 else 0.0   # a flat channel: no r
 hm = m[0]
 chin = [float(r[hm.index("y8")]) for r in m[1:]]
 gap = [float(r[hm.index("y66")]) - float(r[hm.index("y62")]) for r in m[1:]]

@@ -1025,6 +1025,75 @@ test_blendshapes_reference (void)
   g_assert_true (vp_blendshapes (ref, n.p, w));
   bs_assert_only (w, 1e-5, NULL);
 
+  /* speech-like faces with the generator's jaw (the corners and the lower lip
+   * follow the chin part of the way): 5 at rest, 10 with the lips shut over a
+   * slightly open jaw (m, b, p), 85 talking. The rest reads nothing, no frame
+   * reads a smile or a pulled-down lower lip the geometry does not have, and
+   * the jaw reads its own drop. */
+  {
+    float set[100 * 136];
+    g_autoptr (VpBlendRef) sp = NULL;
+
+    for (guint k = 0; k < 100; k++) {
+      BsFace f = n;
+      double jaw = k < 5 ? 0.0 : k < 15 ? 0.05 : 0.05 + 0.6 * ((k * 37) % 85) / 85.0;
+      double lips = k < 15 ? -0.22 * jaw : 0.0;   /* shut lips: the inner lips do not part */
+
+      for (guint i = 3; i <= 13; i++)
+        bs_move (&f, i, 0, jaw * 0.30 * exp (-pow ((i - 8) / 3.0, 2)));
+      for (guint i = 55; i <= 59; i++)
+        bs_move (&f, i, 0, jaw * 0.22);
+      for (guint i = 65; i <= 67; i++)
+        bs_move (&f, i, 0, jaw * 0.22 + lips);
+      bs_move (&f, 48, 0, jaw * 0.08);
+      bs_move (&f, 54, 0, jaw * 0.08);
+      memcpy (set + 136 * k, f.p, sizeof f.p);
+    }
+    sp = vp_blend_ref_new (ids, 68, set, 100, &err);
+    g_assert_no_error (err);
+    for (guint k = 0; k < 100; k++) {
+      g_assert_true (vp_blendshapes (sp, set + 136 * k, w));
+      bs_assert_only (w, 0.02, "jawOpen", "mouthClose", NULL);
+      if (k < 5)
+        bs_assert_only (w, 1e-4, NULL);
+    }
+  }
+  /* a face whose points collapse (a tracker's 0, 0 for a failed detection) in
+   * the set: left out, not a crash or NaN; measured alone: not usable */
+  {
+    float set[20 * 136];
+    g_autoptr (VpBlendRef) sp = NULL;
+
+    for (guint k = 0; k < 20; k++)
+      memcpy (set + 136 * k, k < 2 ? n.p : open.p, sizeof n.p);
+    memset (set, 0, sizeof (float) * 136);
+    sp = vp_blend_ref_new (ids, 68, set, 20, &err);
+    g_assert_no_error (err);
+    g_assert_true (vp_blendshapes (sp, open.p, w));
+    for (guint k = 0; k < VP_N_BLENDSHAPES; k++)
+      g_assert_true (isfinite (w[k]) && w[k] >= 0 && w[k] <= 1);
+    g_assert_false (vp_blendshapes (sp, set, w));
+    bs_assert_only (w, 1e-30, NULL);
+    /* nothing but collapsed faces: an error */
+    memset (set, 0, sizeof set);
+    g_assert_null (vp_blend_ref_new (ids, 68, set, 20, &err));
+    g_assert_error (err, VP_ERROR, VP_ERROR_INVALID_ARG);
+    g_clear_error (&err);
+  }
+  /* an asymmetric neutral face (the lower lip lower on one side) weighs
+   * nothing against itself */
+  {
+    BsFace a = n;
+    g_autoptr (VpBlendRef) sp = NULL;
+
+    bs_move (&a, 58, 0, 0.01);
+    bs_move (&a, 48, 0, -0.01);
+    sp = vp_blend_ref_new (ids, 68, a.p, 1, &err);
+    g_assert_no_error (err);
+    g_assert_true (vp_blendshapes (sp, a.p, w));
+    bs_assert_only (w, 1e-5, NULL);
+  }
+
   /* the CSV: frame, time, found and the 52 names; a lost frame is all zero */
   {
     g_autoptr (VpFaceTrack) t = vp_face_track_new (30, 1, "ibug68", 68, ids);

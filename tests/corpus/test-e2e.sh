@@ -200,7 +200,8 @@ def cols(path):
 def corr(x, y):
     n = len(x); mx, my = sum(x) / n, sum(y) / n
     sxy = sum((a - mx) * (b - my) for a, b in zip(x, y))
-    return sxy / (sum((a - mx) ** 2 for a in x) * sum((b - my) ** 2 for b in y)) ** 0.5
+    sxx, syy = sum((a - mx) ** 2 for a in x), sum((b - my) ** 2 for b in y)
+    return sxy / (sxx * syy) ** 0.5 if sxx > 0 and syy > 0 else 0.0   # a flat channel: no r
 def score(pairs):   # pairs: [(blendshape csv, art csv)] -> {articulation: r}, pooled
     got = {k: ([], []) for k in PAIRS}
     for b, a in pairs:

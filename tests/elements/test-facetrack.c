@@ -718,6 +718,14 @@ GST_START_TEST (test_errors)
       fail_unless (strstr (err->message, "do not fit this video: point 0 (580.0, 487.0) lies far "
               "outside the 256 × 256 frame") != NULL, "%s", err->message);
       g_error_free (err);
+      /* said once, not again with each frame that follows */
+      for (guint k = 0; k < 3; k++) {
+        GstBuffer *frame = gst_harness_create_buffer (h, 256 * 256);
+
+        gst_buffer_memset (frame, 0, 128, 256 * 256);
+        fail_unless_equals_int (gst_harness_push (h, frame), GST_FLOW_NOT_NEGOTIATED);
+      }
+      fail_unless (vp_test_pop_error (bus) == NULL);
     } else {
       GError *err = NULL;
       GstCaps *caps;

@@ -689,6 +689,31 @@ GST_START_TEST (test_av_offset)
 }
 GST_END_TEST;
 
+/* The end of a segment seek's segment (SEGMENT_DONE) brings out the last
+ * frames before it, as EOS does, so vpviterbi after it ends the utterance
+ * with every frame: the 15 frames of 0.5 s, then the event. */
+GST_START_TEST (test_segment_done_drains)
+{
+  GstHarness *h = new_harness ("vpfeatures", 44100);
+  gsize n;
+  g_autofree float *x = make_audio (44100, 0.5, &n);
+  GstEvent *ev, *last = NULL;
+
+  push_audio (h, x, n, 44100, 0, 0, 4410);
+  fail_unless (gst_harness_push_event (h, gst_event_new_segment_done (GST_FORMAT_TIME,
+              GST_SECOND / 2)));
+  fail_unless_equals_int (gst_harness_buffers_received (h), 15);
+  while ((ev = gst_harness_try_pull_event (h)) != NULL) {
+    if (last != NULL)
+      gst_event_unref (last);
+    last = ev;
+  }
+  fail_unless (last != NULL && GST_EVENT_TYPE (last) == GST_EVENT_SEGMENT_DONE);
+  gst_event_unref (last);
+  gst_harness_teardown (h);
+}
+GST_END_TEST;
+
 static Suite *
 vpfeatures_suite (void)
 {
@@ -707,6 +732,7 @@ vpfeatures_suite (void)
   tcase_add_test (tc, test_16k_48k_agree);
   tcase_add_test (tc, test_speech_16k_48k_agree);
   tcase_add_test (tc, test_eos_without_data);
+  tcase_add_test (tc, test_segment_done_drains);
   tcase_add_test (tc, test_nonfinite_input_warns);
   tcase_add_test (tc, test_flush_resets);
   tcase_add_test (tc, test_gap_is_silence);

@@ -824,6 +824,22 @@ GST_START_TEST (test_face_layout_mismatch)
     msg = vp_rel_expect_error (bus, GST_CORE_ERROR, GST_CORE_ERROR_NEGOTIATION,
         "Downstream does not accept 68-point faces in the \"ibug68\" layout at any frame rate");
     g_print ("  %-30s %s\n", sinks[i], msg);
+    /* the refusal depended on downstream: once downstream takes the faces
+     * (a reconfigure), the same state stream goes through, without a new error */
+    {
+      GstSegment seg;
+      guint32 st = 3;
+      GstBuffer *b = gst_buffer_new_memdup (&st, sizeof st);
+
+      gst_segment_init (&seg, GST_FORMAT_TIME);
+      gst_harness_push_event (h, gst_event_new_segment (&seg));
+      gst_harness_set_sink_caps_str (h, "application/x-vp-face");
+      GST_BUFFER_PTS (b) = 0;
+      fail_unless_equals_int (gst_harness_push (h, b), GST_FLOW_OK);
+      fail_unless (gst_harness_push_event (h, gst_event_new_eos ()));
+      fail_unless_equals_int (gst_harness_buffers_received (h), 1);
+      fail_unless (gst_bus_pop_filtered (bus, GST_MESSAGE_ERROR) == NULL);
+    }
     harness_done (h, bus);
   }
 }
