@@ -809,6 +809,13 @@ parse_double (const gchar *s, double *v)
   return end != s && *end == '\0' && isfinite (*v);
 }
 
+/* a/b ≠ c/d, exactly (the rates are small integers) */
+static gboolean
+fraction_differs (gint a, gint b, gint c, gint d)
+{
+  return (gint64) a * d != (gint64) c * b;
+}
+
 VpStateTrack *
 vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar *name,
                          GError **error)
@@ -842,6 +849,34 @@ vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet, const gchar 
     g_auto (GStrv) f = NULL;
     guint nf;
 
+    if (g_str_has_prefix (line, "# voicepuppet state track:")) {
+      /* the header the writer puts first: a track of another puppet, or of this
+       * one at another rate, would be re-synthesised at the wrong times */
+      gint fn = 0, fd = 0;
+      guint ns = 0, np = 0;
+      const gchar *fr = strstr (line, "framerate="), *st = strstr (line, "n-states=");
+      const gchar *pa = strstr (line, "n-parts=");
+
+      if (fr != NULL && sscanf (fr, "framerate=%d/%d", &fn, &fd) == 2 && fn > 0 && fd > 0
+          && fraction_differs (fn, fd, puppet->fps_n, puppet->fps_d)) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+            "%s: the state track is at %d/%d frames per second, but the puppet's states are at "
+            "%d/%d: was it made with another puppet?", where, fn, fd, puppet->fps_n, puppet->fps_d);
+        return NULL;
+      }
+      if (st == NULL || sscanf (st, "n-states=%u", &ns) != 1)
+        ns = vp_puppet_total_states (puppet);
+      if (pa == NULL || sscanf (pa, "n-parts=%u", &np) != 1)
+        np = puppet->n_parts;
+      if (ns != vp_puppet_total_states (puppet) || np != puppet->n_parts) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+            "%s: the state track has %u states in %u part%s, but the puppet has %u in %u: was it "
+            "made with another puppet?", where, ns, np, np == 1 ? "" : "s",
+            vp_puppet_total_states (puppet), puppet->n_parts);
+        return NULL;
+      }
+      continue;
+    }
     if (*line == '\0' || *line == '#')
       continue;
     f = g_strsplit (line, "\t", -1);

@@ -285,7 +285,16 @@ grep -q "voice: 42 features, kinds lpc-cepstra,rasta-plp,formants,bands" summary
 [ "$(png_size pics/faces.png)" = "480 480" ] || fail "faces.png is $(png_size pics/faces.png)"
 [ "$(png_size pics/mouth.png)" = "1000 360" ] || fail "mouth.png is $(png_size pics/mouth.png)"
 expect_status 1 "$vp" inspect split.puppet --from-states st.tsv --plot p.png
+grep -q "st.tsv:1: the state track has 8 states in 1 part, but the puppet has 16 in 2: was it made with another puppet?" err.txt \
+  || fail "a track of another puppet: $(cat err.txt)"
+grep -v '^# voicepuppet state track' st.tsv > st-nohead.tsv
+expect_status 1 "$vp" inspect split.puppet --from-states st-nohead.tsv --plot p.png
 grep -q "its state columns: 'state.upper', 'state.lower'" err.txt
+# the header's rate against the puppet's (a track decoded at another rate)
+sed 's|framerate=30000/1001|framerate=25/1|' st.tsv > st25.tsv
+expect_status 1 "$vp" export talk.puppet --from-states st25.tsv -o x.csv
+grep -q "is at 25/1 frames per second, but the puppet's states are at 30000/1001" err.txt \
+  || fail "a track at another rate: $(cat err.txt)"
 "$vp" inspect split.puppet --json --faces split-faces.png --cell 100 --graph g.png --graph-size 640x480 > s.json
 [ "$(png_size split-faces.png)" = "400 400" ] || fail "split faces: $(png_size split-faces.png)"
 [ "$(png_size g.png)" = "640 480" ] || fail "g.png: $(png_size g.png)"
