@@ -37,6 +37,10 @@ pipeline="filesrc location=$wav ! wavparse ! tee name=t \
 echo "gst-launch-1.0 $pipeline"
 # shellcheck disable=SC2086
 gst-launch-1.0 -q $pipeline
+# the same sentence's motion for animation tools: ARKit blendshape weights and Rhubarb mouth cues
+./build/pipelines/voicepuppet export "$out/actor.puppet" "$wav" --weighted \
+  -o "$out/demo.arkit.csv" -o "$out/demo-cues.tsv" -q
 echo
 echo "The animated portrait is $out/demo.webm (VP8 + Vorbis); the puppet is $out/actor.puppet,"
-echo "the evaluation table $out/results.md."
+echo "the evaluation table $out/results.md; the motion as ARKit blendshape weights"
+echo "$out/demo.arkit.csv and as Rhubarb mouth cues $out/demo-cues.tsv."
