@@ -916,6 +916,8 @@ cmd_track (int argc, char **argv)
     /* the layout and a --neutral face are checked before the video is tracked */
     guint ids[VP_IBUG68_N_POINTS], n = vp_layout_subset (layout ? layout : "ibug68", ids);
 
+    if (n == 0 && !g_str_equal (layout, "custom"))
+      return vp_cli_usage_error (cmd, "there is no landmark layout called '%s'", layout);
     if (n == 0 || !vp_blendshapes_layout_ok (ids, n, &error))
       return vp_cli_usage_error (cmd, "blendshapes (.arkit.csv) need an iBUG-68 layout: %s",
           n == 0 ? "custom points are not one" : error->message);

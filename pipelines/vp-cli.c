@@ -325,6 +325,7 @@ vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError 
   const char *colon = strrchr (spec, ':');
   g_autofree gchar *path = NULL, *text = NULL;
   g_autoptr (VpFaceTrack) track = NULL;
+  g_autofree float *pts = NULL;
   guint64 frame = 0;
   guint row;
 
@@ -338,11 +339,6 @@ vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError 
   if ((text = vp_cli_read_text (path, "a landmark file", error)) == NULL
       || (track = vp_face_track_read_csv (text, path, 0, 1, error)) == NULL)
     return NULL;
-  if (track->n_points != n_points || memcmp (track->point_ids, ids, n_points * sizeof *ids) != 0) {
-    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL,
-        "%s: its landmarks are not the %u points of the face to measure", path, n_points);
-    return NULL;
-  }
   /* the row whose `frame` column is FRAME (as --expression FILE.csv:FRAME) */
   for (row = 0; row < vp_face_track_n_frames (track); row++)
     if (vp_face_track_frame (track, row)->index == frame)
@@ -357,7 +353,22 @@ vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError 
         "%s: frame %" G_GUINT64_FORMAT " has no face", path, frame);
     return NULL;
   }
-  return vp_blend_ref_new (ids, n_points, vp_face_track_points (track, row), 1, error);
+  /* the points by their iBUG numbers, in the order of the face to measure */
+  pts = g_new (float, 2 * (gsize) n_points);
+  for (guint k = 0; k < n_points; k++) {
+    guint j = 0;
+
+    while (j < track->n_points && track->point_ids[j] != ids[k])
+      j++;
+    if (j == track->n_points) {
+      g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no point %u (no x%u, y%u "
+          "columns)", path, ids[k], ids[k], ids[k]);
+      return NULL;
+    }
+    pts[2 * k] = vp_face_track_points (track, row)[2 * j];
+    pts[2 * k + 1] = vp_face_track_points (track, row)[2 * j + 1];
+  }
+  return vp_blend_ref_new (ids, n_points, pts, 1, error);
 }
 
 /* ---- running ------------------------------------------------------------- */

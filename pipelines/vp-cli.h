@@ -65,8 +65,8 @@ gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GstClockTime *dura
 gchar *vp_cli_read_text (const char *path, const char *what, GError **error);
 
 /* The blendshapes' reference from --neutral FILE.csv[:FRAME]: the row of a landmark CSV whose
- * `frame` column is FRAME (default 0), which must have the points ids[0..n_points) in that
- * order and a face. */
+ * `frame` column is FRAME (default 0), which must have a face and the points ids[0..n_points)
+ * (matched by their iBUG numbers, in any column order). */
 VpBlendRef *vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points,
                                  GError **error);
 /* A value for a gst-launch property: bare when safe, else double-quoted. */

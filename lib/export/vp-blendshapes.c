@@ -1,11 +1,14 @@
 /* voicepuppet — ARKit-style blendshape weights from iBUG-68 landmarks.
  *
- * Every measure is a distance in the normalised face frame (y down),
- * divided by the face's own inter-ocular distance (between the midpoints
- * of the eyes' corners), minus the same measure on the reference, over a full-scale span;
- * the weight is that, clamped to 0…1. The spans (in inter-ocular distances)
- * are the shape changes a weight of 1 stands for; docs/exports.md lists
- * them. */
+ * Each face is first made upright and unit-sized: rotated so that its eye
+ * line (the midpoints of the eyes' corners, which the lids do not move) is
+ * level, moved so that the line's centre is the origin, and scaled so that
+ * the eyes are one apart. Every measure is then a distance in that frame (y
+ * down), minus the same measure on the reference, over a full-scale span;
+ * the weight is that, clamped to 0…1. So neither the head's roll nor the
+ * face's size or place (pixels or the normalised frame) change a weight.
+ * The spans (in inter-ocular distances) are the shape changes a weight of 1
+ * stands for; docs/exports.md lists them. */
 #include "vp-blendshapes.h"
 
 #include <errno.h>
@@ -52,13 +55,16 @@ enum {
 /* Corner (and lower-lip) drop per chin drop where the faces cannot tell (a
  * typical jaw: they lag the chin by about a quarter of its drop). */
 #define DEFAULT_DRAG   0.27
-/* A face whose inter-ocular distance is under this fraction of the neutral
- * face's (or over its inverse) is not measured: collapsed or broken points. */
-#define IOD_MIN        0.2
+/* A face whose points lie further than this from the neutral face's, as an
+ * RMS over 8 and 17–67 in inter-ocular distances (upright, unit-sized), is
+ * not measured: collapsed or broken points, or a head turned so far that the
+ * eyes seen from the side are no measure of it. Speech and expressions stay
+ * well under it (a wide-open jaw with raised brows: about 0.1). */
+#define SHAPE_MAX      0.4
 
-/* The measures on one face, in its own inter-ocular distance. */
+/* The measures on one upright, unit-sized face. */
 typedef struct {
-  double chin;          /* chin (8) below the eye line (the eyes' corners) */
+  double chin;          /* chin (8) below the eye line */
   double chin_x;        /* chin right of the nose tip (33) */
   double gap;           /* inner-lip gap: mean of 65–67 below mean of 61–63 */
   double width;         /* mouth corner to corner (48–54) */
@@ -73,11 +79,16 @@ typedef struct {
   double aperture[2];   /* [right 36–41, left 42–47] lower lid below upper lid */
 } Measures;
 
+/* An upright, unit-sized face: the iBUG points 8 and 17–67 (q[i] for point i). */
+typedef struct {
+  double x[68], y[68];
+} Upright;
+
 struct _VpBlendRef {
   guint     n_points;
   guint    *ids;
   gint      idx[68];    /* iBUG number → index into the points */
-  double    iod;        /* of the neutral face */
+  Upright   neutral;    /* the neutral face, upright and unit-sized */
   double    drag[2];    /* how far the corners drop with the chin (a jaw opening is no frown) */
   double    lip_drag[2];/* how far the lower lip lags the chin (a jaw closing is no lowerDown) */
   Measures  rest;
@@ -98,59 +109,85 @@ vp_blendshape_index (const gchar *name)
   return -1;
 }
 
-#define X(p, i) ((double) (p)[2 * ref->idx[i]])
-#define Y(p, i) ((double) (p)[2 * ref->idx[i] + 1])
+
+/* Makes p upright and unit-sized (the file's comment); FALSE when a point it
+ * needs is not finite or the eyes coincide. */
+static gboolean
+upright (const VpBlendRef *ref, const float *p, Upright *q)
+{
+#define PX(i) ((double) p[2 * ref->idx[i]])
+#define PY(i) ((double) p[2 * ref->idx[i] + 1])
+  const double rx = 0.5 * (PX (36) + PX (39)), ry = 0.5 * (PY (36) + PY (39));
+  const double lx = 0.5 * (PX (42) + PX (45)), ly = 0.5 * (PY (42) + PY (45));
+  const double cx = 0.5 * (rx + lx), cy = 0.5 * (ry + ly), u = hypot (lx - rx, ly - ry);
+  double c, s;
+
+  if (!(u > 0.0) || !isfinite (u))
+    return FALSE;
+  c = (lx - rx) / u;
+  s = (ly - ry) / u;
+  for (guint i = 8; i < 68; i = i == 8 ? 17 : i + 1) {
+    const double dx = PX (i) - cx, dy = PY (i) - cy;
+
+    /* rotated by minus the eye line's angle, so the line is level */
+    q->x[i] = (c * dx + s * dy) / u;
+    q->y[i] = (-s * dx + c * dy) / u;
+    if (!isfinite (q->x[i]) || !isfinite (q->y[i]))
+      return FALSE;
+  }
+  return TRUE;
+#undef PX
+#undef PY
+}
 
 static double
-mean_y (const VpBlendRef *ref, const float *p, guint from, guint to)
+mean_y (const Upright *q, guint from, guint to)
 {
   double s = 0.0;
 
   for (guint i = from; i <= to; i++)
-    s += Y (p, i);
+    s += q->y[i];
   return s / (to - from + 1);
 }
 
-/* The eyes' corners (36, 39, 42, 45), which the lids do not move. */
-static double
-eye_line (const VpBlendRef *ref, const float *p)
-{
-  return 0.25 * (Y (p, 36) + Y (p, 39) + Y (p, 42) + Y (p, 45));
-}
-
-static double
-face_iod (const VpBlendRef *ref, const float *p)
-{
-  return 0.5 * hypot (X (p, 42) + X (p, 45) - X (p, 36) - X (p, 39),
-      Y (p, 42) + Y (p, 45) - Y (p, 36) - Y (p, 39));
-}
-
-/* The measures of p in units of u (an inter-ocular distance). */
+/* The measures of an upright face (the eye line is y = 0). */
 static void
-measure (const VpBlendRef *ref, const float *p, double u, Measures *m)
+measure (const Upright *q, Measures *m)
 {
-  const double eye = eye_line (ref, p), nose_x = X (p, 33), nose_y = Y (p, 33);
-  const double mid_x = 0.5 * (X (p, 51) + X (p, 57));
+  const double nose_x = q->x[33], nose_y = q->y[33];
+  const double mid_x = 0.5 * (q->x[51] + q->x[57]);
   static const guint corner[2] = { 48, 54 }, upper[2] = { 50, 52 }, lower[2] = { 58, 56 };
   static const guint inner[2] = { 21, 22 }, outer[2] = { 17, 26 }, mid0[2] = { 19, 22 };
   static const guint lid[2][4] = { { 37, 41, 38, 40 }, { 43, 47, 44, 46 } };
 
-  m->chin = (Y (p, 8) - eye) / u;
-  m->chin_x = (X (p, 8) - nose_x) / u;
-  m->gap = (mean_y (ref, p, 65, 67) - mean_y (ref, p, 61, 63)) / u;
-  m->width = hypot (X (p, 54) - X (p, 48), Y (p, 54) - Y (p, 48)) / u;
-  m->mouth_x = (0.5 * (X (p, 48) + X (p, 54)) - nose_x) / u;
+  m->chin = q->y[8];
+  m->chin_x = q->x[8] - nose_x;
+  m->gap = mean_y (q, 65, 67) - mean_y (q, 61, 63);
+  m->width = hypot (q->x[54] - q->x[48], q->y[54] - q->y[48]);
+  m->mouth_x = 0.5 * (q->x[48] + q->x[54]) - nose_x;
   for (guint s = 0; s < 2; s++) {
-    m->corner_up[s] = (nose_y - Y (p, corner[s])) / u;
-    m->corner_out[s] = fabs (X (p, corner[s]) - mid_x) / u;
-    m->upper_lip[s] = (nose_y - Y (p, upper[s])) / u;
-    m->lower_lip[s] = (Y (p, lower[s]) - Y (p, 8)) / u;
-    m->brow_inner[s] = (eye - Y (p, inner[s])) / u;
-    m->brow_outer[s] = (eye - Y (p, outer[s])) / u;
-    m->brow_mid[s] = (eye - mean_y (ref, p, mid0[s], mid0[s] + 2)) / u;
-    m->aperture[s] = 0.5 * (Y (p, lid[s][1]) - Y (p, lid[s][0]) + Y (p, lid[s][3])
-        - Y (p, lid[s][2])) / u;
+    m->corner_up[s] = nose_y - q->y[corner[s]];
+    m->corner_out[s] = fabs (q->x[corner[s]] - mid_x);
+    m->upper_lip[s] = nose_y - q->y[upper[s]];
+    m->lower_lip[s] = q->y[lower[s]] - q->y[8];
+    m->brow_inner[s] = -q->y[inner[s]];
+    m->brow_outer[s] = -q->y[outer[s]];
+    m->brow_mid[s] = -mean_y (q, mid0[s], mid0[s] + 2);
+    m->aperture[s] = 0.5 * (q->y[lid[s][1]] - q->y[lid[s][0]] + q->y[lid[s][3]]
+        - q->y[lid[s][2]]);
   }
+}
+
+/* RMS distance of q's points from the neutral face's. */
+static double
+shape_distance (const Upright *q, const Upright *neutral)
+{
+  double ss = 0.0;
+
+  for (guint i = 8; i < 68; i = i == 8 ? 17 : i + 1)
+    ss += (q->x[i] - neutral->x[i]) * (q->x[i] - neutral->x[i])
+        + (q->y[i] - neutral->y[i]) * (q->y[i] - neutral->y[i]);
+  return sqrt (ss / 52.0);
 }
 
 static int
@@ -199,15 +236,6 @@ measures_finite (const Measures *m)
   return TRUE;
 }
 
-static gboolean
-face_finite (const float *p, guint n_points)
-{
-  for (guint i = 0; i < 2 * n_points; i++)
-    if (!isfinite (p[i]))
-      return FALSE;
-  return TRUE;
-}
-
 gboolean
 vp_blendshapes_layout_ok (const guint *ids, guint n_points, GError **error)
 {
@@ -232,9 +260,8 @@ vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_
                   GError **error)
 {
   g_autoptr (VpBlendRef) ref = g_new0 (VpBlendRef, 1);
-  g_autofree float *neutral = g_new (float, 2 * (gsize) n_points);
   g_autofree double *v = NULL, *x = NULL, *y = NULL, *gaps = NULL;
-  g_autofree guint *use = NULL;
+  g_autofree Upright *qs = NULL;
   g_autofree Measures *ms = NULL;
   guint n_use = 0, n_ok = 0, n_closed;
 
@@ -247,45 +274,44 @@ vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_
   for (guint k = 0; k < n_points; k++)
     if (ids[k] < 68)
       ref->idx[ids[k]] = (gint) k;
-  use = g_new (guint, MAX (n_faces, 1));
+  /* every face upright (faces with a point not finite, or whose eyes
+   * coincide — a tracker's 0, 0 for a failed detection — are left out) */
+  qs = g_new (Upright, MAX (n_faces, 1));
   for (guint f = 0; f < n_faces; f++)
-    if (face_finite (faces + (gsize) f * 2 * n_points, n_points))
-      use[n_use++] = f;
+    n_use += upright (ref, faces + (gsize) f * 2 * n_points, &qs[n_use]);
   if (n_use == 0) {
     g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "no face to take the neutral face from");
     return NULL;
   }
-  /* the neutral face: the median of every coordinate */
+  /* the neutral face: the median of every coordinate of the upright faces,
+   * then again without those not shaped like it (collapsed or broken points) */
   v = g_new (double, n_use);
-  for (guint i = 0; i < 2 * n_points; i++) {
-    for (guint k = 0; k < n_use; k++)
-      v[k] = faces[(gsize) use[k] * 2 * n_points + i];
-    neutral[i] = (float) median (v, n_use);
-  }
-  ref->iod = face_iod (ref, neutral);
-  if (!(ref->iod > 1e-9)) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the neutral face has its eyes on top "
-        "of each other");
-    return NULL;
-  }
-  measure (ref, neutral, ref->iod, &ref->rest);
-  /* every usable face, measured in its own inter-ocular distance; faces whose
-   * eyes collapse (a tracker's 0, 0 for a failed detection) are left out */
-  ms = g_new (Measures, n_use);
-  for (guint k = 0; k < n_use; k++) {
-    const float *p = faces + (gsize) use[k] * 2 * n_points;
-    double u = face_iod (ref, p);
+  for (guint pass = 0; pass < 2; pass++) {
+    if (pass == 1) {
+      for (guint k = 0; k < n_use; k++)
+        if (shape_distance (&qs[k], &ref->neutral) < SHAPE_MAX)
+          qs[n_ok++] = qs[k];
+      if (n_ok == 0) {
+        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+            "no usable face to take the neutral face from (their points are not shaped alike)");
+        return NULL;
+      }
+    }
+    for (guint i = 8; i < 68; i = i == 8 ? 17 : i + 1) {
+      guint n = pass ? n_ok : n_use;
 
-    if (u > IOD_MIN * ref->iod && u < ref->iod / IOD_MIN) {
-      measure (ref, p, u, &ms[n_ok]);
-      n_ok += measures_finite (&ms[n_ok]);
+      for (guint k = 0; k < n; k++)
+        v[k] = qs[k].x[i];
+      ref->neutral.x[i] = median (v, n);
+      for (guint k = 0; k < n; k++)
+        v[k] = qs[k].y[i];
+      ref->neutral.y[i] = median (v, n);
     }
   }
-  if (n_ok == 0) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-        "no usable face to take the neutral face from (the eyes of every face collapse)");
-    return NULL;
-  }
+  measure (&ref->neutral, &ref->rest);
+  ms = g_new (Measures, n_ok);
+  for (guint k = 0; k < n_ok; k++)
+    measure (&qs[k], &ms[k]);
   x = g_new (double, n_ok);
   y = g_new (double, n_ok);
   gaps = g_new (double, n_ok);
@@ -385,15 +411,13 @@ vp_blendshapes (const VpBlendRef *ref, const float *points, float out[VP_N_BLEND
 {
   const Measures *r = &ref->rest;
   Measures m;
-  double iod, jaw, lips, narrow, open;
+  Upright q;
+  double jaw, lips, narrow, open;
 
   memset (out, 0, sizeof (float) * VP_N_BLENDSHAPES);
-  if (!face_finite (points, ref->n_points))
-    return FALSE;
-  iod = face_iod (ref, points);
-  if (!(iod > IOD_MIN * ref->iod && iod < ref->iod / IOD_MIN))
-    return FALSE;   /* collapsed or broken points */
-  measure (ref, points, iod, &m);
+  if (!upright (ref, points, &q) || !(shape_distance (&q, &ref->neutral) < SHAPE_MAX))
+    return FALSE;   /* not finite, collapsed or broken points */
+  measure (&q, &m);
   if (!measures_finite (&m))
     return FALSE;
 

@@ -33,11 +33,14 @@ gboolean vp_blendshapes_layout_ok (const guint *ids, guint n_points, GError **er
 /* The neutral face and the rest measures the weights count from. */
 typedef struct _VpBlendRef VpBlendRef;
 
-/* From a set of faces of one person (n_faces × 2·n_points floats,
- * normalised frame; NaN marks a face to skip): the neutral face is their
- * per-coordinate median, the jaw at rest their 5th percentile of the chin's
- * drop, the lips and corners at rest the median of the tenth of them with
- * the smallest lip gap. NULL with an error
+/* From a set of faces of one person (n_faces × 2·n_points floats, in any
+ * frame: the normalised face frame or pixels; a face with a point that is
+ * not finite, or whose eyes coincide or whose points are not shaped like the
+ * others', is skipped): each is made upright and unit-sized (the eye line
+ * level, the eyes one apart); the neutral face is their per-coordinate
+ * median, the jaw at rest their 5th percentile of the chin's drop, the lips
+ * and corners at rest the median of the tenth of them with the smallest lip
+ * gap, taken back to the jaw at rest. NULL with an error
  * when the points are not iBUG-68 (they need the eyes, brows, nose tip,
  * chin and lips) or no face is usable. */
 VpBlendRef *vp_blend_ref_new (const guint *ids, guint n_points, const float *faces,
@@ -50,8 +53,9 @@ VpBlendRef *vp_blend_ref_new_from_track (const VpFaceTrack *track, GError **erro
 void vp_blend_ref_free (VpBlendRef *ref);
 G_DEFINE_AUTOPTR_CLEANUP_FUNC (VpBlendRef, vp_blend_ref_free)
 
-/* The weights of one face (the points in the reference's layout). FALSE,
- * with every weight 0, when a point it needs is not finite. */
+/* The weights of one face (the points in the reference's layout, in any
+ * frame: roll, size and place do not change them). FALSE, with every weight
+ * 0, when a point it needs is not finite or the face is collapsed. */
 gboolean vp_blendshapes (const VpBlendRef *ref, const float *points,
                          float out[VP_N_BLENDSHAPES]);
 

@@ -401,8 +401,14 @@ vp_face_track_read_csv (const gchar *text, const gchar *name, gint fps_n, gint f
             name, ln + 1, nf, nh);
         return NULL;
       }
-    fr.index = c_frame >= 0 && (guint) c_frame < nf ? g_ascii_strtoull (f[c_frame], NULL, 10)
-        : frames->len;
+    fr.index = frames->len;
+    if (c_frame >= 0 && (guint) c_frame < nf
+        && !g_ascii_string_to_unsigned (g_strstrip (f[c_frame]), 10, 0, G_MAXUINT64, &fr.index,
+            NULL)) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+          "%s:%u: the frame '%s' is not a frame number (0, 1, 2, …)", name, ln + 1, f[c_frame]);
+      return NULL;
+    }
     fr.time = c_time >= 0 && (guint) c_time < nf ? g_ascii_strtod (f[c_time], NULL) : NAN;
     fr.confidence = c_conf >= 0 && (guint) c_conf < nf ? (float) g_ascii_strtod (f[c_conf], NULL) : 1.0f;
     fr.pose[0] = fr.pose[1] = fr.pose[3] = 0.0f;
@@ -419,7 +425,13 @@ vp_face_track_read_csv (const gchar *text, const gchar *name, gint fps_n, gint f
 
       xy[0] = (float) g_ascii_strtod (sx, &e1);
       xy[1] = (float) g_ascii_strtod (sy, &e2);
-      if (e1 == sx || e2 == sy || !isfinite (xy[0]) || !isfinite (xy[1])) {
+      /* a number, all of the cell (blanks aside), or the frame is lost */
+      while (e1 && g_ascii_isspace (*e1))
+        e1++;
+      while (e2 && g_ascii_isspace (*e2))
+        e2++;
+      if (e1 == sx || e2 == sy || *e1 != '\0' || *e2 != '\0' || !isfinite (xy[0])
+          || !isfinite (xy[1])) {
         lost = TRUE;
         xy[0] = xy[1] = 0.0f;
       }

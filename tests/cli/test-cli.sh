@@ -456,6 +456,44 @@ b = list(csv.reader(open(d + "/lgn2.arkit.csv")))
 assert len(a) == len(b) and a[0] == b[0]
 assert max(abs(float(x) - float(y)) for r, q in zip(a[1:], b[1:]) for x, y in zip(r[3:], q[3:])) < 1e-3
 EOF3
+  # the same landmarks in pixels, turned 8 degrees and in another column order, with a row of
+  # zeros (a tracker's failed detection, no found column): the same weights on every good frame,
+  # --neutral from the turned file too; a frame number that is no number: an error
+  $PY - "$dir" <<'EOF3'
+import csv, math, sys
+d = sys.argv[1]
+rows = list(csv.reader(open(d + "/lg.csv")))
+h = rows[0]
+ids = [int(c[1:]) for c in h if c[0] == "x" and c[1:].isdigit()]
+a = math.radians(8)
+out = [["frame", "time"] + [c for i in reversed(ids) for c in ("y%d" % i, "x%d" % i)]]
+for k, r in enumerate(rows[1:]):
+    cells = [r[0], r[1]]
+    for i in reversed(ids):
+        x, y = float(r[h.index("x%d" % i)]), float(r[h.index("y%d" % i)])
+        px, py = 300 + 120 * (math.cos(a) * x - math.sin(a) * y), 200 + 120 * (math.sin(a) * x + math.cos(a) * y)
+        cells += ["0", "0"] if k == 3 else ["%.6f" % py, "%.6f" % px]
+    out.append(cells)
+csv.writer(open(d + "/turned.csv", "w"), lineterminator="\n").writerows(out)
+out[5][0] = "-1"
+csv.writer(open(d + "/badframe.csv", "w"), lineterminator="\n").writerows(out)
+EOF3
+  "$vp" track --landmarks turned.csv -o turned.arkit.csv --neutral turned.csv:5 -q
+  $PY - "$dir" <<'EOF3'
+import csv, sys
+d = sys.argv[1]
+a = list(csv.reader(open(d + "/lgn.arkit.csv")))
+b = list(csv.reader(open(d + "/turned.arkit.csv")))
+assert a[0] == b[0] and len(a) == len(b)
+assert b[4][2] == "0" and all(float(x) == 0 for x in b[4][3:]), b[4]   # the row of zeros
+worst = max(abs(float(x) - float(y)) for k, (r, q) in enumerate(zip(a[1:], b[1:])) if k != 3
+            for x, y in zip(r[3:], q[3:]))
+assert worst < 2e-3, worst
+EOF3
+  expect_status 1 "$vp" track --landmarks badframe.csv -o x.arkit.csv
+  grep -q "badframe.csv:6: the frame '-1' is not a frame number" err.txt || fail "frame -1: $(cat err.txt)"
+  expect_status 2 "$vp" track film.mkv -o x.arkit.csv --layout ibug86
+  grep -q "no landmark layout called 'ibug86'" err.txt || fail "a mistyped layout: $(cat err.txt)"
   expect_status 1 "$vp" track --landmarks lg.csv -o x.arkit.csv --neutral lg.csv:100000
   grep -q "has no frame 100000" err.txt || fail "--neutral past the end: $(cat err.txt)"
   expect_status 1 "$vp" export learned.puppet b.wav -o x.arkit.csv --neutral b.wav

@@ -980,6 +980,38 @@ test_blendshapes (void)
   g_assert_cmpfloat (fabs (bs_weight (w, "mouthLeft") - 0.5), <, 0.01);
   g_assert_cmpfloat (bs_weight (w, "mouthRight"), <, 1e-5);
 
+  /* the head's roll, the face's size and place change nothing: the jaw-and-
+   * smile face, turned 10 degrees, ×200 and moved (pixels), against the
+   * reference of the normalised neutral face; and the other way round */
+  {
+    BsFace t = n;
+    float w2[VP_N_BLENDSHAPES], moved[136];
+    const double a = 10 * G_PI / 180, k = 200;
+    g_autoptr (VpBlendRef) pix = NULL;
+
+    bs_move (&t, 8, 0, 0.2);
+    bs_move (&t, 54, 0.02, -0.04);
+    g_assert_true (vp_blendshapes (ref, t.p, w));
+    g_assert_cmpfloat (bs_weight (w, "jawOpen"), >, 0.5);
+    g_assert_cmpfloat (bs_weight (w, "mouthSmileLeft"), >, 0.5);
+    for (guint i = 0; i < 68; i++) {
+      moved[2 * i] = (float) (k * (cos (a) * t.p[2 * i] - sin (a) * t.p[2 * i + 1]) + 320);
+      moved[2 * i + 1] = (float) (k * (sin (a) * t.p[2 * i] + cos (a) * t.p[2 * i + 1]) + 240);
+    }
+    g_assert_true (vp_blendshapes (ref, moved, w2));
+    for (guint j = 0; j < VP_N_BLENDSHAPES; j++)
+      g_assert_cmpfloat (fabs (w[j] - w2[j]), <, 1e-4);
+    for (guint i = 0; i < 68; i++) {
+      moved[2 * i] = (float) (k * (cos (a) * n.p[2 * i] - sin (a) * n.p[2 * i + 1]) + 320);
+      moved[2 * i + 1] = (float) (k * (sin (a) * n.p[2 * i] + cos (a) * n.p[2 * i + 1]) + 240);
+    }
+    pix = vp_blend_ref_new (ids, 68, moved, 1, &err);   /* a neutral face in pixels */
+    g_assert_no_error (err);
+    g_assert_true (vp_blendshapes (pix, t.p, w2));
+    for (guint j = 0; j < VP_N_BLENDSHAPES; j++)
+      g_assert_cmpfloat (fabs (w[j] - w2[j]), <, 1e-4);
+  }
+
   /* a face that is not finite: FALSE, all zero */
   f = n;
   f.p[2 * 66 + 1] = NAN;
@@ -1074,6 +1106,33 @@ test_blendshapes_reference (void)
       g_assert_true (isfinite (w[k]) && w[k] >= 0 && w[k] <= 1);
     g_assert_false (vp_blendshapes (sp, set, w));
     bs_assert_only (w, 1e-30, NULL);
+    /* and they do not move the neutral face: 8 of 20 collapsed (zeros, or
+     * only the eyes' corners where they belong) give the weights of the 12 */
+    {
+      float clean[12 * 136], w2[VP_N_BLENDSHAPES];
+      g_autoptr (VpBlendRef) sc = NULL, sz = NULL;
+
+      for (guint k = 0; k < 20; k++)
+        memcpy (set + 136 * k, k < 3 ? n.p : open.p, sizeof n.p);
+      for (guint k = 0; k < 12; k++)
+        memcpy (clean + 136 * k, set + 136 * (k < 2 ? k : k + 8), sizeof n.p);
+      for (guint k = 2; k < 10; k++) {
+        if (k % 2)
+          memset (set + 136 * k, 0, sizeof n.p);
+        else
+          for (guint i = 17; i < 68; i++)
+            if (i != 36 && i != 39 && i != 42 && i != 45)
+              set[136 * k + 2 * i] = set[136 * k + 2 * i + 1] = 0;
+      }
+      sc = vp_blend_ref_new (ids, 68, clean, 12, &err);
+      g_assert_no_error (err);
+      sz = vp_blend_ref_new (ids, 68, set, 20, &err);
+      g_assert_no_error (err);
+      g_assert_true (vp_blendshapes (sc, open.p, w));
+      g_assert_true (vp_blendshapes (sz, open.p, w2));
+      for (guint j = 0; j < VP_N_BLENDSHAPES; j++)
+        g_assert_cmpfloat (fabs (w[j] - w2[j]), <, 1e-6);
+    }
     /* nothing but collapsed faces: an error */
     memset (set, 0, sizeof set);
     g_assert_null (vp_blend_ref_new (ids, 68, set, 20, &err));
