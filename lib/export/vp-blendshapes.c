@@ -45,7 +45,7 @@ enum {
 #define SPAN_LIPS      0.25   /* inner-lip gap of lips that follow a wide-open jaw */
 #define SPAN_ROUND     0.25   /* narrowing of the mouth, as a fraction of its width */
 #define SPAN_OPEN      0.12   /* lip gap from which narrowed lips are a funnel, not a pucker */
-#define SPAN_CORNER_UP 0.06   /* corner raise (smile) or drop (frown) against the lips */
+#define SPAN_CORNER_UP 0.06   /* corner raise (smile) or drop (frown) against the nose tip, jaw aside */
 #define SPAN_STRETCH   0.08   /* corner pulled out sideways */
 #define SPAN_SHIFT     0.08   /* mouth or chin moved sideways */
 #define SPAN_LIP       0.06   /* upper lip raised, lower lip pulled down, beyond the jaw */
