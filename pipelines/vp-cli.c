@@ -6,6 +6,7 @@
 #include <gst/pbutils/pbutils.h>
 
 #include <errno.h>
+#include <math.h>
 #include <signal.h>
 #include <stdarg.h>
 #include <string.h>
@@ -361,9 +362,13 @@ vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError 
     while (j < track->n_points && track->point_ids[j] != ids[k])
       j++;
     if (j == track->n_points) {
-      g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no point %u (no x%u, y%u "
-          "columns)", path, ids[k], ids[k], ids[k]);
-      return NULL;
+      if (ids[k] == 8 || (ids[k] >= 17 && ids[k] < 68)) {   /* a point the measures need */
+        g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no point %u (no x%u, y%u "
+            "columns)", path, ids[k], ids[k], ids[k]);
+        return NULL;
+      }
+      pts[2 * k] = pts[2 * k + 1] = NAN;   /* the jaw line: not measured */
+      continue;
     }
     pts[2 * k] = vp_face_track_points (track, row)[2 * j];
     pts[2 * k + 1] = vp_face_track_points (track, row)[2 * j + 1];

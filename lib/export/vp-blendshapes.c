@@ -55,20 +55,21 @@ enum {
 /* Corner (and lower-lip) drop per chin drop where the faces cannot tell (a
  * typical jaw: they lag the chin by about a quarter of its drop). */
 #define DEFAULT_DRAG   0.27
-/* A face whose points lie further than this from the neutral face's, as an
- * RMS over 8 and 17–67 in inter-ocular distances (upright, unit-sized), is
- * not measured: collapsed or broken points, or a head turned so far that the
- * eyes seen from the side are no measure of it. Speech and expressions stay
- * well under it (a wide-open jaw with raised brows: about 0.1). */
-#define SHAPE_MAX      0.4
+/* A face whose rigid points (the nose 27–35 and the eyes' corners, which no
+ * expression moves) lie further than this from the neutral face's, as an RMS
+ * in inter-ocular distances (upright, unit-sized), is not measured: collapsed
+ * or broken points, or a head turned far aside (the nose's parallax; about
+ * 45 degrees, estimated, not measured). A yawn, a shout or raised brows do
+ * not count against it. */
+#define SHAPE_MAX      0.25
 
 /* The measures on one upright, unit-sized face. */
 typedef struct {
   double chin;          /* chin (8) below the eye line */
-  double chin_x;        /* chin right of the nose tip (33) */
+  double chin_x;        /* chin towards the subject's left (+x) of the nose tip (33) */
   double gap;           /* inner-lip gap: mean of 65–67 below mean of 61–63 */
   double width;         /* mouth corner to corner (48–54) */
-  double mouth_x;       /* corners' midpoint right of the nose tip */
+  double mouth_x;       /* corners' midpoint towards the subject's left of the nose tip */
   double corner_up[2];  /* [subject right 48, left 54]: above the nose tip (negative) */
   double corner_out[2]; /* distance from the lips' centre line (51, 57) */
   double upper_lip[2];  /* [50, 52]: above the nose tip, negated (a raise is +) */
@@ -135,6 +136,12 @@ upright (const VpBlendRef *ref, const float *p, Upright *q)
     if (!isfinite (q->x[i]) || !isfinite (q->y[i]))
       return FALSE;
   }
+  /* the nose below the eyes: a face mirrored with its labels kept, or points
+   * with y up, are upside down once the eye line is level; reflected about
+   * it, the channels follow the points' labels */
+  if (q->y[33] < 0.0)
+    for (guint i = 8; i < 68; i = i == 8 ? 17 : i + 1)
+      q->y[i] = -q->y[i];
   return TRUE;
 #undef PX
 #undef PY
@@ -178,16 +185,20 @@ measure (const Upright *q, Measures *m)
   }
 }
 
-/* RMS distance of q's points from the neutral face's. */
+/* RMS distance of q's rigid points from the neutral face's. */
 static double
 shape_distance (const Upright *q, const Upright *neutral)
 {
+  static const guint rigid[] = { 27, 28, 29, 30, 31, 32, 33, 34, 35, 36, 39, 42, 45 };
   double ss = 0.0;
 
-  for (guint i = 8; i < 68; i = i == 8 ? 17 : i + 1)
+  for (guint k = 0; k < G_N_ELEMENTS (rigid); k++) {
+    const guint i = rigid[k];
+
     ss += (q->x[i] - neutral->x[i]) * (q->x[i] - neutral->x[i])
         + (q->y[i] - neutral->y[i]) * (q->y[i] - neutral->y[i]);
-  return sqrt (ss / 52.0);
+  }
+  return sqrt (ss / G_N_ELEMENTS (rigid));
 }
 
 static int
@@ -309,6 +320,11 @@ vp_blend_ref_new (const guint *ids, guint n_points, const float *faces, guint n_
     }
   }
   measure (&ref->neutral, &ref->rest);
+  if (!(ref->rest.width > 1e-6) || !(ref->rest.aperture[0] > 0) || !(ref->rest.aperture[1] > 0)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "the neutral face has its mouth corners "
+        "on top of each other or its eyes closed: it cannot be the face at rest");
+    return NULL;
+  }
   ms = g_new (Measures, n_ok);
   for (guint k = 0; k < n_ok; k++)
     measure (&qs[k], &ms[k]);
@@ -386,7 +402,8 @@ vp_blend_ref_new_from_track (const VpFaceTrack *track, GError **error)
     if (vp_face_track_frame (track, i)->flags & 1)
       memcpy (faces + size * i, vp_face_track_points (track, i), sizeof (float) * size);
     else
-      faces[size * i] = NAN;   /* no face: skipped */
+      for (gsize j = 0; j < size; j++)
+        faces[size * i + j] = NAN;   /* no face: skipped */
   }
   return vp_blend_ref_new (track->point_ids, track->n_points, faces, n, error);
 }

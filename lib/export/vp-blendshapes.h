@@ -34,9 +34,9 @@ gboolean vp_blendshapes_layout_ok (const guint *ids, guint n_points, GError **er
 typedef struct _VpBlendRef VpBlendRef;
 
 /* From a set of faces of one person (n_faces × 2·n_points floats, in any
- * frame: the normalised face frame or pixels; a face with a point that is
- * not finite, or whose eyes coincide or whose points are not shaped like the
- * others', is skipped): each is made upright and unit-sized (the eye line
+ * frame: the normalised face frame or pixels; only points 8 and 17–67 are
+ * read; a face with one of them not finite, or whose eyes coincide or whose
+ * rigid points are far from the others', is skipped): each is made upright and unit-sized (the eye line
  * level, the eyes one apart); the neutral face is their per-coordinate
  * median, the jaw at rest their 5th percentile of the chin's drop, the lips
  * and corners at rest the median of the tenth of them with the smallest lip

@@ -321,6 +321,24 @@ snap_rate (double fps, gint *n, gint *d)
   *d = 1000;
 }
 
+/* A frame cell: a whole number ≥ 0, also written as a float ("12.0", as
+ * spreadsheets and pandas write integer columns). */
+static gboolean
+frame_number (gchar *cell, guint64 *out)
+{
+  gchar *end = NULL;
+  double v;
+
+  g_strstrip (cell);
+  if (g_ascii_string_to_unsigned (cell, 10, 0, G_MAXUINT64, out, NULL))
+    return TRUE;
+  v = g_ascii_strtod (cell, &end);
+  if (end == cell || *end != '\0' || !(v >= 0 && v < 9007199254740992.0) || v != floor (v))
+    return FALSE;
+  *out = (guint64) v;
+  return TRUE;
+}
+
 VpFaceTrack *
 vp_face_track_read_csv (const gchar *text, const gchar *name, gint fps_n, gint fps_d,
                         GError **error)
@@ -402,9 +420,7 @@ vp_face_track_read_csv (const gchar *text, const gchar *name, gint fps_n, gint f
         return NULL;
       }
     fr.index = frames->len;
-    if (c_frame >= 0 && (guint) c_frame < nf
-        && !g_ascii_string_to_unsigned (g_strstrip (f[c_frame]), 10, 0, G_MAXUINT64, &fr.index,
-            NULL)) {
+    if (c_frame >= 0 && (guint) c_frame < nf && !frame_number (f[c_frame], &fr.index)) {
       g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
           "%s:%u: the frame '%s' is not a frame number (0, 1, 2, …)", name, ln + 1, f[c_frame]);
       return NULL;

@@ -1012,6 +1012,31 @@ test_blendshapes (void)
       g_assert_cmpfloat (fabs (w[j] - w2[j]), <, 1e-4);
   }
 
+  /* mirrored with its labels kept (x → −x, no point swapped: an un-mirrored
+   * selfie video) or with y up: upside down once the eye line is level, then
+   * reflected: the same weights */
+  {
+    BsFace t = n, m = n, u = n;
+    float w2[VP_N_BLENDSHAPES];
+
+    bs_move (&t, 8, 0, 0.2);
+    bs_move (&t, 54, 0.02, -0.04);
+    bs_move (&t, 22, 0, -0.05);
+    for (guint i = 0; i < 136; i += 2) {
+      m.p[i] = -t.p[i];
+      m.p[i + 1] = t.p[i + 1];
+      u.p[i] = t.p[i];
+      u.p[i + 1] = -t.p[i + 1];
+    }
+    g_assert_true (vp_blendshapes (ref, t.p, w));
+    g_assert_true (vp_blendshapes (ref, m.p, w2));
+    for (guint j = 0; j < VP_N_BLENDSHAPES; j++)
+      g_assert_cmpfloat (fabs (w[j] - w2[j]), <, 1e-4);
+    g_assert_true (vp_blendshapes (ref, u.p, w2));
+    for (guint j = 0; j < VP_N_BLENDSHAPES; j++)
+      g_assert_cmpfloat (fabs (w[j] - w2[j]), <, 1e-4);
+  }
+
   /* a face that is not finite: FALSE, all zero */
   f = n;
   f.p[2 * 66 + 1] = NAN;
@@ -1186,6 +1211,55 @@ test_blendshapes_reference (void)
     g_assert_cmpstr (row[2], ==, "0");
     for (guint k = 0; k < VP_N_BLENDSHAPES; k++)
       g_assert_cmpfloat (g_ascii_strtod (row[3 + k], NULL), ==, 0.0);
+  }
+  /* the reference from a track leaves its frames without a face out, whatever
+   * their points hold; a frame cell of "12.0" is frame 12, of "-1" an error */
+  {
+    g_autoptr (VpFaceTrack) t = vp_face_track_new (30, 1, "ibug68", 68, ids);
+    g_autoptr (VpBlendRef) r1 = NULL, r2 = NULL;
+    VpFaceTrackFrame fr = { 0, 0.0, 1, 1.0f, { 0, 0, 1, 0 } };
+    float junk[136], w2[VP_N_BLENDSHAPES];
+    g_autoptr (VpFaceTrack) csv = NULL;
+    GString *text = g_string_new ("frame,time");
+    g_autoptr (GError) e2 = NULL;
+
+    for (guint k = 0; k < 136; k++)
+      junk[k] = (float) (k % 7) - 3.0f;   /* a shape, but not the face's */
+    for (guint k = 0; k < 10; k++) {
+      fr.index = k;
+      fr.flags = k % 3 == 2 ? 0 : 1;
+      vp_face_track_append (t, &fr, fr.flags ? (k < 2 ? n.p : open.p) : junk);
+    }
+    r1 = vp_blend_ref_new_from_track (t, &err);
+    g_assert_no_error (err);
+    {
+      float set[7 * 136];
+      guint m = 0;
+
+      for (guint k = 0; k < 10; k++)
+        if (k % 3 != 2)
+          memcpy (set + 136 * m++, k < 2 ? n.p : open.p, sizeof n.p);
+      r2 = vp_blend_ref_new (ids, 68, set, m, &err);
+      g_assert_no_error (err);
+    }
+    g_assert_true (vp_blendshapes (r1, open.p, w));
+    g_assert_true (vp_blendshapes (r2, open.p, w2));
+    for (guint j = 0; j < VP_N_BLENDSHAPES; j++)
+      g_assert_cmpfloat (fabs (w[j] - w2[j]), <, 1e-6);
+    for (guint i = 0; i < 68; i++)
+      g_string_append_printf (text, ",x%u,y%u", i, i);
+    g_string_append (text, "\n12.0,0.4");
+    for (guint i = 0; i < 136; i++)
+      g_string_append_printf (text, ",%.6f", n.p[i]);
+    g_string_append_c (text, '\n');
+    csv = vp_face_track_read_csv (text->str, "f.csv", 0, 1, &e2);
+    g_assert_no_error (e2);
+    g_assert_cmpuint (vp_face_track_frame (csv, 0)->index, ==, 12);
+    g_string_replace (text, "\n12.0,", "\n-1,", 1);
+    g_assert_null (vp_face_track_read_csv (text->str, "f.csv", 0, 1, &e2));
+    g_assert_nonnull (e2);
+    g_assert_nonnull (strstr (e2->message, "f.csv:2: the frame '-1' is not a frame number"));
+    g_string_free (text, TRUE);
   }
   /* a track in another layout: refused */
   {
