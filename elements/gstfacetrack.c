@@ -762,7 +762,7 @@ gst_face_track_set_caps (GstFaceTrack *self, GstCaps *caps)
 
       g_object_get (self, "init-points", &path, NULL);
       GST_ELEMENT_ERROR (self, RESOURCE, SETTINGS,
-          ("The init-points of “%s” do not fit this video: %s. Are they for another image size?",
+          ("The init-points of “%s” do not fit this video: %s",
               path, error->message), (NULL));
       return FALSE;
     }

@@ -11,7 +11,6 @@
  * stands for; docs/exports.md lists them. */
 #include "vp-blendshapes.h"
 
-#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -507,10 +506,5 @@ vp_face_track_write_blendshapes_csv (const VpFaceTrack *track, const VpBlendRef 
     }
     fputc ('\n', out);
   }
-  if (ferror (out)) {
-    g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (errno), "write failed: %s",
-        g_strerror (errno));
-    return FALSE;
-  }
-  return TRUE;
+  return vp_write_check (out, error);
 }

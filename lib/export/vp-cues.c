@@ -1,7 +1,6 @@
 /* voicepuppet — mouth measures, shapes A–H/X and Rhubarb-compatible cues. */
 #include "vp-cues.h"
 
-#include <errno.h>
 #include <math.h>
 #include <string.h>
 
@@ -368,17 +367,6 @@ vp_mouth_cues_from_faces (const VpFaceTrack *faces, const VpStateTrack *states,
   return vp_mouth_cues_from_shapes (shapes, n, faces->fps_n, faces->fps_d, min_duration);
 }
 
-static gboolean
-check_write (FILE *out, GError **error)
-{
-  if (ferror (out)) {
-    g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (errno), "write failed: %s",
-        g_strerror (errno));
-    return FALSE;
-  }
-  return TRUE;
-}
-
 gboolean
 vp_mouth_cues_write_tsv (const GArray *cues, FILE *out, GError **error)
 {
@@ -391,7 +379,7 @@ vp_mouth_cues_write_tsv (const GArray *cues, FILE *out, GError **error)
     end = c->end;
   }
   fprintf (out, "%.2f\tX\n", end);
-  return check_write (out, error);
+  return vp_write_check (out, error);
 }
 
 gboolean
@@ -410,5 +398,5 @@ vp_mouth_cues_write_json (const GArray *cues, const gchar *sound_file, FILE *out
         c->end, c->shape, i + 1 < cues->len ? "," : "");
   }
   fprintf (out, "  ]\n}\n");
-  return check_write (out, error);
+  return vp_write_check (out, error);
 }

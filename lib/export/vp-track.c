@@ -60,8 +60,8 @@ vp_write_number (FILE *out, double v, guint decimals, gboolean json)
   fputs (buf, out);
 }
 
-static gboolean
-check_write (FILE *out, GError **error)
+gboolean
+vp_write_check (FILE *out, GError **error)
 {
   if (ferror (out)) {
     g_set_error (error, G_FILE_ERROR, g_file_error_from_errno (errno), "write failed: %s",
@@ -239,7 +239,7 @@ vp_face_track_write_csv (const VpFaceTrack *t, FILE *out, const VpTrackWriteOpti
     }
     fputc ('\n', out);
   }
-  return check_write (out, error);
+  return vp_write_check (out, error);
 }
 
 gboolean
@@ -301,7 +301,7 @@ vp_face_track_write_json (const VpFaceTrack *t, FILE *out, const VpTrackWriteOpt
     fprintf (out, "]}");
   }
   fprintf (out, "\n  ]\n}\n");
-  return check_write (out, error);
+  return vp_write_check (out, error);
 }
 
 static void
@@ -745,7 +745,7 @@ vp_state_track_write_tsv (const VpStateTrack *t, const VpPuppet *puppet, FILE *o
     }
     fputc ('\n', out);
   }
-  return check_write (out, error);
+  return vp_write_check (out, error);
 }
 
 /* Parses one state for part p: a global index, "part:local" or a label. */

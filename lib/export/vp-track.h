@@ -172,5 +172,8 @@ VpStateTrack *vp_state_track_read_tsv (const gchar *text, const VpPuppet *puppet
 gchar *vp_json_quote (const gchar *s);
 /* Formats a finite double for JSON/CSV ("%.*f" without a trailing -0); NaN/Inf → "null"/"nan". */
 void vp_write_number (FILE *out, double v, guint decimals, gboolean json);
+/* FALSE, with a G_FILE_ERROR from errno, when out has a write error: the end of every
+ * writer here. */
+gboolean vp_write_check (FILE *out, GError **error);
 
 G_END_DECLS

@@ -11,6 +11,7 @@
 #define VP_POINTS_MAX_FILE_SIZE (G_GUINT64_CONSTANT (16) << 20)
 #include "cv/vp-cv-delaunay.h"
 #include "face/vp-mouth.h"
+#include "face/vp-shape.h"
 #include "face/vp-warp.h"
 
 /* Geometry of the extra points, in interocular distances. */
@@ -659,17 +660,7 @@ vp_mesh_points_load (const char *path, double *xy, GError **error)
 gboolean
 vp_mesh_points_check (const double *xy, gint width, gint height, GError **error)
 {
-  for (guint i = 0; i < VP_MESH_N_LANDMARKS; i++) {
-    double x = xy[2 * i], y = xy[2 * i + 1];
-
-    if (!(x >= -0.5 * width && x <= 1.5 * width && y >= -0.5 * height && y <= 1.5 * height)) {
-      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-          "landmark %u (%.1f, %.1f) lies far outside the %d × %d image: are the points "
-          "for this image?", i, x, y, width, height);
-      return FALSE;
-    }
-  }
-  return TRUE;
+  return vp_shape_points_fit_frame (xy, VP_MESH_N_LANDMARKS, width, height, error);
 }
 
 /* ---- one frame ------------------------------------------------------------------ */

@@ -289,7 +289,8 @@ vp_shape_points_fit_frame (const double *pts, guint n, gint width, gint height, 
 
     if (!(x >= -0.5 * width && x <= 1.5 * width && y >= -0.5 * height && y <= 1.5 * height)) {
       g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-          "point %u (%.1f, %.1f) lies far outside the %d × %d frame", i, x, y, width, height);
+          "landmark %u (%.1f, %.1f) lies far outside the %d × %d image: are the points "
+          "for this image?", i, x, y, width, height);
       return FALSE;
     }
   }

@@ -64,9 +64,10 @@ gboolean vp_affine_invert (const double m[6], double out[6]);
  * g_free), or NULL with error set. */
 double *vp_shape_load_points (const char *path, guint *n, GError **error);
 
-/* FALSE, with an error naming the first such point, when a point (pixels)
- * lies further than half the frame outside a width × height frame: points
- * for another image, not a face at the frame's edge. */
+/* FALSE, with an error naming the first such point (VP_ERROR_INVALID_ARG),
+ * when a point (pixels) lies further than half the image's size outside a
+ * width × height image: points for another image, not a face at its edge
+ * (facetrack's init-points; vp_mesh_points_check for a portrait's 68). */
 gboolean vp_shape_points_fit_frame (const double *pts, guint n, gint width, gint height,
                                     GError **error);
 

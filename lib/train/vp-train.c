@@ -623,9 +623,6 @@ voice_test (const VpTrain *tr, Part *p, const double *coef, const double *zvoice
   return TRUE;
 }
 
-/* Builds the scaled observations of part p and trains its HMM. zvoice: the
- * z-scored voice of the used frames (U × V), for the voice test (and the
- * remapping done by the caller). */
 /* The part as a message names it: "face", "upper face", "lower face". */
 static const char *
 part_what (const char *name)
@@ -633,6 +630,10 @@ part_what (const char *name)
   return g_str_equal (name, "upper") ? "upper face" : g_str_equal (name, "lower") ? "lower face"
       : name;
 }
+
+/* Builds the scaled observations of part p and trains its HMM. zvoice: the
+ * z-scored voice of the used frames (U × V), for the voice test (and the
+ * remapping done by the caller). */
 
 static gboolean
 train_part (VpTrain *tr, Part *p, guint index, const double *zvoice, guint V, ProgressFwd *fwd,

@@ -715,8 +715,8 @@ GST_START_TEST (test_errors)
       GError *err = vp_test_pop_error (bus);
 
       fail_unless (err != NULL);
-      fail_unless (strstr (err->message, "do not fit this video: point 0 (580.0, 487.0) lies far "
-              "outside the 256 × 256 frame") != NULL, "%s", err->message);
+      fail_unless (strstr (err->message, "do not fit this video: landmark 0 (580.0, 487.0) lies "
+              "far outside the 256 × 256 image") != NULL, "%s", err->message);
       g_error_free (err);
       /* said once, not again with each frame that follows */
       for (guint k = 0; k < 3; k++) {
