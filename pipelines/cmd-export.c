@@ -279,23 +279,12 @@ vp_cli_expression (const VpPuppet *puppet, const char *spec, gboolean project, f
     }
     return vp_expression_from_state (puppet, (guint) state, delta);
   } else {
-    g_autofree gchar *path = g_strdup (spec), *text = NULL;
-    char *colon = strrchr (path, ':');
-    guint64 frame = 0;
+    g_autofree float *pts = g_new (float, 2 * (gsize) puppet->n_points);
 
-    if (colon != NULL && colon[1] != '\0' && strspn (colon + 1, "0123456789") == strlen (colon + 1)) {
-      frame = g_ascii_strtoull (colon + 1, NULL, 10);
-      *colon = '\0';
-    }
-    if ((text = vp_cli_read_text (path, "an expression file", error)) == NULL)
+    if (!vp_cli_read_frame (spec, "an expression file", puppet->point_ids, puppet->n_points, pts,
+            error))
       return FALSE;
-    {
-      g_autofree float *pts = g_new (float, 2 * (gsize) puppet->n_points);
-
-      if (!vp_trajectory_csv_read_frame (text, path, frame, puppet, pts, error))
-        return FALSE;
-      vp_expression_from_points (puppet, pts, project, delta);
-    }
+    vp_expression_from_points (puppet, pts, project, delta);
     return TRUE;
   }
 }
@@ -312,7 +301,7 @@ cmd_export (int argc, char **argv)
   g_autofree gchar *shapes = NULL, *cues_from = NULL;
   gdouble exaggeration = 1.0, expr_weight = 1.0, min_cue = 0.05, guide_weight = -1;
   gint latency = 0;
-  gboolean weighted = FALSE, no_project = FALSE;
+  gboolean weighted = FALSE, no_project = FALSE, blendshapes = FALSE;
   VpCliCommon common = { 0 };
   GOptionEntry entries[] = {
     { "output", 'o', 0, G_OPTION_ARG_FILENAME_ARRAY, &outputs, "File to write, repeatable; the format comes from the extension: .csv trajectory, .json trajectory, .tsv Rhubarb mouth cues, .cues.json Rhubarb JSON, .arkit.csv ARKit blendshape weights", "FILE" },
@@ -383,14 +372,10 @@ cmd_export (int argc, char **argv)
           : "cannot tell the format of '%s' from its extension (.csv, .json, .tsv, .cues.json, .arkit.csv), use --format",
           format ? format : outputs[i]);
   }
-  if (neutral != NULL) {
-    gboolean any = FALSE;
-
-    for (guint i = 0; i < n_out; i++)
-      any |= fmts[i] == FMT_BLENDSHAPES;
-    if (!any)
-      return vp_cli_usage_error (cmd, "--neutral sets the blendshapes' face at rest: give a .arkit.csv output");
-  }
+  for (guint i = 0; i < n_out; i++)
+    blendshapes |= fmts[i] == FMT_BLENDSHAPES;
+  if (neutral != NULL && !blendshapes)
+    return vp_cli_usage_error (cmd, "--neutral sets the blendshapes' face at rest: give a .arkit.csv output");
   if (rate != NULL && !vp_cli_parse_fraction (rate, &fps_n, &fps_d))
     return vp_cli_usage_error (cmd, "--framerate '%s' is not a frame rate like 60/1", rate);
   if (!(exaggeration >= 0 && exaggeration <= 10))
@@ -430,14 +415,13 @@ cmd_export (int argc, char **argv)
   if (puppet == NULL)
     return VP_EXIT_FAILURE;
   /* the blendshapes' neutral face before the synthesis: a bad --neutral stops at once */
-  for (guint i = 0; i < n_out && bref == NULL; i++)
-    if (fmts[i] == FMT_BLENDSHAPES) {
-      bref = neutral ? vp_cli_neutral_face (neutral, puppet->point_ids, puppet->n_points, &error)
-          : vp_blend_ref_new_from_puppet (puppet, &error);
-      if (bref == NULL)
-        return vp_cli_fail (cmd, neutral ? "--neutral %s: %s" : "no blendshapes from %s: %s",
-            neutral ? neutral : argv[1], error->message);
-    }
+  if (blendshapes) {
+    bref = neutral ? vp_cli_neutral_face (neutral, puppet->point_ids, puppet->n_points, &error)
+        : vp_blend_ref_new_from_puppet (puppet, &error);
+    if (bref == NULL)
+      return vp_cli_fail (cmd, neutral ? "--neutral %s: %s" : "no blendshapes from %s: %s",
+          neutral ? neutral : argv[1], error->message);
+  }
   state_shapes = g_new0 (VpMouthShape, vp_puppet_total_states (puppet));
   vp_puppet_state_shapes (puppet, &rules, NULL, state_shapes);
   if (cue_map != NULL && !vp_cue_map_parse (puppet, cue_map, state_shapes, &error))

@@ -16,7 +16,7 @@
 
 #include "audio/vp-features.h"
 #include "core/vp-file.h"
-#include "export/vp-track.h"
+#include "export/vp-controls.h"
 #include "model/vp-analyzer.h"
 #include "vp-common.h"
 
@@ -320,58 +320,43 @@ vp_cli_extension (const char *path)
   return dot ? dot + 1 : "";
 }
 
-VpBlendRef *
-vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError **error)
+gboolean
+vp_cli_read_frame (const char *spec, const char *what, const guint *ids, guint n_points,
+                   float *points, GError **error)
 {
-  const char *colon = strrchr (spec, ':');
-  g_autofree gchar *path = NULL, *text = NULL;
-  g_autoptr (VpFaceTrack) track = NULL;
-  g_autofree float *pts = NULL;
+  g_autofree gchar *path = g_strdup (spec), *text = NULL;
+  char *colon = strrchr (path, ':');
   guint64 frame = 0;
-  guint row;
 
   /* FILE:FRAME when what follows the last colon is a frame number */
   if (colon != NULL && colon[1] != '\0' && strspn (colon + 1, "0123456789") == strlen (colon + 1)) {
-    path = g_strndup (spec, colon - spec);
     frame = g_ascii_strtoull (colon + 1, NULL, 10);
-  } else {
-    path = g_strdup (spec);
+    *colon = '\0';
   }
-  if ((text = vp_cli_read_text (path, "a landmark file", error)) == NULL
-      || (track = vp_face_track_read_csv (text, path, 0, 1, error)) == NULL)
-    return NULL;
-  /* the row whose `frame` column is FRAME (as --expression FILE.csv:FRAME) */
-  for (row = 0; row < vp_face_track_n_frames (track); row++)
-    if (vp_face_track_frame (track, row)->index == frame)
-      break;
-  if (row == vp_face_track_n_frames (track)) {
-    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no frame %" G_GUINT64_FORMAT,
-        path, frame);
-    return NULL;
-  }
-  if (!(vp_face_track_frame (track, row)->flags & 1)) {
-    g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL,
-        "%s: frame %" G_GUINT64_FORMAT " has no face", path, frame);
-    return NULL;
-  }
-  /* the points by their iBUG numbers, in the order of the face to measure */
-  pts = g_new (float, 2 * (gsize) n_points);
-  for (guint k = 0; k < n_points; k++) {
-    guint j = 0;
+  return (text = vp_cli_read_text (path, what, error)) != NULL
+      && vp_trajectory_csv_read_frame (text, path, frame, ids, n_points, points, error);
+}
 
-    while (j < track->n_points && track->point_ids[j] != ids[k])
-      j++;
-    if (j == track->n_points) {
-      if (ids[k] == 8 || (ids[k] >= 17 && ids[k] < 68)) {   /* a point the measures need */
-        g_set_error (error, G_FILE_ERROR, G_FILE_ERROR_INVAL, "%s has no point %u (no x%u, y%u "
-            "columns)", path, ids[k], ids[k], ids[k]);
-        return NULL;
-      }
-      pts[2 * k] = pts[2 * k + 1] = NAN;   /* the jaw line: not measured */
-      continue;
-    }
-    pts[2 * k] = vp_face_track_points (track, row)[2 * j];
-    pts[2 * k + 1] = vp_face_track_points (track, row)[2 * j + 1];
+VpBlendRef *
+vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points, GError **error)
+{
+  g_autofree float *pts = g_new (float, 2 * (gsize) n_points);
+  g_autofree guint *need = g_new (guint, n_points);
+  g_autofree float *got = g_new (float, 2 * (gsize) n_points);
+  guint n_need = 0;
+
+  /* the points the measures use (8 and 17–67); the jaw line may be missing */
+  for (guint k = 0; k < n_points; k++)
+    if (ids[k] == 8 || (ids[k] >= 17 && ids[k] < 68))
+      need[n_need++] = ids[k];
+  if (!vp_cli_read_frame (spec, "a landmark file", need, n_need, got, error))
+    return NULL;
+  for (guint k = 0, m = 0; k < n_points; k++) {
+    gboolean used = m < n_need && need[m] == ids[k];
+
+    pts[2 * k] = used ? got[2 * m] : NAN;
+    pts[2 * k + 1] = used ? got[2 * m + 1] : NAN;
+    m += used;
   }
   return vp_blend_ref_new (ids, n_points, pts, 1, error);
 }

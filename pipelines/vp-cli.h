@@ -64,9 +64,13 @@ gchar *vp_cli_input_uri (const char *input, VpCliWants wants, GstClockTime *dura
  * 2 GiB refused. what names it in messages ("a state track"). */
 gchar *vp_cli_read_text (const char *path, const char *what, GError **error);
 
-/* The blendshapes' reference from --neutral FILE.csv[:FRAME]: the row of a landmark CSV whose
- * `frame` column is FRAME (default 0), which must have a face and the points ids[0..n_points)
- * (matched by their iBUG numbers, in any column order). */
+/* FILE.csv[:FRAME] (--expression, --neutral): that frame (default 0) of a landmark CSV, read
+ * with vp_trajectory_csv_read_frame into points laid out as ids[0..n_points). what names the
+ * file in messages ("an expression file"). */
+gboolean vp_cli_read_frame (const char *spec, const char *what, const guint *ids,
+                            guint n_points, float *points, GError **error);
+/* The blendshapes' reference from --neutral FILE.csv[:FRAME] (vp_cli_read_frame): only the
+ * points the measures use (8 and 17–67) must be there. */
 VpBlendRef *vp_cli_neutral_face (const char *spec, const guint *ids, guint n_points,
                                  GError **error);
 /* A value for a gst-launch property: bare when safe, else double-quoted. */

@@ -74,83 +74,44 @@ vp_face_track_add_expression (VpFaceTrack *track, const float *delta, double wei
 
 gboolean
 vp_trajectory_csv_read_frame (const gchar *text, const gchar *name, guint64 frame,
-                              const VpPuppet *puppet, float *points, GError **error)
+                              const guint *ids, guint n_points, float *points, GError **error)
 {
-  g_auto (GStrv) lines = g_strsplit (text, "\n", -1);
-  g_auto (GStrv) header = NULL;
-  g_autofree gint *col_x = g_new (gint, puppet->n_points);
-  g_autofree gint *col_y = g_new (gint, puppet->n_points);
-  gint col_frame = -1;
-  guint nh, ln = 0;
+  g_autoptr (VpFaceTrack) track = vp_face_track_read_csv (text, name, 0, 1, error);
+  const float *p;
+  guint row;
 
-  while (lines[ln] != NULL && (*g_strstrip (lines[ln]) == '\0' || lines[ln][0] == '#'))
-    ln++;
-  if (lines[ln] == NULL) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s: empty file", name);
+  if (track == NULL)
+    return FALSE;
+  for (row = 0; row < vp_face_track_n_frames (track); row++)
+    if (vp_face_track_frame (track, row)->index == frame)
+      break;
+  if (row == vp_face_track_n_frames (track)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s: no frame %" G_GUINT64_FORMAT, name,
+        frame);
     return FALSE;
   }
-  header = g_strsplit (lines[ln], ",", -1);
-  nh = g_strv_length (header);
-  for (guint i = 0; i < puppet->n_points; i++)
-    col_x[i] = col_y[i] = -1;
-  for (guint c = 0; c < nh; c++) {
-    const gchar *h = g_strstrip (header[c]);
-
-    if (g_str_equal (h, "frame"))
-      col_frame = (gint) c;
-    else if ((h[0] == 'x' || h[0] == 'y') && g_ascii_isdigit (h[1])) {
-      guint id = (guint) strtoul (h + 1, NULL, 10);
-
-      for (guint i = 0; i < puppet->n_points; i++)
-        if (puppet->point_ids[i] == id)
-          (h[0] == 'x' ? col_x : col_y)[i] = (gint) c;
-    }
-  }
-  if (col_frame < 0) {
-    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s: no 'frame' column", name);
+  if (!(vp_face_track_frame (track, row)->flags & 1)) {
+    g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
+        "%s: frame %" G_GUINT64_FORMAT " has no face (found 0, or a point is not a number)", name,
+        frame);
     return FALSE;
   }
-  for (guint i = 0; i < puppet->n_points; i++)
-    if (col_x[i] < 0 || col_y[i] < 0) {
-      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-          "%s: no columns x%u/y%u for point %u of the puppet's layout", name,
-          puppet->point_ids[i], puppet->point_ids[i], puppet->point_ids[i]);
+  p = vp_face_track_points (track, row);
+  /* the points by their iBUG numbers, in the caller's order */
+  for (guint k = 0; k < n_points; k++) {
+    guint j = 0;
+
+    while (j < track->n_points && track->point_ids[j] != ids[k])
+      j++;
+    if (j == track->n_points) {
+      g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s: no columns x%u/y%u for point %u",
+          name, ids[k], ids[k], ids[k]);
       return FALSE;
     }
-  for (ln++; lines[ln] != NULL; ln++) {
-    g_auto (GStrv) f = NULL;
-    guint nf;
-
-    if (*g_strstrip (lines[ln]) == '\0')
-      continue;
-    f = g_strsplit (lines[ln], ",", -1);
-    nf = g_strv_length (f);
-    if ((gint) nf <= col_frame || g_ascii_strtoull (f[col_frame], NULL, 10) != frame)
-      continue;
-    for (guint i = 0; i < puppet->n_points; i++) {
-      gchar *e1 = NULL, *e2 = NULL;
-      double x, y;
-
-      if ((guint) MAX (col_x[i], col_y[i]) >= nf) {
-        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s:%u: too few columns", name, ln + 1);
-        return FALSE;
-      }
-      x = g_ascii_strtod (f[col_x[i]], &e1);
-      y = g_ascii_strtod (f[col_y[i]], &e2);
-      if (e1 == f[col_x[i]] || e2 == f[col_y[i]] || !isfinite (x) || !isfinite (y)) {
-        g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG,
-            "%s:%u: point %u is not a number (face lost in this frame?)", name, ln + 1,
-            puppet->point_ids[i]);
-        return FALSE;
-      }
-      points[2 * i] = (float) x;
-      points[2 * i + 1] = (float) y;
-    }
-    return TRUE;
+    points[2 * k] = p[2 * j];
+    points[2 * k + 1] = p[2 * j + 1];
   }
-  g_set_error (error, VP_ERROR, VP_ERROR_INVALID_ARG, "%s: no frame %" G_GUINT64_FORMAT, name,
-      frame);
-  return FALSE;
+  return TRUE;
 }
 
 guint8

@@ -25,12 +25,15 @@ void vp_expression_from_points (const VpPuppet *puppet, const float *points, gbo
 /* points += weight · delta on every frame of the track (n_points must match). */
 void vp_face_track_add_expression (VpFaceTrack *track, const float *delta, double weight);
 
-/* Reads frame `frame` of a trajectory CSV (as `voicepuppet export`, `track`
- * or `demo` write it: a `frame` column and x<id>,y<id> columns in the
- * normalised face frame) into points laid out like the puppet (2·P). Every
- * layout point must be present. Errors name the file. */
+/* Reads the row of a landmark CSV whose `frame` column is `frame` (the row
+ * number without one), read by vp_face_track_read_csv (as `voicepuppet export`,
+ * `track` or `demo` write it, or another tracker's x<id>,y<id> columns), into
+ * points laid out as ids[0..n_points) (2·n_points, matched by iBUG number).
+ * Every one of those points must be there, and the frame must have a face.
+ * Errors name the file. */
 gboolean vp_trajectory_csv_read_frame (const gchar *text, const gchar *name, guint64 frame,
-                                       const VpPuppet *puppet, float *points, GError **error);
+                                       const guint *ids, guint n_points, float *points,
+                                       GError **error);
 
 /* Silence per frame from raw voice features, the rule vpviterbi uses:
  * z-scored energy below the voice config's silence-threshold (default −1):

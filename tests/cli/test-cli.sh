@@ -495,7 +495,7 @@ EOF3
   expect_status 2 "$vp" track film.mkv -o x.arkit.csv --layout ibug86
   grep -q "no landmark layout called 'ibug86'" err.txt || fail "a mistyped layout: $(cat err.txt)"
   expect_status 1 "$vp" track --landmarks lg.csv -o x.arkit.csv --neutral lg.csv:100000
-  grep -q "has no frame 100000" err.txt || fail "--neutral past the end: $(cat err.txt)"
+  grep -q "lg.csv: no frame 100000" err.txt || fail "--neutral past the end: $(cat err.txt)"
   expect_status 1 "$vp" export learned.puppet b.wav -o x.arkit.csv --neutral b.wav
   expect_status 2 "$vp" track --landmarks lg.csv -o x.csv --neutral lg.csv
   grep -q "give a .arkit.csv output" err.txt || fail "--neutral without blendshapes: $(cat err.txt)"

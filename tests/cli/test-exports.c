@@ -613,9 +613,9 @@ test_csv_roundtrip (void)
   {
     g_autofree float *pts = g_new (float, 2 * p->n_points);
 
-    g_assert_true (vp_trajectory_csv_read_frame (csv, "t.csv", 7, p, pts, &error));
+    g_assert_true (vp_trajectory_csv_read_frame (csv, "t.csv", 7, p->point_ids, p->n_points, pts, &error));
     g_assert_cmpfloat_with_epsilon (pts[5], vp_face_track_points (t, 7)[5], 2e-6);
-    g_assert_false (vp_trajectory_csv_read_frame (csv, "t.csv", 70, p, pts, &error));
+    g_assert_false (vp_trajectory_csv_read_frame (csv, "t.csv", 70, p->point_ids, p->n_points, pts, &error));
     g_assert_nonnull (strstr (error->message, "no frame 70"));
     g_clear_error (&error);
   }

@@ -179,7 +179,7 @@ done
 # the blinks (1.000), the lips' narrowing the rounding (0.965), the brows the
 # brows (0.964); voice-driven on the held-out sentences jawOpen follows the jaw
 # at r 0.78 (0.81 on c50); tracked from the rendered videos against their own
-# neutral face jaw 0.99, brows 0.98, rounding 0.92-0.94, blinks 0.85-0.98
+# neutral face jaw 0.99, brows 0.985, rounding 0.93-0.94, blinks 0.85-0.97
 ids=$(awk -F'\t' '$4 == "test-sentence" { print $1 }' "$dir/c/corpus.tsv")
 mkdir "$dir/bs"
 for id in $ids; do
